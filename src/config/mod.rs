@@ -1,0 +1,3 @@
+//! Experiment configuration (TOML): schema, overrides and validation.
+
+pub mod check;

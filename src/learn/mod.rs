@@ -1,0 +1,144 @@
+//! Learned dynamics models of the form of Eq. 5: x̂_{t+1} = x_t + f̂(x_t, u_t).
+//!
+//! A [`Learner`] holds hyper-parameters. [`Learner::start`] fixes what depends on the data
+//! (input standardisation, random features) from a first batch and returns a [`Fit`]: the
+//! sufficient statistics (ΦᵀΦ, ΦᵀΔ) of a learner linear in its parameters, so adding rows is
+//! cheap and refitting is one solve. Trait objects (not an associated model type) keep the
+//! registry a plain `match` and let DaD wrap any learner.
+
+pub mod ridge;
+
+use faer::{Col, ColRef, Mat};
+
+use crate::data::PairSet;
+
+/// Why a fit failed.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum FitError {
+    /// No training pairs.
+    #[error("no training pairs")]
+    Empty,
+    /// The regularised Gram matrix could not be factored, even after raising λ.
+    #[error("singular gram matrix (d = {dim})")]
+    Singular {
+        /// Feature dimension.
+        dim: usize,
+    },
+    /// The data or the solution holds NaN or infinity.
+    #[error("non-finite values in {0}")]
+    NonFinite(&'static str),
+}
+
+/// A fitted transition model.
+pub trait Model: Send + Sync {
+    /// State dimension n.
+    fn state_dim(&self) -> usize;
+    /// Control dimension m.
+    fn control_dim(&self) -> usize;
+    /// x̂_{t+1} = x_t + f̂(x_t, u_t) (Eq. 5), of length n.
+    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64>;
+    /// The exact derivatives (∂x̂_{t+1}/∂x (n × n), ∂x̂_{t+1}/∂u (n × m)) of the learned map.
+    fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>);
+
+    /// Eq. 3 along `us`: x̂_0 = x0, x̂_{t+1} = predict(x̂_t, u_t). Returns `us.len() + 1`
+    /// states; stops early (shorter output) once a prediction is not finite.
+    fn rollout(&self, x0: ColRef<'_, f64>, us: &[Col<f64>]) -> Vec<Col<f64>> {
+        let mut out = Vec::with_capacity(us.len() + 1);
+        out.push(x0.to_owned());
+        for u in us {
+            let next = self.predict(out[out.len() - 1].as_ref(), u.as_ref());
+            let finite = next.iter().all(|v| v.is_finite());
+            out.push(next);
+            if !finite {
+                break;
+            }
+        }
+        out
+    }
+}
+
+/// Sufficient statistics of a fit in progress.
+pub trait Fit: Send + Sync {
+    /// Adds rows (in blocks; the order does not change the result beyond round-off).
+    fn add(&mut self, pairs: &PairSet);
+    /// Solves for the model of the rows added so far.
+    ///
+    /// # Errors
+    /// [`FitError`] when no rows were added or the system is singular.
+    fn solve(&self) -> Result<Box<dyn Model>, FitError>;
+    /// Number of rows added so far.
+    fn rows(&self) -> usize;
+    /// A copy, so DaD can add synthetic rows without touching the base fit.
+    fn boxed_clone(&self) -> Box<dyn Fit>;
+}
+
+/// A learner's hyper-parameters.
+pub trait Learner: Send + Sync {
+    /// Registry name, e.g. `ridge`.
+    fn name(&self) -> &'static str;
+    /// Starts a fit whose data-dependent parts are fixed from `first` (standardisation,
+    /// random features drawn with `seed`), with the rows of `first` added.
+    ///
+    /// # Errors
+    /// [`FitError::Empty`] or [`FitError::NonFinite`] on unusable data.
+    fn start(&self, first: &PairSet, seed: u64) -> Result<Box<dyn Fit>, FitError>;
+
+    /// Start + solve in one call.
+    ///
+    /// # Errors
+    /// As [`Learner::start`] and [`Fit::solve`].
+    fn fit(&self, pairs: &PairSet, seed: u64) -> Result<Box<dyn Model>, FitError> {
+        self.start(pairs, seed)?.solve()
+    }
+}
+
+/// Per-column mean and standard deviation of the inputs, fixed from the first batch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Standardizer {
+    /// Column means (n + m).
+    pub mean: Vec<f64>,
+    /// Column standard deviations (n + m); constant columns get 1.
+    pub std: Vec<f64>,
+}
+
+impl Standardizer {
+    /// Column statistics of `pairs.inputs`.
+    pub fn from_pairs(pairs: &PairSet) -> Self {
+        let d = pairs.input_dim();
+        let n = pairs.len().max(1) as f64;
+        let mut mean = vec![0.0; d];
+        for i in 0..pairs.len() {
+            for (m, v) in mean.iter_mut().zip(pairs.input(i)) {
+                *m += v;
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= n);
+        let mut var = vec![0.0; d];
+        for i in 0..pairs.len() {
+            for ((s, v), m) in var.iter_mut().zip(pairs.input(i)).zip(&mean) {
+                *s += (v - m) * (v - m);
+            }
+        }
+        let std = var
+            .iter()
+            .zip(&mean)
+            .map(|(s, m)| {
+                let sd = (s / n).sqrt();
+                // A (near-)constant column carries no information; scaling it by 1 keeps it
+                // from blowing up round-off.
+                if sd > 1e-12 * (1.0 + m.abs()) {
+                    sd
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Self { mean, std }
+    }
+    /// Writes (z − μ) / σ into `out`.
+    pub fn apply(&self, z: &[f64], out: &mut [f64]) {
+        for (((o, v), m), s) in out.iter_mut().zip(z).zip(&self.mean).zip(&self.std) {
+            *o = (v - m) / s;
+        }
+    }
+}

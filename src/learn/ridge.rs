@@ -1,0 +1,375 @@
+//! Ridge regression of the delta model (Eq. 5): Δ = x_{t+1} − x_t ≈ Wᵀ [z; 1] with
+//! z = standardised [x, u], an unpenalised intercept, and penalty α on the other weights.
+//!
+//! Sufficient statistics G = ΦᵀΦ and C = ΦᵀΔ are accumulated in row blocks; solving is one
+//! Cholesky factorisation of G + α·diag(1, …, 1, 0).
+
+use faer::linalg::matmul::matmul;
+use faer::prelude::*;
+use faer::{Accum, Col, ColRef, Mat, Side};
+use serde::{Deserialize, Serialize};
+
+use super::{Fit, FitError, Learner, Model, Standardizer};
+use crate::data::PairSet;
+
+/// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the product fast).
+pub const BLOCK_ROWS: usize = 128;
+
+/// Ridge learner parameters.
+///
+/// | name | default (the authors') | meaning | valid range |
+/// |---|---|---|---|
+/// | `alpha` | 1e-4 | ridge penalty on the standardised weights (intercept unpenalised) | ≥ 0 |
+/// | `standardize` | true | centre and scale inputs from the first batch | bool |
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ridge {
+    /// Penalty α.
+    pub alpha: f64,
+    /// Standardise the inputs.
+    pub standardize: bool,
+}
+
+impl Default for Ridge {
+    fn default() -> Self {
+        Self {
+            alpha: 1e-4,
+            standardize: true,
+        }
+    }
+}
+
+impl Ridge {
+    /// Checks ranges.
+    ///
+    /// # Errors
+    /// `(key, reason)` for the first invalid parameter.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        crate::config::check::non_negative("alpha", self.alpha)
+    }
+}
+
+impl Learner for Ridge {
+    fn name(&self) -> &'static str {
+        "ridge"
+    }
+    fn start(&self, first: &PairSet, _seed: u64) -> Result<Box<dyn Fit>, FitError> {
+        if first.is_empty() {
+            return Err(FitError::Empty);
+        }
+        if !first
+            .inputs
+            .iter()
+            .chain(&first.targets)
+            .all(|v| v.is_finite())
+        {
+            return Err(FitError::NonFinite("training pairs"));
+        }
+        let scaler = if self.standardize {
+            Standardizer::from_pairs(first)
+        } else {
+            let d = first.input_dim();
+            Standardizer {
+                mean: vec![0.0; d],
+                std: vec![1.0; d],
+            }
+        };
+        let p = first.input_dim() + 1;
+        let mut fit = RidgeFit {
+            alpha: self.alpha,
+            scaler,
+            n_x: first.n_x,
+            n_u: first.n_u,
+            gram: Mat::zeros(p, p),
+            cross: Mat::zeros(p, first.n_x),
+            rows: 0,
+        };
+        fit.add(first);
+        Ok(Box::new(fit))
+    }
+}
+
+/// Accumulated G = ΦᵀΦ ((d+1)²) and C = ΦᵀΔ ((d+1) × n) with Φ = [z, 1].
+#[derive(Debug, Clone)]
+pub struct RidgeFit {
+    alpha: f64,
+    scaler: Standardizer,
+    n_x: usize,
+    n_u: usize,
+    gram: Mat<f64>,
+    cross: Mat<f64>,
+    rows: usize,
+}
+
+impl Fit for RidgeFit {
+    fn add(&mut self, pairs: &PairSet) {
+        let d = pairs.input_dim();
+        let p = d + 1;
+        let mut phi = Mat::<f64>::zeros(BLOCK_ROWS, p);
+        let mut y = Mat::<f64>::zeros(BLOCK_ROWS, self.n_x);
+        let mut z = vec![0.0; d];
+        let mut start = 0;
+        while start < pairs.len() {
+            let rows = (pairs.len() - start).min(BLOCK_ROWS);
+            for r in 0..rows {
+                self.scaler.apply(pairs.input(start + r), &mut z);
+                for (c, v) in z.iter().enumerate() {
+                    phi[(r, c)] = *v;
+                }
+                phi[(r, d)] = 1.0;
+                for (c, v) in pairs.target(start + r).iter().enumerate() {
+                    y[(r, c)] = *v;
+                }
+            }
+            let pb = phi.as_ref().subrows(0, rows);
+            matmul(
+                &mut self.gram,
+                Accum::Add,
+                pb.transpose(),
+                pb,
+                1.0,
+                Par::Seq,
+            );
+            matmul(
+                &mut self.cross,
+                Accum::Add,
+                pb.transpose(),
+                y.as_ref().subrows(0, rows),
+                1.0,
+                Par::Seq,
+            );
+            start += rows;
+        }
+        self.rows += pairs.len();
+    }
+
+    fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+        let w = solve_ridge(&self.gram, &self.cross, self.alpha, true)?;
+        Ok(Box::new(RidgeModel::new(
+            w,
+            self.scaler.clone(),
+            self.n_x,
+            self.n_u,
+        )))
+    }
+
+    fn rows(&self) -> usize {
+        self.rows
+    }
+
+    fn boxed_clone(&self) -> Box<dyn Fit> {
+        Box::new(self.clone())
+    }
+}
+
+/// Solves (G + λ·D) W = C for W (p × k), D = I with, when `last_free`, the last diagonal
+/// entry (the intercept) 0. On a failed Cholesky factorisation λ is raised (×10, from at
+/// least 1e-10·tr(G)/p) up to four times.
+///
+/// # Errors
+/// [`FitError::Singular`] when no λ tried gives a positive-definite system, and
+/// [`FitError::NonFinite`] when the solution is not finite.
+pub fn solve_ridge(
+    gram: &Mat<f64>,
+    cross: &Mat<f64>,
+    lambda: f64,
+    last_free: bool,
+) -> Result<Mat<f64>, FitError> {
+    let p = gram.nrows();
+    if !gram.is_all_finite() || !cross.is_all_finite() {
+        return Err(FitError::NonFinite("sufficient statistics"));
+    }
+    let trace: f64 = (0..p).map(|i| gram[(i, i)]).sum::<f64>() / p as f64;
+    let mut lam = lambda;
+    for attempt in 0..5 {
+        let mut a = gram.clone();
+        for i in 0..p {
+            if !(last_free && i == p - 1) {
+                a[(i, i)] += lam;
+            }
+        }
+        if let Ok(llt) = a.llt(Side::Lower) {
+            let w = llt.solve(cross);
+            if w.is_all_finite() {
+                return Ok(w);
+            }
+            return Err(FitError::NonFinite("ridge solution"));
+        }
+        let _ = attempt;
+        lam = (lam * 10.0).max(1e-10 * trace.max(1e-300));
+    }
+    Err(FitError::Singular { dim: p })
+}
+
+/// A fitted ridge delta model: x̂' = x + Wᵀ [(z − μ)/σ; 1].
+#[derive(Debug, Clone)]
+pub struct RidgeModel {
+    /// Weights, (d + 1) × n, last row the intercept.
+    pub weights: Mat<f64>,
+    /// Input standardisation.
+    pub scaler: Standardizer,
+    n_x: usize,
+    n_u: usize,
+    /// ∂Δ/∂z in raw input units, n × d (W[..d]ᵀ scaled by 1/σ).
+    raw_jacobian: Mat<f64>,
+}
+
+impl RidgeModel {
+    /// Builds the model from weights and standardisation.
+    pub fn new(weights: Mat<f64>, scaler: Standardizer, n_x: usize, n_u: usize) -> Self {
+        let d = n_x + n_u;
+        let raw_jacobian = Mat::from_fn(n_x, d, |i, j| weights[(j, i)] / scaler.std[j]);
+        Self {
+            weights,
+            scaler,
+            n_x,
+            n_u,
+            raw_jacobian,
+        }
+    }
+}
+
+impl Model for RidgeModel {
+    fn state_dim(&self) -> usize {
+        self.n_x
+    }
+    fn control_dim(&self) -> usize {
+        self.n_u
+    }
+    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+        let d = self.n_x + self.n_u;
+        let w = &self.weights;
+        Col::from_fn(self.n_x, |i| {
+            let mut acc = w[(d, i)];
+            for j in 0..d {
+                let v = if j < self.n_x { x[j] } else { u[j - self.n_x] };
+                acc += w[(j, i)] * (v - self.scaler.mean[j]) / self.scaler.std[j];
+            }
+            x[i] + acc
+        })
+    }
+    fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+        let n = self.n_x;
+        let a = Mat::from_fn(n, n, |i, j| {
+            self.raw_jacobian[(i, j)] + if i == j { 1.0 } else { 0.0 }
+        });
+        let b = Mat::from_fn(n, self.n_u, |i, j| self.raw_jacobian[(i, n + j)]);
+        (a, b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn linear_pairs(n: usize, noise: f64, seed: u64) -> PairSet {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut p = PairSet::new(2, 1);
+        for _ in 0..n {
+            let x = Col::from_fn(2, |_| rng.random_range(-3.0..3.0));
+            let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
+            let next = Col::from_fn(2, |i| {
+                let lin = if i == 0 {
+                    0.9 * x[0] + 0.1 * x[1]
+                } else {
+                    -0.2 * x[0] + 0.8 * x[1] + 0.5 * u[0]
+                };
+                lin + 0.3 + noise * rng.random_range(-1.0..1.0)
+            });
+            p.push(&x, &u, &next);
+        }
+        p
+    }
+
+    #[test]
+    fn recovers_a_noise_free_affine_system() {
+        let p = linear_pairs(200, 0.0, 1);
+        let m = Ridge {
+            alpha: 1e-10,
+            standardize: true,
+        }
+        .fit(&p, 0)
+        .unwrap();
+        let (a, b) = m.jacobians(Col::zeros(2).as_ref(), Col::zeros(1).as_ref());
+        let want_a = [[0.9, 0.1], [-0.2, 0.8]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((a[(i, j)] - want_a[i][j]).abs() < 1e-8);
+            }
+        }
+        assert!((b[(1, 0)] - 0.5).abs() < 1e-8 && b[(0, 0)].abs() < 1e-8);
+        let y = m.predict(Col::zeros(2).as_ref(), Col::zeros(1).as_ref());
+        assert!((y[0] - 0.3).abs() < 1e-8);
+    }
+
+    #[test]
+    fn incremental_rows_match_one_batch_fit() {
+        let p = linear_pairs(500, 0.1, 2);
+        let rows: Vec<usize> = (0..200).collect();
+        let rest: Vec<usize> = (200..500).collect();
+        let first = p.select(&rows);
+        let mut fit = Ridge::default().start(&first, 0).unwrap();
+        fit.add(&p.select(&rest));
+        // Same standardisation for the reference: start from `first`, add everything else at once.
+        let m1 = fit.solve().unwrap();
+        let mut f2 = Ridge::default().start(&first, 0).unwrap();
+        for i in 200..500 {
+            f2.add(&p.select(&[i]));
+        }
+        let m2 = f2.solve().unwrap();
+        let x = Col::from_fn(2, |i| i as f64 + 0.5);
+        let u = Col::from_fn(1, |_| 0.2);
+        let (y1, y2) = (
+            m1.predict(x.as_ref(), u.as_ref()),
+            m2.predict(x.as_ref(), u.as_ref()),
+        );
+        assert!((&y1 - &y2).norm_l2() < 1e-10);
+    }
+
+    #[test]
+    fn normal_equations_hold_at_the_solution() {
+        let p = linear_pairs(300, 0.5, 3);
+        let fit = Ridge {
+            alpha: 0.7,
+            standardize: true,
+        }
+        .start(&p, 0)
+        .unwrap();
+        let any = fit.boxed_clone();
+        let _ = any.rows();
+        // Rebuild G, C directly and check (G + αD) W = C.
+        let s = Standardizer::from_pairs(&p);
+        let mut phi = Mat::<f64>::zeros(p.len(), 4);
+        let mut y = Mat::<f64>::zeros(p.len(), 2);
+        let mut z = vec![0.0; 3];
+        for r in 0..p.len() {
+            s.apply(p.input(r), &mut z);
+            for c in 0..3 {
+                phi[(r, c)] = z[c];
+            }
+            phi[(r, 3)] = 1.0;
+            y[(r, 0)] = p.target(r)[0];
+            y[(r, 1)] = p.target(r)[1];
+        }
+        let g = phi.transpose() * &phi;
+        let c = phi.transpose() * &y;
+        let w = solve_ridge(&g, &c, 0.7, true).unwrap();
+        let mut a = g.clone();
+        for i in 0..3 {
+            a[(i, i)] += 0.7;
+        }
+        let res = &a * &w - &c;
+        assert!(res.norm_l2() < 1e-9 * c.norm_l2());
+    }
+
+    #[test]
+    fn non_finite_data_is_an_error_not_a_panic() {
+        let mut p = linear_pairs(10, 0.0, 4);
+        p.targets[3] = f64::NAN;
+        assert_eq!(
+            Ridge::default().start(&p, 0).err(),
+            Some(FitError::NonFinite("training pairs"))
+        );
+    }
+}

@@ -1,0 +1,263 @@
+//! Cartpole swing-up (Fig. 2 of the paper), the equations of the authors' control_simulators:
+//! state [x, ẋ, θ, θ̇] with θ = 0 upright and θ = π hanging, control the force on the cart.
+//! With d = M + (1 − cos²θ)·m:
+//!
+//! ẍ = (−m g sinθ cosθ + m l θ̇² sinθ + f m θ̇ cosθ + u) / d,
+//! θ̈ = ((M + m)(g sinθ − f θ̇) − (l m θ̇² sinθ + u) cosθ) / (l d).
+//!
+//! Integrated by classic RK4 with ⌈dt / 1e-4⌉ fixed sub-steps per control period, as the
+//! authors' simulator. Additive Gaussian transition noise on the state after each step and
+//! optional Gaussian actuation noise on the commanded force (Fig. 2b), after saturation.
+
+use faer::{Col, ColRef};
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use super::System;
+use crate::rng::TrialRng;
+
+/// Cartpole parameters.
+///
+/// | name | default | meaning | valid range |
+/// |---|---|---|---|
+/// | `cart_mass` | 1.0 | M, kg | > 0 |
+/// | `pole_mass` | 0.1 | m, kg | > 0 |
+/// | `pole_length` | 0.5 | l, m | > 0 |
+/// | `friction` | 0.01 | f | ≥ 0 |
+/// | `gravity` | 9.81 | g, m/s² | ≥ 0 |
+/// | `dt` | 0.05 | control period, s | > 0 |
+/// | `max_substep` | 1e-4 | RK4 sub-step bound, s (⌈dt/max_substep⌉ sub-steps) | > 0 |
+/// | `force_limit` | 10.0 | \|u\| bound, N | > 0 |
+/// | `transition_noise_std` | [0.001, 0.01, 0.001, 0.01] | std of the additive state noise per step | ≥ 0, 4 entries |
+/// | `actuation_noise_std` | 0.0 | std of the noise added to the applied force, N | ≥ 0 |
+/// | `initial_state` | [0, 0, π, 0] | mean initial state | 4 finite entries |
+/// | `initial_std` | [0.05, 0.05, 0.05, 0.05] | std of the Gaussian initial state | ≥ 0, 4 entries |
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Cartpole {
+    /// M, kg.
+    pub cart_mass: f64,
+    /// m, kg.
+    pub pole_mass: f64,
+    /// l, m.
+    pub pole_length: f64,
+    /// Friction coefficient f.
+    pub friction: f64,
+    /// g, m/s².
+    pub gravity: f64,
+    /// Control period, s.
+    pub dt: f64,
+    /// Upper bound on the RK4 sub-step, s.
+    pub max_substep: f64,
+    /// Force limit, N.
+    pub force_limit: f64,
+    /// Std of the additive Gaussian transition noise, per state coordinate.
+    pub transition_noise_std: Vec<f64>,
+    /// Std of the Gaussian actuation noise on the force, N.
+    pub actuation_noise_std: f64,
+    /// Mean initial state.
+    pub initial_state: Vec<f64>,
+    /// Std of the Gaussian initial state, per coordinate.
+    pub initial_std: Vec<f64>,
+}
+
+impl Default for Cartpole {
+    fn default() -> Self {
+        Self {
+            cart_mass: 1.0,
+            pole_mass: 0.1,
+            pole_length: 0.5,
+            friction: 0.01,
+            gravity: 9.81,
+            dt: 0.05,
+            max_substep: 1e-4,
+            force_limit: 10.0,
+            transition_noise_std: vec![0.001, 0.01, 0.001, 0.01],
+            actuation_noise_std: 0.0,
+            initial_state: vec![0.0, 0.0, std::f64::consts::PI, 0.0],
+            initial_std: vec![0.05, 0.05, 0.05, 0.05],
+        }
+    }
+}
+
+impl Cartpole {
+    /// Checks ranges; returns the offending key (relative to the section) and why.
+    ///
+    /// # Errors
+    /// `(key, message)` for the first invalid parameter.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        use crate::config::check::*;
+        positive("cart_mass", self.cart_mass)?;
+        positive("pole_mass", self.pole_mass)?;
+        positive("pole_length", self.pole_length)?;
+        non_negative("friction", self.friction)?;
+        non_negative("gravity", self.gravity)?;
+        positive("dt", self.dt)?;
+        positive("max_substep", self.max_substep)?;
+        positive("force_limit", self.force_limit)?;
+        non_negative_vec("transition_noise_std", &self.transition_noise_std, 4)?;
+        non_negative("actuation_noise_std", self.actuation_noise_std)?;
+        finite_vec("initial_state", &self.initial_state, 4)?;
+        non_negative_vec("initial_std", &self.initial_std, 4)?;
+        if (self.dt / self.max_substep).ceil() > 1e7 {
+            return Err((
+                "max_substep".into(),
+                "more than 1e7 sub-steps per control period".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Continuous-time derivative [ẋ, ẍ, θ̇, θ̈] at state `s` under force `u`.
+    pub fn derivative(&self, s: [f64; 4], u: f64) -> [f64; 4] {
+        let (big_m, m, l, f, g) = (
+            self.cart_mass,
+            self.pole_mass,
+            self.pole_length,
+            self.friction,
+            self.gravity,
+        );
+        let (_, xd, th, thd) = (s[0], s[1], s[2], s[3]);
+        let (sin, cos) = th.sin_cos();
+        let d = big_m + (1.0 - cos * cos) * m;
+        let xdd = (-m * g * sin * cos + m * l * thd * thd * sin + f * m * thd * cos + u) / d;
+        let thdd =
+            ((big_m + m) * (g * sin - f * thd) - (l * m * thd * thd * sin + u) * cos) / (l * d);
+        [xd, xdd, thd, thdd]
+    }
+
+    /// Noise-free RK4 integration of one control period with force `u`.
+    pub fn integrate(&self, s: [f64; 4], u: f64) -> [f64; 4] {
+        let n = (self.dt / self.max_substep).ceil().max(1.0) as usize;
+        let h = self.dt / n as f64;
+        let mut s = s;
+        let add = |a: [f64; 4], b: [f64; 4], k: f64| {
+            [
+                a[0] + k * b[0],
+                a[1] + k * b[1],
+                a[2] + k * b[2],
+                a[3] + k * b[3],
+            ]
+        };
+        for _ in 0..n {
+            let k1 = self.derivative(s, u);
+            let k2 = self.derivative(add(s, k1, h / 2.0), u);
+            let k3 = self.derivative(add(s, k2, h / 2.0), u);
+            let k4 = self.derivative(add(s, k3, h), u);
+            for i in 0..4 {
+                s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        s
+    }
+}
+
+impl System for Cartpole {
+    fn name(&self) -> &'static str {
+        "cartpole"
+    }
+    fn state_dim(&self) -> usize {
+        4
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn sample_initial_state(&self, rng: &mut TrialRng) -> Col<f64> {
+        Col::from_fn(4, |i| {
+            let z: f64 = StandardNormal.sample(rng);
+            self.initial_state[i] + self.initial_std[i] * z
+        })
+    }
+    fn nominal_initial_state(&self) -> Col<f64> {
+        Col::from_fn(4, |i| self.initial_state[i])
+    }
+    fn step(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, rng: Option<&mut TrialRng>) -> Col<f64> {
+        let mut force = u[0].clamp(-self.force_limit, self.force_limit);
+        let s = [x[0], x[1], x[2], x[3]];
+        match rng {
+            None => {
+                let s = self.integrate(s, force);
+                Col::from_fn(4, |i| s[i])
+            }
+            Some(rng) => {
+                if self.actuation_noise_std > 0.0 {
+                    let z: f64 = StandardNormal.sample(rng);
+                    force += self.actuation_noise_std * z;
+                }
+                let s = self.integrate(s, force);
+                Col::from_fn(4, |i| {
+                    let z: f64 = StandardNormal.sample(rng);
+                    s[i] + self.transition_noise_std[i] * z
+                })
+            }
+        }
+    }
+    fn control_bounds(&self) -> Option<(Col<f64>, Col<f64>)> {
+        Some((
+            Col::from_fn(1, |_| -self.force_limit),
+            Col::from_fn(1, |_| self.force_limit),
+        ))
+    }
+    fn is_failed(&self, x: ColRef<'_, f64>) -> bool {
+        !x.iter().all(|v| v.is_finite() && v.abs() < 1e6)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Total mechanical energy of the frictionless cart-pole with a point-mass pole.
+    fn energy(c: &Cartpole, s: [f64; 4]) -> f64 {
+        let (m, big_m, l, g) = (c.pole_mass, c.cart_mass, c.pole_length, c.gravity);
+        let (xd, th, thd) = (s[1], s[2], s[3]);
+        0.5 * (big_m + m) * xd * xd
+            + m * l * xd * thd * th.cos()
+            + 0.5 * m * l * l * thd * thd
+            + m * g * l * th.cos()
+    }
+
+    #[test]
+    fn frictionless_free_motion_conserves_energy() {
+        let c = Cartpole {
+            friction: 0.0,
+            ..Cartpole::default()
+        };
+        let mut s = [0.0, 0.3, 2.0, 1.0];
+        let e0 = energy(&c, s);
+        for _ in 0..200 {
+            s = c.integrate(s, 0.0);
+        }
+        let rel = (energy(&c, s) - e0).abs() / e0.abs();
+        assert!(rel < 1e-9, "energy drift {rel}");
+    }
+
+    #[test]
+    fn hanging_rest_is_an_equilibrium_and_upright_is_unstable() {
+        let c = Cartpole::default();
+        let s = c.integrate([0.0, 0.0, std::f64::consts::PI, 0.0], 0.0);
+        assert!(s[2] - std::f64::consts::PI < 1e-12 && s[3].abs() < 1e-12);
+        let mut s = [0.0, 0.0, 1e-3, 0.0];
+        for _ in 0..40 {
+            s = c.integrate(s, 0.0);
+        }
+        assert!(
+            s[2].abs() > 0.1,
+            "upright perturbation should grow, got {}",
+            s[2]
+        );
+    }
+
+    #[test]
+    fn force_accelerates_the_cart_and_is_clipped() {
+        let c = Cartpole::default();
+        let x = Col::from_fn(4, |i| [0.0, 0.0, std::f64::consts::PI, 0.0][i]);
+        let a = c.step(x.as_ref(), Col::from_fn(1, |_| 100.0).as_ref(), None);
+        let b = c.step(x.as_ref(), Col::from_fn(1, |_| 10.0).as_ref(), None);
+        assert!(a[1] > 0.0);
+        assert_eq!(a, b);
+    }
+}
