@@ -4,6 +4,7 @@
 
 pub mod config;
 pub mod control;
+pub mod dad;
 pub mod data;
 pub mod learn;
 pub mod rng;

@@ -2,6 +2,8 @@
 //! true system: iLQR about a nominal trajectory (cartpole), steady-state LQR (helicopter,
 //! arm), an open-loop plan (Erratic), and the exploration policies.
 
+pub mod ilqr;
+
 use faer::{Col, ColRef};
 
 use crate::learn::Model;

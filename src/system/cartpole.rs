@@ -152,6 +152,68 @@ impl Cartpole {
     }
 }
 
+/// Shape of the nominal swing-up trajectory θ̄_t from π to 0 (x̄ = 0, velocities 0).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NominalShape {
+    /// θ̄ falls linearly.
+    Linear,
+    /// θ̄ follows the smoothstep 3s² − 2s³ (zero slope at both ends).
+    #[default]
+    Smoothstep,
+}
+
+/// The nominal swing-up trajectory: the reference of the iLQR cost.
+///
+/// | name | default | meaning | valid range |
+/// |---|---|---|---|
+/// | `shape` | "smoothstep" | `linear` or `smoothstep` | |
+/// | `swing_steps` | 60 | steps to go from π to 0; the pole is held upright after | ≥ 1 |
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Nominal {
+    /// Shape of θ̄_t.
+    pub shape: NominalShape,
+    /// Steps from hanging to upright.
+    pub swing_steps: usize,
+}
+
+impl Default for Nominal {
+    fn default() -> Self {
+        Self { shape: NominalShape::Smoothstep, swing_steps: 60 }
+    }
+}
+
+impl Cartpole {
+    /// The nominal swing-up reference x̄_0..x̄_T.
+    pub fn nominal_trajectory(&self, horizon: usize, nominal: &Nominal) -> Vec<Col<f64>> {
+        let th0 = self.initial_state[2];
+        (0..=horizon)
+            .map(|t| {
+                let s = (t as f64 / nominal.swing_steps.max(1) as f64).min(1.0);
+                let shape = match nominal.shape {
+                    NominalShape::Linear => s,
+                    NominalShape::Smoothstep => s * s * (3.0 - 2.0 * s),
+                };
+                Col::from_fn(4, |i| if i == 2 { th0 * (1.0 - shape) } else { 0.0 })
+            })
+            .collect()
+    }
+
+    /// The swing-up task with the default weights: Q = diag(1, 0.1, 1, 0.1), R = 0.01,
+    /// Q_f = 10·Q, about the nominal trajectory.
+    pub fn swing_up_task(&self, horizon: usize, nominal: &Nominal) -> crate::task::Task {
+        crate::task::Task {
+            horizon,
+            q: vec![1.0, 0.1, 1.0, 0.1],
+            r: vec![0.01],
+            qf: vec![10.0, 1.0, 10.0, 1.0],
+            reference: self.nominal_trajectory(horizon, nominal),
+            cost_cap: 1e6,
+        }
+    }
+}
+
 impl System for Cartpole {
     fn name(&self) -> &'static str {
         "cartpole"

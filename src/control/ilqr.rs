@@ -1,0 +1,411 @@
+//! Iterative LQR (Li & Todorov 2004; the paper's cartpole controller, §3.1) on a learned
+//! model about a nominal reference trajectory, starting from an all-zero control sequence.
+//!
+//! Box limits on the control are respected inside the optimisation by smooth saturation:
+//! the optimiser works on an unconstrained v and the model sees u = c + h·tanh((v − c)/h)
+//! (c, h the centre and half-width of the box), so every plan is feasible. Backward pass
+//! with Levenberg–Marquardt regularisation μ on Q_uu, forward pass with a backtracking line
+//! search. The result runs on the true system as u_t = clip(ū_t + K_t (x_t − x̄_t)), where
+//! (x̄, ū) is the optimised plan and K_t the feedback gain mapped through the saturation.
+
+use faer::prelude::*;
+use faer::{Col, ColRef, Mat, Side};
+use serde::{Deserialize, Serialize};
+
+use super::{ControlError, Controller, Policy};
+use crate::learn::Model;
+use crate::rng::TrialRng;
+use crate::system::System;
+use crate::task::Task;
+
+/// iLQR parameters.
+///
+/// | name | default | meaning | valid range |
+/// |---|---|---|---|
+/// | `max_iterations` | 100 | outer iterations | ≥ 1 |
+/// | `tolerance` | 1e-6 | stop when the relative cost decrease is below this | > 0 |
+/// | `mu_init` | 1e-6 | initial Levenberg–Marquardt term on Q_uu | ≥ 0 |
+/// | `mu_max` | 1e10 | give up when μ exceeds this | > mu_init |
+/// | `line_search_steps` | 12 | step sizes 1, ½, ¼, … tried per iteration | ≥ 1 |
+/// | `saturation_penalty` | 1e-3 | weight on (v − u)², keeps v near the box | ≥ 0 |
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ilqr {
+    /// Outer iterations.
+    pub max_iterations: usize,
+    /// Relative convergence tolerance.
+    pub tolerance: f64,
+    /// Initial regularisation.
+    pub mu_init: f64,
+    /// Largest regularisation before giving up.
+    pub mu_max: f64,
+    /// Line-search halvings.
+    pub line_search_steps: usize,
+    /// Penalty on the saturated part of the control.
+    pub saturation_penalty: f64,
+}
+
+impl Default for Ilqr {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            tolerance: 1e-6,
+            mu_init: 1e-6,
+            mu_max: 1e10,
+            line_search_steps: 12,
+            saturation_penalty: 1e-3,
+        }
+    }
+}
+
+impl Ilqr {
+    /// Checks ranges.
+    ///
+    /// # Errors
+    /// `(key, reason)` for the first invalid parameter.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        use crate::config::check::*;
+        if self.max_iterations == 0 {
+            return Err(("max_iterations".into(), "must be >= 1".into()));
+        }
+        positive("tolerance", self.tolerance)?;
+        non_negative("mu_init", self.mu_init)?;
+        positive("mu_max", self.mu_max)?;
+        if self.mu_max <= self.mu_init {
+            return Err(("mu_max".into(), "must be > mu_init".into()));
+        }
+        if self.line_search_steps == 0 {
+            return Err(("line_search_steps".into(), "must be >= 1".into()));
+        }
+        non_negative("saturation_penalty", self.saturation_penalty)
+    }
+}
+
+/// The smooth box u = c + h·tanh((v − c)/h) per coordinate, or the identity.
+#[derive(Debug, Clone)]
+struct Squash {
+    bounds: Option<(Col<f64>, Col<f64>)>,
+}
+
+impl Squash {
+    /// (u, du/dv) for v.
+    fn apply(&self, v: &Col<f64>) -> (Col<f64>, Col<f64>) {
+        match &self.bounds {
+            None => (v.clone(), Col::from_fn(v.nrows(), |_| 1.0)),
+            Some((lo, hi)) => {
+                let mut u = Col::zeros(v.nrows());
+                let mut d = Col::zeros(v.nrows());
+                for i in 0..v.nrows() {
+                    let (c, h) = ((hi[i] + lo[i]) / 2.0, (hi[i] - lo[i]) / 2.0);
+                    let th = ((v[i] - c) / h).tanh();
+                    u[i] = c + h * th;
+                    d[i] = 1.0 - th * th;
+                }
+                (u, d)
+            }
+        }
+    }
+}
+
+/// A plan: states x̄_0..x̄_T, unconstrained v_0..v_{T−1}, applied ū_t and its cost.
+struct Plan {
+    xs: Vec<Col<f64>>,
+    vs: Vec<Col<f64>>,
+    us: Vec<Col<f64>>,
+    cost: f64,
+}
+
+/// The time-varying affine feedback u_t = clip(ū_t + K_t (x_t − x̄_t)).
+pub struct IlqrPolicy {
+    /// Planned states x̄_0..x̄_T.
+    pub states: Vec<Col<f64>>,
+    /// Planned (feasible) controls ū_0..ū_{T−1}.
+    pub controls: Vec<Col<f64>>,
+    /// Gains K_t (m × n) in applied-control units.
+    pub gains: Vec<Mat<f64>>,
+    bounds: Option<(Col<f64>, Col<f64>)>,
+}
+
+impl Policy for IlqrPolicy {
+    fn act(&self, t: usize, x: ColRef<'_, f64>, _rng: &mut TrialRng) -> Col<f64> {
+        let t = t.min(self.controls.len() - 1);
+        let dx = Col::from_fn(x.nrows(), |i| x[i] - self.states[t][i]);
+        let mut u = &self.controls[t] + &self.gains[t] * &dx;
+        if let Some((lo, hi)) = &self.bounds {
+            for i in 0..u.nrows() {
+                u[i] = u[i].clamp(lo[i], hi[i]);
+            }
+        }
+        if !u.iter().all(|v| v.is_finite()) {
+            u = self.controls[t].clone();
+        }
+        u
+    }
+}
+
+impl Ilqr {
+    fn stage_cost(&self, sys: &dyn System, task: &Task, t: usize, x: &Col<f64>, v: &Col<f64>, u: &Col<f64>) -> f64 {
+        let sat: f64 = v.iter().zip(u.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
+        task.stage_cost(sys, t, x.as_ref(), u.as_ref()) + self.saturation_penalty * sat
+    }
+
+    /// Rolls the model forward with v_t = v̄_t + α k_t + K_t (x_t − x̄_t).
+    #[allow(clippy::too_many_arguments)]
+    fn forward(
+        &self,
+        model: &dyn Model,
+        sys: &dyn System,
+        task: &Task,
+        squash: &Squash,
+        x0: &Col<f64>,
+        base: Option<(&Plan, &[Col<f64>], &[Mat<f64>], f64)>,
+        vs0: &[Col<f64>],
+    ) -> Option<Plan> {
+        let horizon = vs0.len();
+        let mut xs = Vec::with_capacity(horizon + 1);
+        let mut vs = Vec::with_capacity(horizon);
+        let mut us = Vec::with_capacity(horizon);
+        xs.push(x0.clone());
+        let mut cost = 0.0;
+        for t in 0..horizon {
+            let v = match base {
+                None => vs0[t].clone(),
+                Some((plan, ks, gains, alpha)) => {
+                    let dx = &xs[t] - &plan.xs[t];
+                    &plan.vs[t] + Scale(alpha) * &ks[t] + &gains[t] * &dx
+                }
+            };
+            let (u, _) = squash.apply(&v);
+            cost += self.stage_cost(sys, task, t, &xs[t], &v, &u);
+            let mut next = model.predict(xs[t].as_ref(), u.as_ref());
+            sys.project(&mut next);
+            if !next.iter().all(|x| x.is_finite()) || !cost.is_finite() {
+                return None;
+            }
+            xs.push(next);
+            vs.push(v);
+            us.push(u);
+        }
+        cost += task.terminal_cost(sys, xs[horizon].as_ref());
+        cost.is_finite().then_some(Plan { xs, vs, us, cost })
+    }
+
+    /// Backward pass; returns (k_t, K_t, expected decrease) or None if Q_uu is not SPD.
+    #[allow(non_snake_case)]
+    fn backward(
+        &self,
+        model: &dyn Model,
+        task: &Task,
+        squash: &Squash,
+        plan: &Plan,
+        mu: f64,
+    ) -> Option<(Vec<Col<f64>>, Vec<Mat<f64>>, f64)> {
+        let horizon = plan.vs.len();
+        let n = plan.xs[0].nrows();
+        let m = plan.vs[0].nrows();
+        let diag = |w: &[f64]| Mat::from_fn(w.len(), w.len(), |i, j| if i == j { 2.0 * w[i] } else { 0.0 });
+        let err = |t: usize, x: &Col<f64>| x - task.reference_at(t);
+        let eT = err(horizon, &plan.xs[horizon]);
+        let mut Vx = Col::from_fn(n, |i| 2.0 * task.qf[i] * eT[i]);
+        let mut Vxx = diag(&task.qf);
+        let mut ks = vec![Col::zeros(m); horizon];
+        let mut gains = vec![Mat::zeros(m, n); horizon];
+        let mut expected = 0.0;
+        let p = self.saturation_penalty;
+        for t in (0..horizon).rev() {
+            let (u, du) = squash.apply(&plan.vs[t]);
+            let (A, B) = model.jacobians(plan.xs[t].as_ref(), u.as_ref());
+            let Bv = Mat::from_fn(n, m, |i, j| B[(i, j)] * du[j]);
+            let e = err(t, &plan.xs[t]);
+            let lx = Col::from_fn(n, |i| 2.0 * task.q[i] * e[i]);
+            let lv = Col::from_fn(m, |j| {
+                2.0 * task.r[j] * u[j] * du[j] + 2.0 * p * (plan.vs[t][j] - u[j]) * (1.0 - du[j])
+            });
+            let lvv = Mat::from_fn(m, m, |i, j| {
+                if i == j {
+                    2.0 * task.r[i] * du[i] * du[i] + 2.0 * p * (1.0 - du[i]) * (1.0 - du[i])
+                } else {
+                    0.0
+                }
+            });
+            let Qx = &lx + A.transpose() * &Vx;
+            let Qu = &lv + Bv.transpose() * &Vx;
+            let VxxA = &Vxx * &A;
+            let Qxx = diag(&task.q) + A.transpose() * &VxxA;
+            let Qux = Bv.transpose() * &VxxA;
+            let mut Quu = &lvv + Bv.transpose() * (&Vxx * &Bv);
+            for i in 0..m {
+                Quu[(i, i)] += mu;
+            }
+            let llt = Quu.llt(Side::Lower).ok()?;
+            let k = -llt.solve(&Qu);
+            let K = -llt.solve(&Qux);
+            if !k.is_all_finite() || !K.is_all_finite() {
+                return None;
+            }
+            expected += -(Qu.transpose() * &k);
+            Vx = &Qx + K.transpose() * (&Quu * &k) + K.transpose() * &Qu + Qux.transpose() * &k;
+            let vxx = &Qxx + K.transpose() * (&Quu * &K) + K.transpose() * &Qux + Qux.transpose() * &K;
+            Vxx = Scale(0.5) * (&vxx + vxx.transpose());
+            ks[t] = k;
+            gains[t] = K;
+        }
+        Some((ks, gains, expected))
+    }
+
+    /// Optimises the plan from `x0`; returns the policy and its predicted cost.
+    ///
+    /// # Errors
+    /// [`ControlError::Diverged`] when the model's roll-out of the initial controls is not
+    /// finite, [`ControlError::NoConvergence`] when the regularisation exceeds `mu_max`
+    /// before any step was accepted.
+    pub fn plan(
+        &self,
+        model: &dyn Model,
+        sys: &dyn System,
+        task: &Task,
+        x0: &Col<f64>,
+    ) -> Result<(IlqrPolicy, f64), ControlError> {
+        let squash = Squash { bounds: sys.control_bounds() };
+        let m = model.control_dim();
+        let zeros = vec![Col::zeros(m); task.horizon];
+        let mut plan = self
+            .forward(model, sys, task, &squash, x0, None, &zeros)
+            .ok_or_else(|| ControlError::Diverged("roll-out of the zero control sequence is not finite".into()))?;
+        let mut mu = self.mu_init;
+        let mut gains = vec![Mat::zeros(m, model.state_dim()); task.horizon];
+        let mut have_gains = false;
+        for _ in 0..self.max_iterations {
+            let Some((ks, ks_gain, expected)) = self.backward(model, task, &squash, &plan, mu) else {
+                mu = (mu * 10.0).max(1e-6);
+                if mu > self.mu_max {
+                    break;
+                }
+                continue;
+            };
+            let mut accepted = None;
+            let mut alpha = 1.0;
+            for _ in 0..self.line_search_steps {
+                if let Some(p) = self.forward(model, sys, task, &squash, x0, Some((&plan, &ks, &ks_gain, alpha)), &zeros) {
+                    // Accept any decrease that is a fair share of the predicted one.
+                    let predicted = alpha * expected.max(0.0);
+                    if p.cost < plan.cost && (plan.cost - p.cost) >= 1e-4 * predicted.min(plan.cost - p.cost + 1.0) {
+                        accepted = Some(p);
+                        break;
+                    }
+                }
+                alpha *= 0.5;
+            }
+            match accepted {
+                Some(p) => {
+                    let rel = (plan.cost - p.cost) / plan.cost.abs().max(1e-300);
+                    plan = p;
+                    gains = ks_gain;
+                    have_gains = true;
+                    mu = (mu / 10.0).max(self.mu_init);
+                    if rel < self.tolerance {
+                        break;
+                    }
+                }
+                None => {
+                    mu = (mu * 10.0).max(1e-6);
+                    if mu > self.mu_max {
+                        break;
+                    }
+                }
+            }
+        }
+        if !have_gains {
+            // No accepted step: recompute the gains about the initial plan so the policy still
+            // has feedback; fail only if even that is impossible.
+            let (_, g, _) = self
+                .backward(model, task, &squash, &plan, self.mu_max)
+                .ok_or_else(|| ControlError::NoConvergence("no positive-definite backward pass".into()))?;
+            gains = g;
+        }
+        // Gains in applied-control units: du = diag(∂u/∂v)·K dx.
+        let applied: Vec<Mat<f64>> = plan
+            .vs
+            .iter()
+            .zip(&gains)
+            .map(|(v, k)| {
+                let (_, du) = squash.apply(v);
+                Mat::from_fn(k.nrows(), k.ncols(), |i, j| du[i] * k[(i, j)])
+            })
+            .collect();
+        let cost = plan.cost;
+        Ok((IlqrPolicy { states: plan.xs, controls: plan.us, gains: applied, bounds: sys.control_bounds() }, cost))
+    }
+}
+
+impl Controller for Ilqr {
+    fn name(&self) -> &'static str {
+        "ilqr"
+    }
+    fn synthesize(&self, model: &dyn Model, system: &dyn System, task: &Task) -> Result<Box<dyn Policy>, ControlError> {
+        let x0 = system.nominal_initial_state();
+        let (policy, _) = self.plan(model, system, task, &x0)?;
+        Ok(Box::new(policy))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::cartpole::Cartpole;
+
+    /// The noise-free cartpole as a model, Jacobians by central differences.
+    struct Exact(Cartpole);
+    impl Model for Exact {
+        fn state_dim(&self) -> usize {
+            4
+        }
+        fn control_dim(&self) -> usize {
+            1
+        }
+        fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+            self.0.step(x, u, None)
+        }
+        fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+            let h = 1e-5;
+            let mut a = Mat::zeros(4, 4);
+            let mut b = Mat::zeros(4, 1);
+            for j in 0..5 {
+                let (mut xp, mut xm, mut up, mut um) = (x.to_owned(), x.to_owned(), u.to_owned(), u.to_owned());
+                if j < 4 {
+                    xp[j] += h;
+                    xm[j] -= h;
+                } else {
+                    up[0] += h;
+                    um[0] -= h;
+                }
+                let d = (self.predict(xp.as_ref(), up.as_ref()) - self.predict(xm.as_ref(), um.as_ref())) * Scale(0.5 / h);
+                for i in 0..4 {
+                    if j < 4 {
+                        a[(i, j)] = d[i];
+                    } else {
+                        b[(i, 0)] = d[i];
+                    }
+                }
+            }
+            (a, b)
+        }
+    }
+
+    #[test]
+    fn swings_the_true_cartpole_up_from_hanging() {
+        let sys = Cartpole { max_substep: 1e-3, ..Cartpole::default() };
+        let task = sys.swing_up_task(100, &crate::system::cartpole::Nominal::default());
+        let model = Exact(sys.clone());
+        let x0 = sys.nominal_initial_state();
+        let (policy, _) = Ilqr::default().plan(&model, &sys, &task, &x0).unwrap();
+        let mut rng = crate::rng::stream(0, 0, crate::rng::Purpose::Eval, 0);
+        let mut x = x0.clone();
+        for t in 0..task.horizon {
+            let u = policy.act(t, x.as_ref(), &mut rng);
+            assert!(u[0].abs() <= sys.force_limit + 1e-12);
+            x = sys.step(x.as_ref(), u.as_ref(), None);
+        }
+        assert!(x[2].abs() < 0.1, "final angle {}", x[2]);
+    }
+}
