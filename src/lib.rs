@@ -1,5 +1,15 @@
 //! `dad`: DAgger system identification with Data as Demonstrator (Venkatraman et al.,
 //! *Improved Learning of Dynamics Models for Control*, ISER 2016).
+//!
+//! The data flow, in the order a run takes it:
+//!
+//! ```text
+//! config::load + config::validate   TOML → ExperimentSpec (system, task, learner, controller)
+//! runner::run                       trials × methods in parallel (rayon)
+//!   trial::run_method               DAgger (dagger.rs): collect → learn (dad.rs: Alg. 1)
+//!                                   → synthesize (control/) → evaluate on the true system
+//! output                            trials.csv, curves.csv, config.toml, summary
+//! ```
 #![warn(missing_docs)]
 
 pub mod config;
@@ -7,6 +17,7 @@ pub mod control;
 pub mod dad;
 pub mod data;
 pub mod learn;
+pub mod registry;
 pub mod rng;
 pub mod system;
 pub mod task;

@@ -2,6 +2,7 @@
 //! true system: iLQR about a nominal trajectory (cartpole), steady-state LQR (helicopter,
 //! arm), an open-loop plan (Erratic), and the exploration policies.
 
+pub mod explore;
 pub mod ilqr;
 
 use faer::{Col, ColRef};

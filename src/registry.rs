@@ -1,0 +1,162 @@
+//! The registry: the closed kind enums whose TOML key picks a component, one build `match`
+//! each, and the `dad list` table. Adding a system is its file, a variant here, a `match`
+//! arm, a `dad list` line and a config.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::ilqr::Ilqr;
+use crate::control::Controller;
+use crate::learn::ridge::Ridge;
+use crate::learn::Learner;
+use crate::system::cartpole::Cartpole;
+use crate::system::System;
+
+/// `[system.<name>]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum SystemConfig {
+    /// Cartpole swing-up (Fig. 2).
+    Cartpole(Cartpole),
+}
+
+/// `[learner.<name>]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum LearnerConfig {
+    /// Ridge regression on [x, u] (Eq. 5).
+    Ridge(Ridge),
+}
+
+impl Default for LearnerConfig {
+    fn default() -> Self {
+        LearnerConfig::Ridge(Ridge::default())
+    }
+}
+
+/// `[controller.<name>]`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerConfig {
+    /// iLQR about a nominal trajectory.
+    Ilqr(Ilqr),
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig::Ilqr(Ilqr::default())
+    }
+}
+
+/// A validation failure `(key relative to the section, reason)`.
+pub type Invalid = (String, String);
+
+impl SystemConfig {
+    /// Registry name (the TOML key).
+    pub fn name(&self) -> &'static str {
+        match self {
+            SystemConfig::Cartpole(_) => "cartpole",
+        }
+    }
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// The first invalid key.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        match self {
+            SystemConfig::Cartpole(c) => c.validate(),
+        }
+    }
+    /// Builds the simulator.
+    pub fn build(&self) -> Arc<dyn System> {
+        match self {
+            SystemConfig::Cartpole(c) => Arc::new(c.clone()),
+        }
+    }
+}
+
+impl LearnerConfig {
+    /// Registry name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            LearnerConfig::Ridge(_) => "ridge",
+        }
+    }
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// The first invalid key.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        match self {
+            LearnerConfig::Ridge(r) => r.validate(),
+        }
+    }
+    /// Builds the learner.
+    pub fn build(&self) -> Arc<dyn Learner> {
+        match self {
+            LearnerConfig::Ridge(r) => Arc::new(r.clone()),
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// Registry name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ControllerConfig::Ilqr(_) => "ilqr",
+        }
+    }
+    /// Checks the parameters.
+    ///
+    /// # Errors
+    /// The first invalid key.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        match self {
+            ControllerConfig::Ilqr(c) => c.validate(),
+        }
+    }
+    /// Builds the controller.
+    pub fn build(&self) -> Arc<dyn Controller> {
+        match self {
+            ControllerConfig::Ilqr(c) => Arc::new(c.clone()),
+        }
+    }
+}
+
+/// One `dad list` entry: kind, name, one-line description, and its default parameters as TOML.
+pub struct Entry {
+    /// `system`, `learner`, `controller` or `exploration`.
+    pub kind: &'static str,
+    /// Registry name.
+    pub name: &'static str,
+    /// What it is.
+    pub about: &'static str,
+    /// `[kind.name]` with every parameter at its default.
+    pub defaults: String,
+}
+
+fn entry<T: Serialize>(kind: &'static str, name: &'static str, about: &'static str, value: &T) -> Entry {
+    let mut outer = toml::Table::new();
+    let mut inner = toml::Table::new();
+    if let Ok(toml::Value::Table(t)) = toml::Value::try_from(value) {
+        inner.insert(name.to_string(), toml::Value::Table(t));
+    }
+    outer.insert(kind.to_string(), toml::Value::Table(inner));
+    Entry { kind, name, about, defaults: toml::to_string(&outer).unwrap_or_default() }
+}
+
+/// Every registered component with its defaults, for `dad list`.
+pub fn entries() -> Vec<Entry> {
+    use crate::control::explore::*;
+    vec![
+        entry("system", "cartpole", "cartpole swing-up, RK4 (Fig. 2)", &Cartpole::default()),
+        entry("learner", "ridge", "ridge regression of the delta model on [x, u] (Eq. 5)", &Ridge::default()),
+        entry("controller", "ilqr", "iLQR about the nominal trajectory, smooth force saturation", &Ilqr::default()),
+        entry("exploration", "random", "Gaussian commands around the zero/trim command", &RandomExplore::default()),
+        entry("exploration", "expert", "the controller on the true dynamics", &ExpertExplore::default()),
+        entry("exploration", "expert_noisy", "the expert plus Gaussian command noise", &ExpertNoisyExplore::default()),
+        entry("exploration", "eps_random", "current policy, perturbed with probability epsilon", &EpsRandomExplore::default()),
+        entry("exploration", "none", "no exploration roll-outs (Fig. 6b)", &NoExplore::default()),
+    ]
+}
