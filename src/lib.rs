@@ -12,12 +12,19 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod config;
 pub mod control;
 pub mod dad;
+pub mod dagger;
 pub mod data;
 pub mod learn;
+pub mod output;
 pub mod registry;
 pub mod rng;
+pub mod rollout;
+pub mod runner;
+pub mod stats;
 pub mod system;
 pub mod task;
+pub mod trial;

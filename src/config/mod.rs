@@ -99,6 +99,8 @@ impl Reference {
 /// | `initial_rollouts` | 10 | exploration roll-outs in the initial data | ≥ 1 |
 /// | `policy_rollouts` | 1 | roll-outs of the current policy added per iteration | ≥ 0 |
 /// | `explore_rollouts` | 1 | exploration roll-outs added per iteration (the constant fraction) | ≥ 0 |
+/// | `initial_random_rollouts` | 0 | extra random-policy roll-outs in the initial data | ≥ 0 |
+/// | `initial_expert_rollouts` | 0 | extra expert roll-outs in the initial data (helicopter: 1) | ≥ 0 |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Experiment {
@@ -122,6 +124,10 @@ pub struct Experiment {
     pub policy_rollouts: usize,
     /// Exploration roll-outs per iteration.
     pub explore_rollouts: usize,
+    /// Extra random roll-outs in the initial data.
+    pub initial_random_rollouts: usize,
+    /// Extra expert roll-outs in the initial data.
+    pub initial_expert_rollouts: usize,
 }
 
 impl Default for Experiment {
@@ -137,6 +143,8 @@ impl Default for Experiment {
             initial_rollouts: 10,
             policy_rollouts: 1,
             explore_rollouts: 1,
+            initial_random_rollouts: 0,
+            initial_expert_rollouts: 0,
         }
     }
 }

@@ -1,0 +1,173 @@
+//! The command line (clap derive) and what each command does.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+use crate::config::{self, ConfigError, ExperimentSpec};
+use crate::{output, runner};
+
+/// The embedded default experiment (`configs/cartpole.toml`), run by `dad run` without a config.
+pub const DEFAULT_CONFIG: &str = include_str!("../configs/cartpole.toml");
+
+/// dad: DAgger system identification with Data as Demonstrator (Venkatraman et al. 2016).
+#[derive(Debug, Parser)]
+#[command(name = "dad", version, about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// `dad <command>`.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run an experiment (the embedded cartpole config when CONFIG is omitted).
+    Run(RunArgs),
+    /// List every registered system, learner, controller and exploration policy.
+    List,
+    /// Parse and check a config, print it resolved (defaults filled in); run nothing.
+    Validate {
+        /// The config file.
+        config: PathBuf,
+        /// Override a key: `--set experiment.trials=2`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+/// `dad run` arguments.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The config file; omitted, the embedded cartpole experiment runs.
+    pub config: Option<PathBuf>,
+    /// Output folder (default `results/<experiment.name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a key: `--set experiment.trials=2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar, no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write into an output folder that holds results of a different config.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// A failure with its exit code: 2 for bad input, 1 for a failure while running.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad config, arguments or input files (exit 2).
+    #[error(transparent)]
+    Input(#[from] ConfigError),
+    /// Bad usage found after parsing (exit 2).
+    #[error("{0}")]
+    Usage(String),
+    /// A failure while running or writing results (exit 1).
+    #[error("{0:#}")]
+    Run(anyhow::Error),
+}
+
+impl CliError {
+    /// The process exit code.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) | CliError::Usage(_) => 2,
+            CliError::Run(_) => 1,
+        }
+    }
+}
+
+/// Loads and validates a config file, or the embedded default.
+///
+/// # Errors
+/// [`CliError::Input`] for any config problem.
+pub fn load_spec(path: Option<&Path>, set: &[String]) -> Result<ExperimentSpec, CliError> {
+    let (cfg, source) = match path {
+        Some(p) => config::load(p, set)?,
+        None => config::load_str("<embedded configs/cartpole.toml>", DEFAULT_CONFIG, set)?,
+    };
+    Ok(config::validate::validate(cfg, &source)?)
+}
+
+/// Runs the parsed command.
+///
+/// # Errors
+/// [`CliError`] with the exit code to use.
+pub fn dispatch(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::List => {
+            for e in crate::registry::entries() {
+                println!("{:<12} {:<14} {}", e.kind, e.name, e.about);
+                for line in e.defaults.lines() {
+                    println!("    {line}");
+                }
+            }
+            Ok(())
+        }
+        Command::Validate { config, set } => {
+            let spec = load_spec(Some(&config), &set)?;
+            print!("{}", spec.resolved_toml);
+            Ok(())
+        }
+        Command::Run(args) => run(args),
+    }
+}
+
+fn run(args: RunArgs) -> Result<(), CliError> {
+    let spec = load_spec(args.config.as_deref(), &args.set)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&spec.config.experiment.name));
+    check_output_dir(&out, &spec, args.force)?;
+    if args.threads == Some(0) {
+        return Err(CliError::Usage("--threads: must be >= 1".into()));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Run(anyhow::anyhow!("cannot start the thread pool: {e}")))?;
+    let e = &spec.config.experiment;
+    let bar = runner::progress_bar((e.trials * e.methods.len() * e.iterations) as u64, args.quiet);
+    let result = pool.install(|| runner::run(&spec, &bar));
+    write_results(&out, &spec, &result).map_err(CliError::Run)?;
+    if !args.quiet {
+        print!("{}", output::summary(&result, &spec.config.experiment.name));
+        println!("results in {}", out.display());
+    }
+    Ok(())
+}
+
+/// Refuses a folder holding results of a different config (unless `force`).
+fn check_output_dir(out: &Path, spec: &ExperimentSpec, force: bool) -> Result<(), CliError> {
+    let existing = out.join("config.toml");
+    if force || !existing.exists() {
+        return Ok(());
+    }
+    let old = std::fs::read_to_string(&existing).unwrap_or_default();
+    if crate::config::validate::fnv1a(old.as_bytes()) != spec.hash {
+        return Err(CliError::Usage(format!(
+            "{}: holds results of a different config; use --force to overwrite or --out to choose another folder",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+fn write_results(out: &Path, spec: &ExperimentSpec, result: &runner::RunResult) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the output folder", out.display()))?;
+    let name = &spec.config.experiment.name;
+    let files = [
+        ("trials.csv", output::trials_csv(&result.records)),
+        ("curves.csv", output::curves_csv(result)),
+        ("summary.txt", output::summary(result, name)),
+        ("config.toml", spec.resolved_toml.clone()),
+    ];
+    for (file, text) in files {
+        output::write_atomic(out, file, text.as_bytes()).with_context(|| format!("{}: cannot write {file}", out.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,167 @@
+//! Output files: `trials.csv` (one row per trial, method, iteration), `curves.csv` (tidy,
+//! one row per method and iteration: means, standard errors, normalised by the highest mean
+//! cost in the file as the paper's charts), `config.toml` (the resolved config), and the
+//! summary (final costs, paired statistics). Every file is written to `*.tmp` and renamed.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::dagger::IterationRecord;
+use crate::runner::RunResult;
+use crate::stats::{mean, paired, std, stderr};
+
+/// Writes `bytes` to `dir/name` atomically (temporary file, then rename).
+///
+/// # Errors
+/// The I/O error.
+pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = dir.join(format!(".{name}.tmp"));
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, dir.join(name))
+}
+
+/// `{}` formatting for floats (shortest round-trip), `NaN` for unknown values.
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        "NaN".into()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// trials.csv.
+pub fn trials_csv(records: &[IterationRecord]) -> String {
+    let mut out = String::from("trial,method,iteration,cost,best_cost,validation_error,test_error,dataset_size,status,seconds\n");
+    for r in records {
+        let status = if r.status.contains(',') || r.status.contains('"') { format!("\"{}\"", r.status.replace('"', "'")) } else { r.status.clone() };
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{:.3}",
+            r.trial,
+            r.method,
+            r.iteration,
+            num(r.cost),
+            num(r.best_cost),
+            num(r.validation_error),
+            num(r.test_error),
+            r.dataset_size,
+            status,
+            r.seconds
+        );
+    }
+    out
+}
+
+/// One curves.csv row before normalisation.
+struct CurveRow {
+    method: String,
+    iteration: usize,
+    trials: usize,
+    mean: f64,
+    std: f64,
+    stderr: f64,
+    iter_mean: f64,
+    iter_stderr: f64,
+}
+
+/// curves.csv: per (method, iteration) statistics over trials of the best-so-far cost and
+/// of the iteration's own cost; normalised columns divide by the highest `cost_mean`.
+pub fn curves_csv(result: &RunResult) -> String {
+    let mut rows = Vec::new();
+    for method in &result.methods {
+        let mine: Vec<&IterationRecord> = result.records.iter().filter(|r| &r.method == method).collect();
+        let iterations = mine.iter().map(|r| r.iteration + 1).max().unwrap_or(0);
+        for k in 0..iterations {
+            let at: Vec<&&IterationRecord> = mine.iter().filter(|r| r.iteration == k).collect();
+            let best: Vec<f64> = at.iter().map(|r| r.best_cost).collect();
+            let own: Vec<f64> = at.iter().map(|r| r.cost).collect();
+            rows.push(CurveRow {
+                method: method.clone(),
+                iteration: k,
+                trials: at.len(),
+                mean: mean(&best),
+                std: std(&best),
+                stderr: stderr(&best),
+                iter_mean: mean(&own),
+                iter_stderr: stderr(&own),
+            });
+        }
+    }
+    let top = rows.iter().map(|r| r.mean).filter(|v| v.is_finite()).fold(f64::NAN, f64::max);
+    let mut out = String::from(
+        "method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{}",
+            r.method,
+            r.iteration,
+            r.trials,
+            num(r.mean),
+            num(r.std),
+            num(r.stderr),
+            num(r.mean / top),
+            num(r.stderr / top),
+            num(r.iter_mean),
+            num(r.iter_stderr)
+        );
+    }
+    out
+}
+
+/// Final-iteration values of `field` per trial for `method`, in trial order.
+fn finals(records: &[IterationRecord], method: &str, field: fn(&IterationRecord) -> f64) -> Vec<f64> {
+    let last = records.iter().filter(|r| r.method == method).map(|r| r.iteration).max();
+    records.iter().filter(|r| r.method == method && Some(r.iteration) == last).map(field).collect()
+}
+
+/// The human-readable summary: final costs (mean ± stderr), DaD's relative change, and the
+/// paired statistics of `dagger+dad` against `dagger` and of each method against the
+/// references.
+pub fn summary(result: &RunResult, name: &str) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{name}: final iteration, over trials (mean ± stderr)");
+    let _ = writeln!(s, "{:<12} {:>24} {:>24} {:>14}", "method", "best-so-far cost", "iteration cost", "test error");
+    for m in &result.methods {
+        let best = finals(&result.records, m, |r| r.best_cost);
+        let own = finals(&result.records, m, |r| r.cost);
+        let test = finals(&result.records, m, |r| r.test_error);
+        let _ = writeln!(
+            s,
+            "{:<12} {:>24} {:>24} {:>14}",
+            m,
+            format!("{:.4} ± {:.4}", mean(&best), stderr(&best)),
+            format!("{:.4} ± {:.4}", mean(&own), stderr(&own)),
+            if test.iter().all(|v| v.is_nan()) { "-".to_string() } else { format!("{:.4}", mean(&test)) }
+        );
+    }
+    if let Some(e) = &result.expert_error {
+        let _ = writeln!(s, "expert unavailable: {e}");
+    }
+    let has = |m: &str| result.methods.iter().any(|x| x == m);
+    let pair = |s: &mut String, label: &str, a: &str, b: &str, field: fn(&IterationRecord) -> f64| {
+        if !(has(a) && has(b)) {
+            return;
+        }
+        let p = paired(&finals(&result.records, a, field), &finals(&result.records, b, field));
+        let _ = writeln!(
+            s,
+            "{label:<34} n={} ratio of means {:.3}, geometric mean ratio {:.3}, wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
+            p.n, p.ratio_of_means, p.geometric_mean_ratio, p.wins, p.losses, p.sign_p, p.wilcoxon_p
+        );
+    };
+    let _ = writeln!(s, "paired (B vs A, lower is better):");
+    pair(&mut s, "dagger+dad vs dagger (best)", "dagger", "dagger+dad", |r| r.best_cost);
+    pair(&mut s, "dagger+dad vs dagger (iteration)", "dagger", "dagger+dad", |r| r.cost);
+    for m in ["dagger", "dagger+dad"] {
+        pair(&mut s, &format!("{m} vs expert (best)"), "expert", m, |r| r.best_cost);
+        pair(&mut s, &format!("{m} vs zero (best)"), "zero", m, |r| r.best_cost);
+    }
+    if has("dagger") && has("dagger+dad") {
+        let a = mean(&finals(&result.records, "dagger", |r| r.best_cost));
+        let b = mean(&finals(&result.records, "dagger+dad", |r| r.best_cost));
+        let _ = writeln!(s, "DaD relative change of the final best cost: {:+.1}%", 100.0 * (b - a) / a);
+    }
+    s
+}

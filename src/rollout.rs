@@ -1,0 +1,87 @@
+//! Running a policy on the true system: one roll-out with its cumulative cost (Eq. 6), and
+//! the evaluation of a policy over the trial's fixed evaluation roll-outs.
+
+use faer::Col;
+
+use crate::control::Policy;
+use crate::data::Trajectory;
+use crate::rng::{stream, Purpose, TrialRng};
+use crate::system::System;
+use crate::task::Task;
+
+/// A roll-out on the true system.
+pub struct Rollout {
+    /// The states and controls (truncated before the first non-finite state).
+    pub trajectory: Trajectory,
+    /// Cumulative cost, capped at the task's `cost_cap`.
+    pub cost: f64,
+    /// True when the system left its valid region (crash, blow-up); the cost is then the cap.
+    pub failed: bool,
+}
+
+/// Runs `policy` for the task's horizon from `x0`, noise from `rng`.
+pub fn rollout(system: &dyn System, policy: &dyn Policy, task: &Task, x0: Col<f64>, rng: &mut TrialRng) -> Rollout {
+    let mut states = vec![x0];
+    let mut controls = Vec::with_capacity(task.horizon);
+    let mut cost = 0.0;
+    let mut failed = false;
+    for t in 0..task.horizon {
+        let x = &states[t];
+        let u = policy.act(t, x.as_ref(), rng);
+        cost += task.stage_cost(system, t, x.as_ref(), u.as_ref());
+        let next = system.step(x.as_ref(), u.as_ref(), Some(rng));
+        let finite = next.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
+        if !finite || system.is_failed(next.as_ref()) || !cost.is_finite() {
+            failed = true;
+            if finite {
+                controls.push(u);
+                states.push(next);
+            }
+            break;
+        }
+        controls.push(u);
+        states.push(next);
+    }
+    if !failed {
+        cost += task.terminal_cost(system, states[task.horizon].as_ref());
+    }
+    let cost = if failed || !cost.is_finite() { task.cost_cap } else { cost.min(task.cost_cap) };
+    Rollout { trajectory: Trajectory { states, controls }, cost, failed }
+}
+
+/// Mean cost of `policy` over the trial's `n` evaluation roll-outs (initial state and noise
+/// from stream (seed, trial, Eval, r)), and how many of them failed.
+pub fn evaluate(system: &dyn System, policy: &dyn Policy, task: &Task, n: usize, seed: u64, trial: u32) -> (f64, usize) {
+    let mut total = 0.0;
+    let mut failures = 0;
+    for r in 0..n {
+        let mut rng = stream(seed, trial, Purpose::Eval, r as u32);
+        let x0 = system.sample_initial_state(&mut rng);
+        let ro = rollout(system, policy, task, x0, &mut rng);
+        total += ro.cost;
+        failures += ro.failed as usize;
+    }
+    (total / n as f64, failures)
+}
+
+/// `n` roll-outs of `policy`, roll-out r drawing from stream (seed, trial, purpose, base + r).
+#[allow(clippy::too_many_arguments)]
+pub fn collect(
+    system: &dyn System,
+    policy: &dyn Policy,
+    task: &Task,
+    n: usize,
+    seed: u64,
+    trial: u32,
+    purpose: Purpose,
+    base: u32,
+) -> Vec<Trajectory> {
+    (0..n)
+        .map(|r| {
+            let mut rng = stream(seed, trial, purpose, base + r as u32);
+            let x0 = system.sample_initial_state(&mut rng);
+            rollout(system, policy, task, x0, &mut rng).trajectory
+        })
+        .filter(|t| !t.is_empty())
+        .collect()
+}

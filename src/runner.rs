@@ -1,0 +1,79 @@
+//! Runs an experiment: the expert once, each trial's shared data, then every
+//! (trial, method) DAgger run in parallel on one rayon pool, with a progress bar. Results
+//! do not depend on the number of threads: every stream is seeded per (trial, purpose) and
+//! rows are sorted before writing.
+
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::config::ExperimentSpec;
+use crate::dagger::{self, IterationRecord};
+use crate::trial::{Shared, TrialData};
+
+/// Everything a run produces.
+pub struct RunResult {
+    /// Rows for every (trial, method, iteration), references included (one row per
+    /// iteration, constant), sorted by method order, trial, iteration.
+    pub records: Vec<IterationRecord>,
+    /// Method and reference names in output order.
+    pub methods: Vec<String>,
+    /// Why the expert is missing, if it is.
+    pub expert_error: Option<String>,
+    /// Trajectories collected on the true system: (trial, method, iteration, trajectory).
+    pub trajectories: Vec<(u32, String, usize, crate::data::Trajectory)>,
+}
+
+/// A progress bar over trials × methods × iterations on stderr, hidden when `quiet` or
+/// when stderr is not a terminal.
+pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} iterations (eta {eta})") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Runs `spec` on the current rayon pool, ticking `bar` once per DAgger iteration.
+pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
+    faer::set_global_parallelism(faer::Par::Seq);
+    let e = &spec.config.experiment;
+    let shared = Shared::build(spec);
+    let trials: Vec<TrialData> = (0..e.trials as u32).into_par_iter().map(|t| TrialData::build(spec, &shared, t)).collect();
+    let jobs: Vec<(usize, usize)> = (0..trials.len()).flat_map(|t| (0..e.methods.len()).map(move |m| (t, m))).collect();
+    let tick = || bar.inc(1);
+    let mut records: Vec<IterationRecord> = jobs
+        .par_iter()
+        .flat_map_iter(|&(t, m)| dagger::run(spec, &shared, &trials[t], e.methods[m], &tick))
+        .collect();
+    let mut methods: Vec<String> = e.methods.iter().map(|m| m.as_str().to_string()).collect();
+    for r in &e.references {
+        methods.push(r.as_str().to_string());
+    }
+    for data in &trials {
+        for (r, cost, failed) in &data.references {
+            for k in 0..e.iterations {
+                records.push(IterationRecord {
+                    trial: data.trial,
+                    method: r.as_str().to_string(),
+                    iteration: k,
+                    cost: *cost,
+                    best_cost: *cost,
+                    validation_error: f64::NAN,
+                    test_error: f64::NAN,
+                    dataset_size: 0,
+                    status: if cost.is_nan() { "unavailable".into() } else if *failed > 0 { "crashed".into() } else { "ok".into() },
+                    seconds: 0.0,
+                });
+            }
+        }
+    }
+    let order = |name: &str| methods.iter().position(|m| m == name).unwrap_or(usize::MAX);
+    records.sort_by(|a, b| (order(&a.method), a.trial, a.iteration).cmp(&(order(&b.method), b.trial, b.iteration)));
+    bar.finish_and_clear();
+    RunResult { records, methods, expert_error: shared.expert.err(), trajectories: Vec::new() }
+}

@@ -1,0 +1,211 @@
+//! Paired statistics for comparing two methods on the same trials: mean and standard error,
+//! ratios, the geometric mean of per-trial ratios, wins/losses with a two-sided sign test,
+//! and the Wilcoxon signed-rank test (exact without ties, normal approximation with them).
+
+/// Mean of `v` (NaN when empty).
+pub fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Sample standard deviation (n − 1), NaN for fewer than 2 values.
+pub fn std(v: &[f64]) -> f64 {
+    if v.len() < 2 {
+        return f64::NAN;
+    }
+    let m = mean(v);
+    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+}
+
+/// Standard error of the mean, std / √n.
+pub fn stderr(v: &[f64]) -> f64 {
+    std(v) / (v.len() as f64).sqrt()
+}
+
+/// Comparison of method B against method A on paired trials (lower is better).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Paired {
+    /// Number of pairs.
+    pub n: usize,
+    /// Mean of A.
+    pub mean_a: f64,
+    /// Mean of B.
+    pub mean_b: f64,
+    /// mean(B) / mean(A).
+    pub ratio_of_means: f64,
+    /// exp(mean(ln(B_i / A_i))): robust to one heavy-tailed trial.
+    pub geometric_mean_ratio: f64,
+    /// Trials where B < A.
+    pub wins: usize,
+    /// Trials where B > A.
+    pub losses: usize,
+    /// Two-sided sign-test p-value on wins vs losses.
+    pub sign_p: f64,
+    /// Two-sided Wilcoxon signed-rank p-value on B − A.
+    pub wilcoxon_p: f64,
+}
+
+/// Paired comparison of `b` against `a` (same length, same trial order).
+pub fn paired(a: &[f64], b: &[f64]) -> Paired {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let logs: Vec<f64> = a.iter().zip(b).filter(|(x, y)| **x > 0.0 && **y > 0.0).map(|(x, y)| (y / x).ln()).collect();
+    let wins = a.iter().zip(b).filter(|(x, y)| y < x).count();
+    let losses = a.iter().zip(b).filter(|(x, y)| y > x).count();
+    let diffs: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+    Paired {
+        n,
+        mean_a: mean(a),
+        mean_b: mean(b),
+        ratio_of_means: mean(b) / mean(a),
+        geometric_mean_ratio: if logs.is_empty() { f64::NAN } else { mean(&logs).exp() },
+        wins,
+        losses,
+        sign_p: sign_test(wins, losses),
+        wilcoxon_p: wilcoxon(&diffs),
+    }
+}
+
+/// Two-sided binomial sign test p-value for `w` successes against `l` failures.
+pub fn sign_test(w: usize, l: usize) -> f64 {
+    let n = w + l;
+    if n == 0 {
+        return 1.0;
+    }
+    let k = w.min(l);
+    // P(X ≤ k) for X ~ Bin(n, 1/2), summed in log space.
+    let mut total = 0.0;
+    let mut log_c = 0.0f64; // ln C(n, 0)
+    for i in 0..=k {
+        if i > 0 {
+            log_c += ((n - i + 1) as f64).ln() - (i as f64).ln();
+        }
+        total += (log_c - n as f64 * std::f64::consts::LN_2).exp();
+    }
+    (2.0 * total).min(1.0)
+}
+
+/// Two-sided Wilcoxon signed-rank p-value of the differences `d` (zeros dropped). Exact
+/// (by counting rank sums) when there are no tied magnitudes and n ≤ 60; otherwise the
+/// normal approximation with tie correction.
+pub fn wilcoxon(d: &[f64]) -> f64 {
+    let mut v: Vec<f64> = d.iter().copied().filter(|x| *x != 0.0 && x.is_finite()).collect();
+    let n = v.len();
+    if n == 0 {
+        return 1.0;
+    }
+    v.sort_by(|x, y| x.abs().total_cmp(&y.abs()));
+    // Average ranks over ties.
+    let mut ranks = vec![0.0; n];
+    let mut ties = false;
+    let mut tie_term = 0.0;
+    let mut i = 0;
+    while i < n {
+        let mut j = i;
+        while j + 1 < n && v[j + 1].abs() == v[i].abs() {
+            j += 1;
+        }
+        let r = (i + j) as f64 / 2.0 + 1.0;
+        for rank in ranks.iter_mut().take(j + 1).skip(i) {
+            *rank = r;
+        }
+        let t = (j - i + 1) as f64;
+        if t > 1.0 {
+            ties = true;
+            tie_term += t * t * t - t;
+        }
+        i = j + 1;
+    }
+    let w_plus: f64 = v.iter().zip(&ranks).filter(|(x, _)| **x > 0.0).map(|(_, r)| r).sum();
+    let total = (n * (n + 1)) as f64 / 2.0;
+    let w = w_plus.min(total - w_plus);
+    if !ties && n <= 60 {
+        // counts[s] = number of subsets of {1..n} with rank sum s.
+        let max = n * (n + 1) / 2;
+        let mut counts = vec![0.0f64; max + 1];
+        counts[0] = 1.0;
+        for r in 1..=n {
+            for s in (r..=max).rev() {
+                counts[s] += counts[s - r];
+            }
+        }
+        let all: f64 = counts.iter().sum();
+        let tail: f64 = counts.iter().take(w.floor() as usize + 1).sum();
+        return (2.0 * tail / all).min(1.0);
+    }
+    let mean = total / 2.0;
+    let var = (n * (n + 1) * (2 * n + 1)) as f64 / 24.0 - tie_term / 48.0;
+    if var <= 0.0 {
+        return 1.0;
+    }
+    let z = (w - mean + 0.5) / var.sqrt();
+    (2.0 * normal_cdf(z)).min(1.0)
+}
+
+/// Standard normal CDF via erfc (Abramowitz–Stegun 7.1.26-class rational approximation
+/// replaced by a continued fraction-free series good to ~1e-7).
+fn normal_cdf(z: f64) -> f64 {
+    0.5 * erfc(-z / std::f64::consts::SQRT_2)
+}
+
+/// Complementary error function (Numerical Recipes' erfcc Chebyshev fit, |error| < 1.2e-7).
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let r = t * poly.exp();
+    if x >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sign_test_matches_binomial_tails() {
+        // 5 of 5 wins: p = 2 / 32.
+        assert!((sign_test(5, 0) - 0.0625).abs() < 1e-12);
+        assert!((sign_test(3, 2) - 1.0).abs() < 1e-12);
+        // 8 vs 2: 2·(1 + 10 + 45)/1024.
+        assert!((sign_test(8, 2) - 112.0 / 1024.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn exact_wilcoxon_matches_hand_count() {
+        // n = 4, all positive: W⁻ = 0, P(W ≤ 0) = 1/16, two-sided 1/8.
+        assert!((wilcoxon(&[1.0, 2.0, 3.0, 4.0]) - 0.125).abs() < 1e-12);
+        // Symmetric sample: p = 1.
+        assert!(wilcoxon(&[-1.0, 1.5, -2.0, 2.5]) > 0.5);
+    }
+
+    #[test]
+    fn normal_approximation_is_close_to_exact_for_moderate_n() {
+        let d: Vec<f64> = (1..=20).map(|i| if i % 3 == 0 { -(i as f64) } else { i as f64 }).collect();
+        let exact = wilcoxon(&d);
+        let mut tied = d.clone();
+        tied.push(20.0); // one tie forces the approximation
+        let approx = wilcoxon(&tied);
+        assert!((exact - approx).abs() < 0.05, "{exact} vs {approx}");
+    }
+
+    #[test]
+    fn geometric_mean_ratio_ignores_scale_of_one_outlier() {
+        let a = [1.0, 1.0, 1.0, 1000.0];
+        let b = [0.5, 0.5, 0.5, 500.0];
+        let p = paired(&a, &b);
+        assert!((p.geometric_mean_ratio - 0.5).abs() < 1e-12);
+        assert_eq!((p.wins, p.losses), (4, 0));
+    }
+}

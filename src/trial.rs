@@ -1,0 +1,90 @@
+//! One trial: the data both methods share (initial exploration roll-outs, held-out test
+//! trajectories) and the reference costs (`expert`, `zero`) on the trial's evaluation
+//! roll-outs. Every stream derives from (seed, trial, purpose), never from the method.
+
+use std::sync::Arc;
+
+use faer::Col;
+
+use crate::config::{ExperimentSpec, Reference};
+use crate::control::explore::random_policy;
+use crate::control::{Policy, ZeroPolicy};
+use crate::data::Trajectory;
+use crate::learn::oracle::TrueModel;
+use crate::rng::Purpose;
+use crate::rollout::{collect, evaluate};
+
+/// Policies fixed for the whole experiment: the expert and the exploration policy.
+pub struct Shared {
+    /// The controller on the true dynamics, or why it could not be built.
+    pub expert: Result<Arc<dyn Policy>, String>,
+    /// π_explore, `None` for `exploration.none`.
+    pub explore: Option<Arc<dyn Policy>>,
+    /// Random commands (initial random roll-outs).
+    pub random: Arc<dyn Policy>,
+}
+
+impl Shared {
+    /// Builds the expert (the configured controller on the noise-free true system) once.
+    pub fn build(spec: &ExperimentSpec) -> Shared {
+        let truth = TrueModel::new(spec.system.as_ref());
+        let expert: Result<Arc<dyn Policy>, String> = spec
+            .controller
+            .synthesize(&truth, spec.system.as_ref(), &spec.task)
+            .map(Arc::from)
+            .map_err(|e| e.to_string());
+        let explore = spec.config.exploration.build(spec.system.clone(), expert.as_ref().ok().cloned(), None);
+        let random = random_policy(spec.system.clone(), spec.config.exploration.std());
+        Shared { expert, explore, random }
+    }
+}
+
+/// What both methods of one trial share.
+pub struct TrialData {
+    /// Trial index.
+    pub trial: u32,
+    /// The initial data set (DAgger line 1).
+    pub initial: Vec<Trajectory>,
+    /// Fresh exploration trajectories, used only to report multi-step prediction error.
+    pub test: Vec<Trajectory>,
+    /// (reference, mean evaluation cost, failed roll-outs); NaN cost when unavailable.
+    pub references: Vec<(Reference, f64, usize)>,
+}
+
+/// Number of held-out test trajectories per trial.
+pub const TEST_ROLLOUTS: usize = 5;
+
+impl TrialData {
+    /// Collects the initial data and test trajectories, and evaluates the references.
+    pub fn build(spec: &ExperimentSpec, shared: &Shared, trial: u32) -> TrialData {
+        let e = &spec.config.experiment;
+        let (sys, task, seed) = (spec.system.as_ref(), &spec.task, e.seed);
+        let explore = shared.explore.as_ref().unwrap_or(&shared.random);
+        let mut initial = collect(sys, explore.as_ref(), task, e.initial_rollouts, seed, trial, Purpose::InitialData, 0);
+        initial.extend(collect(sys, shared.random.as_ref(), task, e.initial_random_rollouts, seed, trial, Purpose::InitialData, 1000));
+        if let Ok(expert) = &shared.expert {
+            initial.extend(collect(sys, expert.as_ref(), task, e.initial_expert_rollouts, seed, trial, Purpose::InitialData, 2000));
+        }
+        let test = collect(sys, explore.as_ref(), task, TEST_ROLLOUTS, seed, trial, Purpose::Test, 0);
+        let references = e
+            .references
+            .iter()
+            .map(|r| {
+                let (cost, failed) = match r {
+                    Reference::Expert => match &shared.expert {
+                        Ok(p) => evaluate(sys, p.as_ref(), task, e.eval_rollouts, seed, trial),
+                        Err(_) => (f64::NAN, 0),
+                    },
+                    Reference::Zero => evaluate(sys, &ZeroPolicy { system: sys }, task, e.eval_rollouts, seed, trial),
+                };
+                (*r, cost, failed)
+            })
+            .collect();
+        TrialData { trial, initial, test, references }
+    }
+}
+
+/// The zero vector of length n (a helper for tests and callers building states).
+pub fn zeros(n: usize) -> Col<f64> {
+    Col::zeros(n)
+}
