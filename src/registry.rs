@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::ilqr::Ilqr;
 use crate::control::Controller;
+use crate::learn::rff::Rff;
 use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
 use crate::system::cartpole::Cartpole;
@@ -27,6 +28,8 @@ pub enum SystemConfig {
 pub enum LearnerConfig {
     /// Ridge regression on [x, u] (Eq. 5).
     Ridge(Ridge),
+    /// Ridge on random Fourier features of [x, u] (§3.1, helicopter).
+    Rff(Rff),
 }
 
 impl Default for LearnerConfig {
@@ -81,6 +84,7 @@ impl LearnerConfig {
     pub fn name(&self) -> &'static str {
         match self {
             LearnerConfig::Ridge(_) => "ridge",
+            LearnerConfig::Rff(_) => "rff",
         }
     }
     /// Checks the parameters.
@@ -90,12 +94,14 @@ impl LearnerConfig {
     pub fn validate(&self) -> Result<(), Invalid> {
         match self {
             LearnerConfig::Ridge(r) => r.validate(),
+            LearnerConfig::Rff(r) => r.validate(),
         }
     }
     /// Builds the learner.
     pub fn build(&self) -> Arc<dyn Learner> {
         match self {
             LearnerConfig::Ridge(r) => Arc::new(r.clone()),
+            LearnerConfig::Rff(r) => Arc::new(r.clone()),
         }
     }
 }
@@ -152,6 +158,7 @@ pub fn entries() -> Vec<Entry> {
     vec![
         entry("system", "cartpole", "cartpole swing-up, RK4 (Fig. 2)", &Cartpole::default()),
         entry("learner", "ridge", "ridge regression of the delta model on [x, u] (Eq. 5)", &Ridge::default()),
+        entry("learner", "rff", "ridge on random Fourier features [cos(Wz + b), z, 1] (helicopter)", &Rff::default()),
         entry("controller", "ilqr", "iLQR about the nominal trajectory, smooth force saturation", &Ilqr::default()),
         entry("exploration", "random", "Gaussian commands around the zero/trim command", &RandomExplore::default()),
         entry("exploration", "expert", "the controller on the true dynamics", &ExpertExplore::default()),
