@@ -121,7 +121,10 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
 
 fn run(args: RunArgs) -> Result<(), CliError> {
     let spec = load_spec(args.config.as_deref(), &args.set)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from("results").join(&spec.config.experiment.name));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&spec.config.experiment.name));
     check_output_dir(&out, &spec, args.force)?;
     if args.threads == Some(0) {
         return Err(CliError::Usage("--threads: must be >= 1".into()));
@@ -131,7 +134,10 @@ fn run(args: RunArgs) -> Result<(), CliError> {
         .build()
         .map_err(|e| CliError::Run(anyhow::anyhow!("cannot start the thread pool: {e}")))?;
     let e = &spec.config.experiment;
-    let bar = runner::progress_bar((e.trials * e.methods.len() * e.iterations) as u64, args.quiet);
+    let bar = runner::progress_bar(
+        (e.trials * e.methods.len() * e.iterations) as u64,
+        args.quiet,
+    );
     let result = pool.install(|| runner::run(&spec, &bar));
     write_results(&out, &spec, &result).map_err(CliError::Run)?;
     if !args.quiet {
@@ -157,8 +163,13 @@ fn check_output_dir(out: &Path, spec: &ExperimentSpec, force: bool) -> Result<()
     Ok(())
 }
 
-fn write_results(out: &Path, spec: &ExperimentSpec, result: &runner::RunResult) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create the output folder", out.display()))?;
+fn write_results(
+    out: &Path,
+    spec: &ExperimentSpec,
+    result: &runner::RunResult,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("{}: cannot create the output folder", out.display()))?;
     let name = &spec.config.experiment.name;
     let files = [
         ("trials.csv", output::trials_csv(&result.records)),
@@ -167,7 +178,8 @@ fn write_results(out: &Path, spec: &ExperimentSpec, result: &runner::RunResult) 
         ("config.toml", spec.resolved_toml.clone()),
     ];
     for (file, text) in files {
-        output::write_atomic(out, file, text.as_bytes()).with_context(|| format!("{}: cannot write {file}", out.display()))?;
+        output::write_atomic(out, file, text.as_bytes())
+            .with_context(|| format!("{}: cannot write {file}", out.display()))?;
     }
     Ok(())
 }

@@ -86,13 +86,19 @@ impl Dad {
         positive("power_filter", self.power_filter)?;
         positive("error_filter", self.error_filter)?;
         if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
-            return Err(("validation_fraction".into(), format!("must be in (0, 1) (got {})", self.validation_fraction)));
+            return Err((
+                "validation_fraction".into(),
+                format!("must be in (0, 1) (got {})", self.validation_fraction),
+            ));
         }
         if self.max_train_pairs == 0 {
             return Err(("max_train_pairs".into(), "must be >= 1".into()));
         }
         if self.max_pairs < self.max_train_pairs {
-            return Err(("max_pairs".into(), format!("must be >= max_train_pairs ({})", self.max_train_pairs)));
+            return Err((
+                "max_pairs".into(),
+                format!("must be >= max_train_pairs ({})", self.max_train_pairs),
+            ));
         }
         Ok(())
     }
@@ -130,7 +136,12 @@ pub type Projection<'a> = &'a (dyn Fn(&mut Col<f64>) + Sync);
 
 /// Eq. 3 with projection: x̂_0 = x_0, x̂_{t+1} = project(f̂(x̂_t, u_t)). Stops after the
 /// first non-finite prediction.
-pub fn rollout(model: &dyn Model, x0: &Col<f64>, us: &[Col<f64>], project: Projection<'_>) -> Vec<Col<f64>> {
+pub fn rollout(
+    model: &dyn Model,
+    x0: &Col<f64>,
+    us: &[Col<f64>],
+    project: Projection<'_>,
+) -> Vec<Col<f64>> {
     let mut out = Vec::with_capacity(us.len() + 1);
     out.push(x0.clone());
     for u in us {
@@ -156,7 +167,9 @@ pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<
     if pred.len() < tr.states.len() {
         return f64::INFINITY;
     }
-    let s: f64 = (1..tr.states.len()).map(|t| (&tr.states[t] - &pred[t]).squared_norm_l2()).sum();
+    let s: f64 = (1..tr.states.len())
+        .map(|t| (&tr.states[t] - &pred[t]).squared_norm_l2())
+        .sum();
     let e = (s / tr.len() as f64).sqrt();
     if e.is_finite() {
         e
@@ -166,11 +179,19 @@ pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<
 }
 
 /// Mean of [`trajectory_error`] over `trajectories`.
-pub fn multistep_error(model: &dyn Model, trajectories: &[Trajectory], project: Projection<'_>) -> f64 {
+pub fn multistep_error(
+    model: &dyn Model,
+    trajectories: &[Trajectory],
+    project: Projection<'_>,
+) -> f64 {
     if trajectories.is_empty() {
         return f64::NAN;
     }
-    trajectories.iter().map(|t| trajectory_error(model, t, project)).sum::<f64>() / trajectories.len() as f64
+    trajectories
+        .iter()
+        .map(|t| trajectory_error(model, t, project))
+        .sum::<f64>()
+        / trajectories.len() as f64
 }
 
 /// The identity projection.
@@ -193,7 +214,10 @@ impl Dad {
         rng: &mut TrialRng,
     ) -> Result<DadResult, FitError> {
         let first = train.first().ok_or(FitError::Empty)?;
-        let (n_x, n_u) = (first.states[0].nrows(), first.controls.first().map_or(0, |u| u.nrows()));
+        let (n_x, n_u) = (
+            first.states[0].nrows(),
+            first.controls.first().map_or(0, |u| u.nrows()),
+        );
         let mut data = PairSet::from_trajectories(n_x, n_u, train);
         let subsampled = |d: &PairSet, cap: usize, rng: &mut TrialRng| -> Option<PairSet> {
             (d.len() > cap).then(|| {
@@ -215,14 +239,19 @@ impl Dad {
             dataset_size: data.len(),
             validation_error: err0,
         }];
-        let segments: Vec<Trajectory> = train.iter().flat_map(|t| t.segments(self.segment_length)).collect();
+        let segments: Vec<Trajectory> = train
+            .iter()
+            .flat_map(|t| t.segments(self.segment_length))
+            .collect();
         let power = train.iter().map(Trajectory::rms_power).sum::<f64>() / train.len() as f64;
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
         for n in 1..=self.iterations {
             // Alg. 1 lines 4–8: roll f̂ out along every training segment.
-            let rollouts: Vec<Vec<Col<f64>>> =
-                segments.iter().map(|s| rollout(model.as_ref(), &s.states[0], &s.controls, project)).collect();
+            let rollouts: Vec<Vec<Col<f64>>> = segments
+                .iter()
+                .map(|s| rollout(model.as_ref(), &s.states[0], &s.controls, project))
+                .collect();
             let errors: Vec<f64> = segments
                 .iter()
                 .zip(&rollouts)
@@ -230,20 +259,28 @@ impl Dad {
                     if p.len() < s.states.len() {
                         return f64::INFINITY;
                     }
-                    let sum: f64 = (1..s.states.len()).map(|t| (&s.states[t] - &p[t]).squared_norm_l2()).sum();
+                    let sum: f64 = (1..s.states.len())
+                        .map(|t| (&s.states[t] - &p[t]).squared_norm_l2())
+                        .sum();
                     (sum / s.len().max(1) as f64).sqrt()
                 })
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
-            let rollout_err = if finite.is_empty() { 0.0 } else { finite.iter().sum::<f64>() / finite.len() as f64 };
+            let rollout_err = if finite.is_empty() {
+                0.0
+            } else {
+                finite.iter().sum::<f64>() / finite.len() as f64
+            };
             let mut new = PairSet::new(n_x, n_u);
             let mut generated = 0;
             for (s, pred) in segments.iter().zip(&rollouts) {
-                for t in 1..s.len().min(pred.len()) {
+                for (t, xh) in pred.iter().enumerate().take(s.len()).skip(1) {
                     generated += 1;
-                    let xh = &pred[t];
                     let dev = (&s.states[t + 1] - xh).norm_l2();
-                    if dev.is_finite() && dev < self.power_filter * power && dev < self.error_filter * rollout_err {
+                    if dev.is_finite()
+                        && dev < self.power_filter * power
+                        && dev < self.error_filter * rollout_err
+                    {
                         new.push(xh, &s.controls[t], &s.states[t + 1]);
                     }
                 }
@@ -259,7 +296,8 @@ impl Dad {
                 fit.add(&new);
             } else {
                 fit_is_full = false;
-                let sub = subsampled(&data, self.max_train_pairs, rng).unwrap_or_else(|| data.clone());
+                let sub =
+                    subsampled(&data, self.max_train_pairs, rng).unwrap_or_else(|| data.clone());
                 fit = match learner.start(&sub, seed) {
                     Ok(f) => f,
                     Err(_) => break,
@@ -270,11 +308,22 @@ impl Dad {
                 Err(_) => break,
             };
             let err = multistep_error(model.as_ref(), validation, project);
-            iterations.push(DadIteration { iteration: n, generated, kept, dataset_size: data.len(), validation_error: err });
+            iterations.push(DadIteration {
+                iteration: n,
+                generated,
+                kept,
+                dataset_size: data.len(),
+                validation_error: err,
+            });
             if err < best.2 {
                 best = (model.clone(), n, err);
             }
         }
-        Ok(DadResult { model: best.0, best_iteration: best.1, validation_error: best.2, iterations })
+        Ok(DadResult {
+            model: best.0,
+            best_iteration: best.1,
+            validation_error: best.2,
+            iterations,
+        })
     }
 }

@@ -42,7 +42,13 @@ pub struct IterationRecord {
 }
 
 /// Runs DAgger for `method` on the trial's shared data; `tick` is called after each iteration.
-pub fn run(spec: &ExperimentSpec, shared: &Shared, data: &TrialData, method: Method, tick: &(dyn Fn() + Sync)) -> Vec<IterationRecord> {
+pub fn run(
+    spec: &ExperimentSpec,
+    shared: &Shared,
+    data: &TrialData,
+    method: Method,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<IterationRecord> {
     let e = &spec.config.experiment;
     let (sys, task, seed, trial) = (spec.system.as_ref(), &spec.task, e.seed, data.trial);
     let project = |x: &mut faer::Col<f64>| sys.project(x);
@@ -55,17 +61,33 @@ pub fn run(spec: &ExperimentSpec, shared: &Shared, data: &TrialData, method: Met
         let pairs = PairSet::from_trajectories(sys.state_dim(), sys.control_dim(), &trajectories);
         let learner_seed = seed ^ ((trial as u64) << 32) ^ (k as u64).wrapping_mul(0x9e37_79b9);
         let fitted: Result<(Arc<dyn Model>, f64), String> = match method {
-            Method::Dagger => spec.learner.fit(&pairs, learner_seed).map_err(|e| e.to_string()).map(|m| {
-                let m: Arc<dyn Model> = m.into();
-                let err = multistep_error(m.as_ref(), &trajectories, &project);
-                (m, err)
-            }),
+            Method::Dagger => spec
+                .learner
+                .fit(&pairs, learner_seed)
+                .map_err(|e| e.to_string())
+                .map(|m| {
+                    let m: Arc<dyn Model> = m.into();
+                    let err = multistep_error(m.as_ref(), &trajectories, &project);
+                    (m, err)
+                }),
             Method::DaggerDad => {
                 let mut rng = stream(seed, trial, Purpose::Dad, k as u32);
-                let (train, val) = split(&trajectories, spec.config.dad.validation, spec.config.dad.validation_fraction, &mut rng);
+                let (train, val) = split(
+                    &trajectories,
+                    spec.config.dad.validation,
+                    spec.config.dad.validation_fraction,
+                    &mut rng,
+                );
                 spec.config
                     .dad
-                    .run(spec.learner.as_ref(), &train, &val, &project, learner_seed, &mut rng)
+                    .run(
+                        spec.learner.as_ref(),
+                        &train,
+                        &val,
+                        &project,
+                        learner_seed,
+                        &mut rng,
+                    )
                     .map_err(|e| e.to_string())
                     .map(|r| {
                         let err = multistep_error(r.model.as_ref(), &trajectories, &project);
@@ -74,7 +96,12 @@ pub fn run(spec: &ExperimentSpec, shared: &Shared, data: &TrialData, method: Met
             }
         };
         let (cost, status, validation_error, test_error) = match fitted {
-            Err(msg) => (task.cost_cap, format!("fit_failed: {msg}"), f64::NAN, f64::NAN),
+            Err(msg) => (
+                task.cost_cap,
+                format!("fit_failed: {msg}"),
+                f64::NAN,
+                f64::NAN,
+            ),
             Ok((model, val_err)) => {
                 let test_err = multistep_error(model.as_ref(), &data.test, &project);
                 match spec.controller.synthesize(model.as_ref(), sys, task) {
@@ -87,7 +114,8 @@ pub fn run(spec: &ExperimentSpec, shared: &Shared, data: &TrialData, method: Met
                     }
                     Ok(policy) => {
                         let policy: Arc<dyn crate::control::Policy> = Arc::from(policy);
-                        let (cost, failures) = evaluate(sys, policy.as_ref(), task, e.eval_rollouts, seed, trial);
+                        let (cost, failures) =
+                            evaluate(sys, policy.as_ref(), task, e.eval_rollouts, seed, trial);
                         current = Some(policy);
                         let status = if failures > 0 { "crashed" } else { "ok" };
                         (cost, status.to_string(), val_err, test_err)
@@ -113,16 +141,38 @@ pub fn run(spec: &ExperimentSpec, shared: &Shared, data: &TrialData, method: Met
             let base = (k as u32) * 1000;
             let fallback = shared.explore.as_ref().unwrap_or(&shared.random);
             let policy = current.as_ref().unwrap_or(fallback);
-            trajectories.extend(collect(sys, policy.as_ref(), task, e.policy_rollouts, seed, trial, Purpose::Collect, base));
+            trajectories.extend(collect(
+                sys,
+                policy.as_ref(),
+                task,
+                e.policy_rollouts,
+                seed,
+                trial,
+                Purpose::Collect,
+                base,
+            ));
             let explore = match &spec.config.exploration {
                 crate::control::explore::ExplorationConfig::EpsRandom(_) => {
-                    spec.config.exploration.build(spec.system.clone(), shared.expert.as_ref().ok().cloned(), current.clone())
+                    spec.config.exploration.build(
+                        spec.system.clone(),
+                        shared.expert.as_ref().ok().cloned(),
+                        current.clone(),
+                    )
                 }
                 _ => shared.explore.clone(),
             };
             // Without exploration (Fig. 6b) the same number of roll-outs come from the policy.
             let explore = explore.unwrap_or_else(|| policy.clone());
-            trajectories.extend(collect(sys, explore.as_ref(), task, e.explore_rollouts, seed, trial, Purpose::Explore, base));
+            trajectories.extend(collect(
+                sys,
+                explore.as_ref(),
+                task,
+                e.explore_rollouts,
+                seed,
+                trial,
+                Purpose::Explore,
+                base,
+            ));
         }
         tick();
     }
@@ -130,7 +180,12 @@ pub fn run(spec: &ExperimentSpec, shared: &Shared, data: &TrialData, method: Met
 }
 
 /// The training and validation trajectories for DaD.
-fn split(trajectories: &[Trajectory], validation: Validation, fraction: f64, rng: &mut crate::rng::TrialRng) -> (Vec<Trajectory>, Vec<Trajectory>) {
+fn split(
+    trajectories: &[Trajectory],
+    validation: Validation,
+    fraction: f64,
+    rng: &mut crate::rng::TrialRng,
+) -> (Vec<Trajectory>, Vec<Trajectory>) {
     match validation {
         Validation::Train => (trajectories.to_vec(), trajectories.to_vec()),
         Validation::Holdout => {
@@ -139,10 +194,15 @@ fn split(trajectories: &[Trajectory], validation: Validation, fraction: f64, rng
                 return (trajectories.to_vec(), trajectories.to_vec());
             }
             let k = ((n as f64 * fraction).round() as usize).clamp(1, n - 1);
-            let held: std::collections::BTreeSet<usize> = rand::seq::index::sample(rng, n, k).into_iter().collect();
+            let held: std::collections::BTreeSet<usize> =
+                rand::seq::index::sample(rng, n, k).into_iter().collect();
             let (mut train, mut val) = (Vec::new(), Vec::new());
             for (i, t) in trajectories.iter().enumerate() {
-                if held.contains(&i) { val.push(t.clone()) } else { train.push(t.clone()) }
+                if held.contains(&i) {
+                    val.push(t.clone())
+                } else {
+                    train.push(t.clone())
+                }
             }
             (train, val)
         }

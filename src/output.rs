@@ -33,7 +33,11 @@ fn num(v: f64) -> String {
 pub fn trials_csv(records: &[IterationRecord]) -> String {
     let mut out = String::from("trial,method,iteration,cost,best_cost,validation_error,test_error,dataset_size,status,seconds\n");
     for r in records {
-        let status = if r.status.contains(',') || r.status.contains('"') { format!("\"{}\"", r.status.replace('"', "'")) } else { r.status.clone() };
+        let status = if r.status.contains(',') || r.status.contains('"') {
+            format!("\"{}\"", r.status.replace('"', "'"))
+        } else {
+            r.status.clone()
+        };
         let _ = writeln!(
             out,
             "{},{},{},{},{},{},{},{},{},{:.3}",
@@ -69,7 +73,11 @@ struct CurveRow {
 pub fn curves_csv(result: &RunResult) -> String {
     let mut rows = Vec::new();
     for method in &result.methods {
-        let mine: Vec<&IterationRecord> = result.records.iter().filter(|r| &r.method == method).collect();
+        let mine: Vec<&IterationRecord> = result
+            .records
+            .iter()
+            .filter(|r| &r.method == method)
+            .collect();
         let iterations = mine.iter().map(|r| r.iteration + 1).max().unwrap_or(0);
         for k in 0..iterations {
             let at: Vec<&&IterationRecord> = mine.iter().filter(|r| r.iteration == k).collect();
@@ -87,7 +95,11 @@ pub fn curves_csv(result: &RunResult) -> String {
             });
         }
     }
-    let top = rows.iter().map(|r| r.mean).filter(|v| v.is_finite()).fold(f64::NAN, f64::max);
+    let top = rows
+        .iter()
+        .map(|r| r.mean)
+        .filter(|v| v.is_finite())
+        .fold(f64::NAN, f64::max);
     let mut out = String::from(
         "method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr\n",
     );
@@ -111,9 +123,21 @@ pub fn curves_csv(result: &RunResult) -> String {
 }
 
 /// Final-iteration values of `field` per trial for `method`, in trial order.
-fn finals(records: &[IterationRecord], method: &str, field: fn(&IterationRecord) -> f64) -> Vec<f64> {
-    let last = records.iter().filter(|r| r.method == method).map(|r| r.iteration).max();
-    records.iter().filter(|r| r.method == method && Some(r.iteration) == last).map(field).collect()
+fn finals(
+    records: &[IterationRecord],
+    method: &str,
+    field: fn(&IterationRecord) -> f64,
+) -> Vec<f64> {
+    let last = records
+        .iter()
+        .filter(|r| r.method == method)
+        .map(|r| r.iteration)
+        .max();
+    records
+        .iter()
+        .filter(|r| r.method == method && Some(r.iteration) == last)
+        .map(field)
+        .collect()
 }
 
 /// The human-readable summary: final costs (mean ± stderr), DaD's relative change, and the
@@ -122,7 +146,11 @@ fn finals(records: &[IterationRecord], method: &str, field: fn(&IterationRecord)
 pub fn summary(result: &RunResult, name: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{name}: final iteration, over trials (mean ± stderr)");
-    let _ = writeln!(s, "{:<12} {:>24} {:>24} {:>14}", "method", "best-so-far cost", "iteration cost", "test error");
+    let _ = writeln!(
+        s,
+        "{:<12} {:>24} {:>24} {:>14}",
+        "method", "best-so-far cost", "iteration cost", "test error"
+    );
     for m in &result.methods {
         let best = finals(&result.records, m, |r| r.best_cost);
         let own = finals(&result.records, m, |r| r.cost);
@@ -133,18 +161,29 @@ pub fn summary(result: &RunResult, name: &str) -> String {
             m,
             format!("{:.4} ± {:.4}", mean(&best), stderr(&best)),
             format!("{:.4} ± {:.4}", mean(&own), stderr(&own)),
-            if test.iter().all(|v| v.is_nan()) { "-".to_string() } else { format!("{:.4}", mean(&test)) }
+            if test.iter().all(|v| v.is_nan()) {
+                "-".to_string()
+            } else {
+                format!("{:.4}", mean(&test))
+            }
         );
     }
     if let Some(e) = &result.expert_error {
         let _ = writeln!(s, "expert unavailable: {e}");
     }
     let has = |m: &str| result.methods.iter().any(|x| x == m);
-    let pair = |s: &mut String, label: &str, a: &str, b: &str, field: fn(&IterationRecord) -> f64| {
+    let pair = |s: &mut String,
+                label: &str,
+                a: &str,
+                b: &str,
+                field: fn(&IterationRecord) -> f64| {
         if !(has(a) && has(b)) {
             return;
         }
-        let p = paired(&finals(&result.records, a, field), &finals(&result.records, b, field));
+        let p = paired(
+            &finals(&result.records, a, field),
+            &finals(&result.records, b, field),
+        );
         let _ = writeln!(
             s,
             "{label:<34} n={} ratio of means {:.3}, geometric mean ratio {:.3}, wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
@@ -152,16 +191,36 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         );
     };
     let _ = writeln!(s, "paired (B vs A, lower is better):");
-    pair(&mut s, "dagger+dad vs dagger (best)", "dagger", "dagger+dad", |r| r.best_cost);
-    pair(&mut s, "dagger+dad vs dagger (iteration)", "dagger", "dagger+dad", |r| r.cost);
+    pair(
+        &mut s,
+        "dagger+dad vs dagger (best)",
+        "dagger",
+        "dagger+dad",
+        |r| r.best_cost,
+    );
+    pair(
+        &mut s,
+        "dagger+dad vs dagger (iteration)",
+        "dagger",
+        "dagger+dad",
+        |r| r.cost,
+    );
     for m in ["dagger", "dagger+dad"] {
-        pair(&mut s, &format!("{m} vs expert (best)"), "expert", m, |r| r.best_cost);
-        pair(&mut s, &format!("{m} vs zero (best)"), "zero", m, |r| r.best_cost);
+        pair(&mut s, &format!("{m} vs expert (best)"), "expert", m, |r| {
+            r.best_cost
+        });
+        pair(&mut s, &format!("{m} vs zero (best)"), "zero", m, |r| {
+            r.best_cost
+        });
     }
     if has("dagger") && has("dagger+dad") {
         let a = mean(&finals(&result.records, "dagger", |r| r.best_cost));
         let b = mean(&finals(&result.records, "dagger+dad", |r| r.best_cost));
-        let _ = writeln!(s, "DaD relative change of the final best cost: {:+.1}%", 100.0 * (b - a) / a);
+        let _ = writeln!(
+            s,
+            "DaD relative change of the final best cost: {:+.1}%",
+            100.0 * (b - a) / a
+        );
     }
     s
 }

@@ -142,28 +142,83 @@ pub struct Entry {
     pub defaults: String,
 }
 
-fn entry<T: Serialize>(kind: &'static str, name: &'static str, about: &'static str, value: &T) -> Entry {
+fn entry<T: Serialize>(
+    kind: &'static str,
+    name: &'static str,
+    about: &'static str,
+    value: &T,
+) -> Entry {
     let mut outer = toml::Table::new();
     let mut inner = toml::Table::new();
     if let Ok(toml::Value::Table(t)) = toml::Value::try_from(value) {
         inner.insert(name.to_string(), toml::Value::Table(t));
     }
     outer.insert(kind.to_string(), toml::Value::Table(inner));
-    Entry { kind, name, about, defaults: toml::to_string(&outer).unwrap_or_default() }
+    Entry {
+        kind,
+        name,
+        about,
+        defaults: toml::to_string(&outer).unwrap_or_default(),
+    }
 }
 
 /// Every registered component with its defaults, for `dad list`.
 pub fn entries() -> Vec<Entry> {
     use crate::control::explore::*;
     vec![
-        entry("system", "cartpole", "cartpole swing-up, RK4 (Fig. 2)", &Cartpole::default()),
-        entry("learner", "ridge", "ridge regression of the delta model on [x, u] (Eq. 5)", &Ridge::default()),
-        entry("learner", "rff", "ridge on random Fourier features [cos(Wz + b), z, 1] (helicopter)", &Rff::default()),
-        entry("controller", "ilqr", "iLQR about the nominal trajectory, smooth force saturation", &Ilqr::default()),
-        entry("exploration", "random", "Gaussian commands around the zero/trim command", &RandomExplore::default()),
-        entry("exploration", "expert", "the controller on the true dynamics", &ExpertExplore::default()),
-        entry("exploration", "expert_noisy", "the expert plus Gaussian command noise", &ExpertNoisyExplore::default()),
-        entry("exploration", "eps_random", "current policy, perturbed with probability epsilon", &EpsRandomExplore::default()),
-        entry("exploration", "none", "no exploration roll-outs (Fig. 6b)", &NoExplore::default()),
+        entry(
+            "system",
+            "cartpole",
+            "cartpole swing-up, RK4 (Fig. 2)",
+            &Cartpole::default(),
+        ),
+        entry(
+            "learner",
+            "ridge",
+            "ridge regression of the delta model on [x, u] (Eq. 5)",
+            &Ridge::default(),
+        ),
+        entry(
+            "learner",
+            "rff",
+            "ridge on random Fourier features [cos(Wz + b), z, 1] (helicopter)",
+            &Rff::default(),
+        ),
+        entry(
+            "controller",
+            "ilqr",
+            "iLQR about the nominal trajectory, smooth force saturation",
+            &Ilqr::default(),
+        ),
+        entry(
+            "exploration",
+            "random",
+            "Gaussian commands around the zero/trim command",
+            &RandomExplore::default(),
+        ),
+        entry(
+            "exploration",
+            "expert",
+            "the controller on the true dynamics",
+            &ExpertExplore::default(),
+        ),
+        entry(
+            "exploration",
+            "expert_noisy",
+            "the expert plus Gaussian command noise",
+            &ExpertNoisyExplore::default(),
+        ),
+        entry(
+            "exploration",
+            "eps_random",
+            "current policy, perturbed with probability epsilon",
+            &EpsRandomExplore::default(),
+        ),
+        entry(
+            "exploration",
+            "none",
+            "no exploration roll-outs (Fig. 6b)",
+            &NoExplore::default(),
+        ),
     ]
 }

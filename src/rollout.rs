@@ -20,7 +20,13 @@ pub struct Rollout {
 }
 
 /// Runs `policy` for the task's horizon from `x0`, noise from `rng`.
-pub fn rollout(system: &dyn System, policy: &dyn Policy, task: &Task, x0: Col<f64>, rng: &mut TrialRng) -> Rollout {
+pub fn rollout(
+    system: &dyn System,
+    policy: &dyn Policy,
+    task: &Task,
+    x0: Col<f64>,
+    rng: &mut TrialRng,
+) -> Rollout {
     let mut states = vec![x0];
     let mut controls = Vec::with_capacity(task.horizon);
     let mut cost = 0.0;
@@ -45,13 +51,28 @@ pub fn rollout(system: &dyn System, policy: &dyn Policy, task: &Task, x0: Col<f6
     if !failed {
         cost += task.terminal_cost(system, states[task.horizon].as_ref());
     }
-    let cost = if failed || !cost.is_finite() { task.cost_cap } else { cost.min(task.cost_cap) };
-    Rollout { trajectory: Trajectory { states, controls }, cost, failed }
+    let cost = if failed || !cost.is_finite() {
+        task.cost_cap
+    } else {
+        cost.min(task.cost_cap)
+    };
+    Rollout {
+        trajectory: Trajectory { states, controls },
+        cost,
+        failed,
+    }
 }
 
 /// Mean cost of `policy` over the trial's `n` evaluation roll-outs (initial state and noise
 /// from stream (seed, trial, Eval, r)), and how many of them failed.
-pub fn evaluate(system: &dyn System, policy: &dyn Policy, task: &Task, n: usize, seed: u64, trial: u32) -> (f64, usize) {
+pub fn evaluate(
+    system: &dyn System,
+    policy: &dyn Policy,
+    task: &Task,
+    n: usize,
+    seed: u64,
+    trial: u32,
+) -> (f64, usize) {
     let mut total = 0.0;
     let mut failures = 0;
     for r in 0..n {

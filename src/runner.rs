@@ -32,7 +32,9 @@ pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(total);
-    if let Ok(style) = ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} iterations (eta {eta})") {
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} iterations (eta {eta})",
+    ) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
@@ -43,8 +45,13 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
     faer::set_global_parallelism(faer::Par::Seq);
     let e = &spec.config.experiment;
     let shared = Shared::build(spec);
-    let trials: Vec<TrialData> = (0..e.trials as u32).into_par_iter().map(|t| TrialData::build(spec, &shared, t)).collect();
-    let jobs: Vec<(usize, usize)> = (0..trials.len()).flat_map(|t| (0..e.methods.len()).map(move |m| (t, m))).collect();
+    let trials: Vec<TrialData> = (0..e.trials as u32)
+        .into_par_iter()
+        .map(|t| TrialData::build(spec, &shared, t))
+        .collect();
+    let jobs: Vec<(usize, usize)> = (0..trials.len())
+        .flat_map(|t| (0..e.methods.len()).map(move |m| (t, m)))
+        .collect();
     let tick = || bar.inc(1);
     let mut records: Vec<IterationRecord> = jobs
         .par_iter()
@@ -66,14 +73,27 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
                     validation_error: f64::NAN,
                     test_error: f64::NAN,
                     dataset_size: 0,
-                    status: if cost.is_nan() { "unavailable".into() } else if *failed > 0 { "crashed".into() } else { "ok".into() },
+                    status: if cost.is_nan() {
+                        "unavailable".into()
+                    } else if *failed > 0 {
+                        "crashed".into()
+                    } else {
+                        "ok".into()
+                    },
                     seconds: 0.0,
                 });
             }
         }
     }
     let order = |name: &str| methods.iter().position(|m| m == name).unwrap_or(usize::MAX);
-    records.sort_by(|a, b| (order(&a.method), a.trial, a.iteration).cmp(&(order(&b.method), b.trial, b.iteration)));
+    records.sort_by(|a, b| {
+        (order(&a.method), a.trial, a.iteration).cmp(&(order(&b.method), b.trial, b.iteration))
+    });
     bar.finish_and_clear();
-    RunResult { records, methods, expert_error: shared.expert.err(), trajectories: Vec::new() }
+    RunResult {
+        records,
+        methods,
+        expert_error: shared.expert.err(),
+        trajectories: Vec::new(),
+    }
 }

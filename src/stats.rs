@@ -51,7 +51,12 @@ pub struct Paired {
 pub fn paired(a: &[f64], b: &[f64]) -> Paired {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    let logs: Vec<f64> = a.iter().zip(b).filter(|(x, y)| **x > 0.0 && **y > 0.0).map(|(x, y)| (y / x).ln()).collect();
+    let logs: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| **x > 0.0 && **y > 0.0)
+        .map(|(x, y)| (y / x).ln())
+        .collect();
     let wins = a.iter().zip(b).filter(|(x, y)| y < x).count();
     let losses = a.iter().zip(b).filter(|(x, y)| y > x).count();
     let diffs: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
@@ -60,7 +65,11 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
         mean_a: mean(a),
         mean_b: mean(b),
         ratio_of_means: mean(b) / mean(a),
-        geometric_mean_ratio: if logs.is_empty() { f64::NAN } else { mean(&logs).exp() },
+        geometric_mean_ratio: if logs.is_empty() {
+            f64::NAN
+        } else {
+            mean(&logs).exp()
+        },
         wins,
         losses,
         sign_p: sign_test(wins, losses),
@@ -91,7 +100,11 @@ pub fn sign_test(w: usize, l: usize) -> f64 {
 /// (by counting rank sums) when there are no tied magnitudes and n ≤ 60; otherwise the
 /// normal approximation with tie correction.
 pub fn wilcoxon(d: &[f64]) -> f64 {
-    let mut v: Vec<f64> = d.iter().copied().filter(|x| *x != 0.0 && x.is_finite()).collect();
+    let mut v: Vec<f64> = d
+        .iter()
+        .copied()
+        .filter(|x| *x != 0.0 && x.is_finite())
+        .collect();
     let n = v.len();
     if n == 0 {
         return 1.0;
@@ -118,7 +131,12 @@ pub fn wilcoxon(d: &[f64]) -> f64 {
         }
         i = j + 1;
     }
-    let w_plus: f64 = v.iter().zip(&ranks).filter(|(x, _)| **x > 0.0).map(|(_, r)| r).sum();
+    let w_plus: f64 = v
+        .iter()
+        .zip(&ranks)
+        .filter(|(x, _)| **x > 0.0)
+        .map(|(_, r)| r)
+        .sum();
     let total = (n * (n + 1)) as f64 / 2.0;
     let w = w_plus.min(total - w_plus);
     if !ties && n <= 60 {
@@ -160,7 +178,8 @@ fn erfc(x: f64) -> f64 {
                 + t * (0.096_784_18
                     + t * (-0.186_288_06
                         + t * (0.278_868_07
-                            + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
     let r = t * poly.exp();
     if x >= 0.0 {
         r
@@ -192,7 +211,9 @@ mod tests {
 
     #[test]
     fn normal_approximation_is_close_to_exact_for_moderate_n() {
-        let d: Vec<f64> = (1..=20).map(|i| if i % 3 == 0 { -(i as f64) } else { i as f64 }).collect();
+        let d: Vec<f64> = (1..=20)
+            .map(|i| if i % 3 == 0 { -(i as f64) } else { i as f64 })
+            .collect();
         let exact = wilcoxon(&d);
         let mut tied = d.clone();
         tied.push(20.0); // one tie forces the approximation

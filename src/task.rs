@@ -52,4 +52,3 @@ impl Task {
 pub fn quad(w: &[f64], v: ColRef<'_, f64>) -> f64 {
     w.iter().zip(v.iter()).map(|(w, v)| w * v * v).sum()
 }
-

@@ -33,9 +33,16 @@ impl Shared {
             .synthesize(&truth, spec.system.as_ref(), &spec.task)
             .map(Arc::from)
             .map_err(|e| e.to_string());
-        let explore = spec.config.exploration.build(spec.system.clone(), expert.as_ref().ok().cloned(), None);
+        let explore =
+            spec.config
+                .exploration
+                .build(spec.system.clone(), expert.as_ref().ok().cloned(), None);
         let random = random_policy(spec.system.clone(), spec.config.exploration.std());
-        Shared { expert, explore, random }
+        Shared {
+            expert,
+            explore,
+            random,
+        }
     }
 }
 
@@ -60,12 +67,48 @@ impl TrialData {
         let e = &spec.config.experiment;
         let (sys, task, seed) = (spec.system.as_ref(), &spec.task, e.seed);
         let explore = shared.explore.as_ref().unwrap_or(&shared.random);
-        let mut initial = collect(sys, explore.as_ref(), task, e.initial_rollouts, seed, trial, Purpose::InitialData, 0);
-        initial.extend(collect(sys, shared.random.as_ref(), task, e.initial_random_rollouts, seed, trial, Purpose::InitialData, 1000));
+        let mut initial = collect(
+            sys,
+            explore.as_ref(),
+            task,
+            e.initial_rollouts,
+            seed,
+            trial,
+            Purpose::InitialData,
+            0,
+        );
+        initial.extend(collect(
+            sys,
+            shared.random.as_ref(),
+            task,
+            e.initial_random_rollouts,
+            seed,
+            trial,
+            Purpose::InitialData,
+            1000,
+        ));
         if let Ok(expert) = &shared.expert {
-            initial.extend(collect(sys, expert.as_ref(), task, e.initial_expert_rollouts, seed, trial, Purpose::InitialData, 2000));
+            initial.extend(collect(
+                sys,
+                expert.as_ref(),
+                task,
+                e.initial_expert_rollouts,
+                seed,
+                trial,
+                Purpose::InitialData,
+                2000,
+            ));
         }
-        let test = collect(sys, explore.as_ref(), task, TEST_ROLLOUTS, seed, trial, Purpose::Test, 0);
+        let test = collect(
+            sys,
+            explore.as_ref(),
+            task,
+            TEST_ROLLOUTS,
+            seed,
+            trial,
+            Purpose::Test,
+            0,
+        );
         let references = e
             .references
             .iter()
@@ -75,12 +118,24 @@ impl TrialData {
                         Ok(p) => evaluate(sys, p.as_ref(), task, e.eval_rollouts, seed, trial),
                         Err(_) => (f64::NAN, 0),
                     },
-                    Reference::Zero => evaluate(sys, &ZeroPolicy { system: sys }, task, e.eval_rollouts, seed, trial),
+                    Reference::Zero => evaluate(
+                        sys,
+                        &ZeroPolicy { system: sys },
+                        task,
+                        e.eval_rollouts,
+                        seed,
+                        trial,
+                    ),
                 };
                 (*r, cost, failed)
             })
             .collect();
-        TrialData { trial, initial, test, references }
+        TrialData {
+            trial,
+            initial,
+            test,
+            references,
+        }
     }
 }
 

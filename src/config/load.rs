@@ -59,7 +59,9 @@ impl Source {
     /// `file:line:col` of `key` (dotted), or of its closest existing parent; `--set ...`
     /// when the key was overridden on the command line.
     pub fn locate(&self, key: &str) -> String {
-        if let Some((k, v)) = self.overrides.iter().rev().find(|(k, _)| key == k || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))) {
+        if let Some((k, v)) = self.overrides.iter().rev().find(|(k, _)| {
+            key == k || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
+        }) {
             return format!("--set {k}={v}");
         }
         let Ok(doc) = toml_edit::Document::parse(self.text.clone()) else {
@@ -68,8 +70,12 @@ impl Source {
         let mut offset = None;
         let mut item = doc.as_item();
         for part in key.split('.') {
-            let Some(table) = item.as_table_like() else { break };
-            let Some((k, v)) = table.get_key_value(part) else { break };
+            let Some(table) = item.as_table_like() else {
+                break;
+            };
+            let Some((k, v)) = table.get_key_value(part) else {
+                break;
+            };
             offset = k.span().map(|s| s.start).or(offset);
             item = v;
         }
@@ -81,7 +87,11 @@ impl Source {
 
     /// An [`ConfigError::Invalid`] for `key`.
     pub fn invalid(&self, key: &str, msg: impl Into<String>) -> ConfigError {
-        ConfigError::Invalid { loc: self.locate(key), key: key.to_string(), msg: msg.into() }
+        ConfigError::Invalid {
+            loc: self.locate(key),
+            key: key.to_string(),
+            msg: msg.into(),
+        }
     }
 }
 
@@ -100,7 +110,10 @@ fn line_col(text: &str, offset: usize) -> String {
 /// malformed override.
 pub fn load(path: &Path, overrides: &[String]) -> Result<(Config, Source), ConfigError> {
     let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io { path: label.clone(), msg: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+        path: label.clone(),
+        msg: e.to_string(),
+    })?;
     load_str(&label, &text, overrides)
 }
 
@@ -108,8 +121,16 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<(Config, Source), Confi
 ///
 /// # Errors
 /// As [`load`].
-pub fn load_str(label: &str, text: &str, overrides: &[String]) -> Result<(Config, Source), ConfigError> {
-    let mut source = Source { label: label.to_string(), text: text.to_string(), overrides: Vec::new() };
+pub fn load_str(
+    label: &str,
+    text: &str,
+    overrides: &[String],
+) -> Result<(Config, Source), ConfigError> {
+    let mut source = Source {
+        label: label.to_string(),
+        text: text.to_string(),
+        overrides: Vec::new(),
+    };
     let mut table: toml::Table = match text.parse() {
         Ok(t) => t,
         Err(e) => {
@@ -118,27 +139,48 @@ pub fn load_str(label: &str, text: &str, overrides: &[String]) -> Result<(Config
                 Some(s) => format!("{label}:{}", line_col(text, s.start)),
                 None => label.to_string(),
             };
-            let msg = e.message().lines().next().unwrap_or("invalid toml").trim().to_string();
+            let msg = e
+                .message()
+                .lines()
+                .next()
+                .unwrap_or("invalid toml")
+                .trim()
+                .to_string();
             return Err(ConfigError::Syntax { loc, msg });
         }
     };
     for arg in overrides {
-        let (key, value) = arg
-            .split_once('=')
-            .ok_or_else(|| ConfigError::Override { arg: arg.clone(), msg: "expected key.path=value".into() })?;
+        let (key, value) = arg.split_once('=').ok_or_else(|| ConfigError::Override {
+            arg: arg.clone(),
+            msg: "expected key.path=value".into(),
+        })?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
-            return Err(ConfigError::Override { arg: arg.clone(), msg: "empty key".into() });
+            return Err(ConfigError::Override {
+                arg: arg.clone(),
+                msg: "empty key".into(),
+            });
         }
-        set_path(&mut table, key, parse_value(value.trim()))
-            .map_err(|msg| ConfigError::Override { arg: arg.clone(), msg })?;
-        source.overrides.push((key.to_string(), value.trim().to_string()));
+        set_path(&mut table, key, parse_value(value.trim())).map_err(|msg| {
+            ConfigError::Override {
+                arg: arg.clone(),
+                msg,
+            }
+        })?;
+        source
+            .overrides
+            .push((key.to_string(), value.trim().to_string()));
     }
     let value = toml::Value::Table(table);
     let config: Config = serde_path_to_error::deserialize(value).map_err(|e| {
         let key = e.path().to_string();
         let inner = e.into_inner().to_string();
-        let msg = inner.lines().find(|l| !l.trim().is_empty()).unwrap_or("invalid value").trim().to_string();
+        let msg = inner
+            .lines()
+            .find(|l| !l.trim().is_empty())
+            .unwrap_or("invalid value")
+            .trim()
+            .to_string();
         source.invalid(&key, msg)
     })?;
     Ok((config, source))
@@ -149,7 +191,9 @@ pub fn load_str(label: &str, text: &str, overrides: &[String]) -> Result<(Config
 fn parse_value(raw: &str) -> toml::Value {
     let doc = format!("v = {raw}");
     match doc.parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.into())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(raw.into())),
         Err(_) => toml::Value::String(raw.into()),
     }
 }
@@ -163,8 +207,12 @@ fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()
             cur.insert(part.to_string(), value);
             return Ok(());
         }
-        let entry = cur.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = entry.as_table_mut().ok_or_else(|| format!("`{}` is not a table", parts[..=i].join(".")))?;
+        let entry = cur
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{}` is not a table", parts[..=i].join(".")))?;
     }
     Ok(())
 }
@@ -183,22 +231,46 @@ mod tests {
 
     #[test]
     fn unknown_key_names_its_line_and_path() {
-        let e = load_str("x.toml", "[system.cartpole]\n\n[learner.ridge]\nlamda = 3\n", &[]).unwrap_err();
+        let e = load_str(
+            "x.toml",
+            "[system.cartpole]\n\n[learner.ridge]\nlamda = 3\n",
+            &[],
+        )
+        .unwrap_err();
         let s = e.to_string();
-        assert!(s.starts_with("x.toml:4:1: learner.ridge.lamda: unknown field"), "{s}");
+        assert!(
+            s.starts_with("x.toml:4:1: learner.ridge.lamda: unknown field"),
+            "{s}"
+        );
     }
 
     #[test]
     fn unknown_component_kind_lists_valid_names() {
-        let e = load_str("x.toml", "[system.cartpole]\n[learner.gp]\n", &[]).unwrap_err().to_string();
+        let e = load_str("x.toml", "[system.cartpole]\n[learner.gp]\n", &[])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("learner") && e.contains("ridge"), "{e}");
     }
 
     #[test]
     fn override_sets_nested_keys_and_is_named_in_errors() {
-        let (c, _) = load_str("x.toml", "[system.cartpole]\n", &["experiment.trials=2".into()]).unwrap();
+        let (c, _) = load_str(
+            "x.toml",
+            "[system.cartpole]\n",
+            &["experiment.trials=2".into()],
+        )
+        .unwrap();
         assert_eq!(c.experiment.trials, 2);
-        let e = load_str("x.toml", "[system.cartpole]\n", &["experiment.trials=many".into()]).unwrap_err();
-        assert!(e.to_string().starts_with("--set experiment.trials=many: experiment.trials:"), "{e}");
+        let e = load_str(
+            "x.toml",
+            "[system.cartpole]\n",
+            &["experiment.trials=many".into()],
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--set experiment.trials=many: experiment.trials:"),
+            "{e}"
+        );
     }
 }

@@ -34,7 +34,9 @@ pub struct ExperimentSpec {
 
 /// 64-bit FNV-1a, stable across platforms and Rust versions.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// The system's default task weights and horizon.
@@ -56,10 +58,17 @@ fn task_defaults(system: &SystemConfig) -> TaskConfig {
 }
 
 /// The reference x̄_0..x̄_T for the resolved task.
-fn reference(system: &SystemConfig, sys: &dyn System, t: &TaskConfig, horizon: usize) -> Vec<Col<f64>> {
+fn reference(
+    system: &SystemConfig,
+    sys: &dyn System,
+    t: &TaskConfig,
+    horizon: usize,
+) -> Vec<Col<f64>> {
     match (system, &t.goal) {
         (_, Some(goal)) => vec![Col::from_fn(goal.len(), |i| goal[i]); horizon + 1],
-        (SystemConfig::Cartpole(c), None) => c.nominal_trajectory(horizon, &t.nominal.clone().unwrap_or_default()),
+        (SystemConfig::Cartpole(c), None) => {
+            c.nominal_trajectory(horizon, &t.nominal.clone().unwrap_or_default())
+        }
         #[allow(unreachable_patterns)]
         _ => vec![sys.nominal_initial_state(); horizon + 1],
     }
@@ -77,11 +86,26 @@ fn at<'a>(source: &'a Source, section: &str) -> impl Fn((String, String)) -> Con
 /// [`ConfigError::Invalid`] naming the first offending key.
 pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, ConfigError> {
     let e = &config.experiment;
-    let name_ok = !e.name.is_empty() && e.name.chars().all(|c| c.is_ascii_alphanumeric() || "_.-".contains(c)) && e.name != "." && e.name != "..";
+    let name_ok = !e.name.is_empty()
+        && e.name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_.-".contains(c))
+        && e.name != "."
+        && e.name != "..";
     if !name_ok {
-        return Err(source.invalid("experiment.name", format!("must be non-empty letters, digits, '_', '.', '-' (got {:?})", e.name)));
+        return Err(source.invalid(
+            "experiment.name",
+            format!(
+                "must be non-empty letters, digits, '_', '.', '-' (got {:?})",
+                e.name
+            ),
+        ));
     }
-    for (key, v) in [("trials", e.trials), ("iterations", e.iterations), ("eval_rollouts", e.eval_rollouts)] {
+    for (key, v) in [
+        ("trials", e.trials),
+        ("iterations", e.iterations),
+        ("eval_rollouts", e.eval_rollouts),
+    ] {
         if v == 0 {
             return Err(source.invalid(&format!("experiment.{key}"), "must be >= 1"));
         }
@@ -90,7 +114,10 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         return Err(source.invalid("experiment.trials", "must be <= 1048576"));
     }
     if e.methods.is_empty() {
-        return Err(source.invalid("experiment.methods", "must name at least one method (dagger, dagger+dad)"));
+        return Err(source.invalid(
+            "experiment.methods",
+            "must name at least one method (dagger, dagger+dad)",
+        ));
     }
     let mut seen = e.methods.clone();
     seen.sort();
@@ -99,7 +126,10 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         return Err(source.invalid("experiment.methods", "lists a method twice"));
     }
     let sys_name = config.system.name();
-    config.system.validate().map_err(at(source, &format!("system.{sys_name}")))?;
+    config
+        .system
+        .validate()
+        .map_err(at(source, &format!("system.{sys_name}")))?;
     let system = config.system.build();
     let (n, m) = (system.state_dim(), system.control_dim());
 
@@ -114,14 +144,26 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
     t.cost_cap = t.cost_cap.or(d.cost_cap);
     let horizon = t.horizon.unwrap_or(100);
     if horizon == 0 || horizon > 1_000_000 {
-        return Err(source.invalid("task.horizon", format!("must be in [1, 1000000] (got {horizon})")));
+        return Err(source.invalid(
+            "task.horizon",
+            format!("must be in [1, 1000000] (got {horizon})"),
+        ));
     }
-    let (q, r, qf) = (t.q.clone().unwrap_or_default(), t.r.clone().unwrap_or_default(), t.qf.clone().unwrap_or_default());
+    let (q, r, qf) = (
+        t.q.clone().unwrap_or_default(),
+        t.r.clone().unwrap_or_default(),
+        t.qf.clone().unwrap_or_default(),
+    );
     let dim = |key: &str, v: &[f64], want: usize, what: &str| -> Result<(), ConfigError> {
         if v.len() != want {
-            return Err(source.invalid(key, format!("has {} entries but {sys_name} has {want} {what}", v.len())));
+            return Err(source.invalid(
+                key,
+                format!("has {} entries but {sys_name} has {want} {what}", v.len()),
+            ));
         }
-        v.iter().try_for_each(|x| check::non_negative(key, *x).map_err(|(k, msg)| source.invalid(&k, msg)))
+        v.iter().try_for_each(|x| {
+            check::non_negative(key, *x).map_err(|(k, msg)| source.invalid(&k, msg))
+        })
     };
     dim("task.q", &q, n, "states")?;
     dim("task.r", &r, m, "controls")?;
@@ -136,14 +178,31 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
     }
     let cost_cap = t.cost_cap.unwrap_or(1e6);
     check::positive("task.cost_cap", cost_cap).map_err(|(k, msg)| source.invalid(&k, msg))?;
-    let task = Task { horizon, q, r, qf, reference: reference(&config.system, system.as_ref(), t, horizon), cost_cap };
+    let task = Task {
+        horizon,
+        q,
+        r,
+        qf,
+        reference: reference(&config.system, system.as_ref(), t, horizon),
+        cost_cap,
+    };
 
-    config.learner.validate().map_err(at(source, &format!("learner.{}", config.learner.name())))?;
-    config.controller.validate().map_err(at(source, &format!("controller.{}", config.controller.name())))?;
-    config.exploration.validate(m).map_err(at(source, &format!("exploration.{}", config.exploration.name())))?;
+    config
+        .learner
+        .validate()
+        .map_err(at(source, &format!("learner.{}", config.learner.name())))?;
+    config.controller.validate().map_err(at(
+        source,
+        &format!("controller.{}", config.controller.name()),
+    ))?;
+    config.exploration.validate(m).map_err(at(
+        source,
+        &format!("exploration.{}", config.exploration.name()),
+    ))?;
     config.dad.validate().map_err(at(source, "dad"))?;
 
-    let resolved_toml = toml::to_string(&config).map_err(|e| source.invalid("", format!("cannot serialise: {e}")))?;
+    let resolved_toml = toml::to_string(&config)
+        .map_err(|e| source.invalid("", format!("cannot serialise: {e}")))?;
     Ok(ExperimentSpec {
         hash: fnv1a(resolved_toml.as_bytes()),
         resolved_toml,

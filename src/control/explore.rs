@@ -65,7 +65,10 @@ pub struct EpsRandomExplore {
 
 impl Default for EpsRandomExplore {
     fn default() -> Self {
-        Self { epsilon: 0.2, std: None }
+        Self {
+            epsilon: 0.2,
+            std: None,
+        }
     }
 }
 
@@ -109,7 +112,10 @@ impl ExplorationConfig {
     }
     /// True when the expert is needed to build this policy.
     pub fn needs_expert(&self) -> bool {
-        matches!(self, ExplorationConfig::Expert(_) | ExplorationConfig::ExpertNoisy(_))
+        matches!(
+            self,
+            ExplorationConfig::Expert(_) | ExplorationConfig::ExpertNoisy(_)
+        )
     }
     /// The configured std, if any.
     pub fn std(&self) -> Option<&Vec<f64>> {
@@ -144,10 +150,25 @@ impl ExplorationConfig {
     ) -> Option<Arc<dyn Policy>> {
         let std = default_std(system.as_ref(), self.std());
         Some(match self {
-            ExplorationConfig::Random(_) => Arc::new(Perturbed { base: None, system, std, epsilon: 1.0 }),
+            ExplorationConfig::Random(_) => Arc::new(Perturbed {
+                base: None,
+                system,
+                std,
+                epsilon: 1.0,
+            }),
             ExplorationConfig::Expert(_) => expert?,
-            ExplorationConfig::ExpertNoisy(_) => Arc::new(Perturbed { base: Some(expert?), system, std, epsilon: 1.0 }),
-            ExplorationConfig::EpsRandom(e) => Arc::new(Perturbed { base: current, system, std, epsilon: e.epsilon }),
+            ExplorationConfig::ExpertNoisy(_) => Arc::new(Perturbed {
+                base: Some(expert?),
+                system,
+                std,
+                epsilon: 1.0,
+            }),
+            ExplorationConfig::EpsRandom(e) => Arc::new(Perturbed {
+                base: current,
+                system,
+                std,
+                epsilon: e.epsilon,
+            }),
             ExplorationConfig::None(_) => return None,
         })
     }
@@ -156,7 +177,12 @@ impl ExplorationConfig {
 /// The random policy with the default std: what the initial "random roll-outs" use.
 pub fn random_policy(system: Arc<dyn System>, std: Option<&Vec<f64>>) -> Arc<dyn Policy> {
     let std = default_std(system.as_ref(), std);
-    Arc::new(Perturbed { base: None, system, std, epsilon: 1.0 })
+    Arc::new(Perturbed {
+        base: None,
+        system,
+        std,
+        epsilon: 1.0,
+    })
 }
 
 fn default_std(system: &dyn System, std: Option<&Vec<f64>>) -> Vec<f64> {

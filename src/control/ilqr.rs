@@ -107,6 +107,12 @@ impl Squash {
     }
 }
 
+/// A backward pass: feed-forward steps k_t, gains K_t, and the expected cost decrease.
+type Gains = (Vec<Col<f64>>, Vec<Mat<f64>>, f64);
+
+/// A forward pass about a plan: (plan, k_t, K_t, step size α).
+type Step<'a> = (&'a Plan, &'a [Col<f64>], &'a [Mat<f64>], f64);
+
 /// A plan: states x̄_0..x̄_T, unconstrained v_0..v_{T−1}, applied ū_t and its cost.
 struct Plan {
     xs: Vec<Col<f64>>,
@@ -144,7 +150,15 @@ impl Policy for IlqrPolicy {
 }
 
 impl Ilqr {
-    fn stage_cost(&self, sys: &dyn System, task: &Task, t: usize, x: &Col<f64>, v: &Col<f64>, u: &Col<f64>) -> f64 {
+    fn stage_cost(
+        &self,
+        sys: &dyn System,
+        task: &Task,
+        t: usize,
+        x: &Col<f64>,
+        v: &Col<f64>,
+        u: &Col<f64>,
+    ) -> f64 {
         let sat: f64 = v.iter().zip(u.iter()).map(|(a, b)| (a - b) * (a - b)).sum();
         task.stage_cost(sys, t, x.as_ref(), u.as_ref()) + self.saturation_penalty * sat
     }
@@ -158,7 +172,7 @@ impl Ilqr {
         task: &Task,
         squash: &Squash,
         x0: &Col<f64>,
-        base: Option<(&Plan, &[Col<f64>], &[Mat<f64>], f64)>,
+        base: Option<Step<'_>>,
         vs0: &[Col<f64>],
     ) -> Option<Plan> {
         let horizon = vs0.len();
@@ -199,11 +213,17 @@ impl Ilqr {
         squash: &Squash,
         plan: &Plan,
         mu: f64,
-    ) -> Option<(Vec<Col<f64>>, Vec<Mat<f64>>, f64)> {
+    ) -> Option<Gains> {
         let horizon = plan.vs.len();
         let n = plan.xs[0].nrows();
         let m = plan.vs[0].nrows();
-        let diag = |w: &[f64]| Mat::from_fn(w.len(), w.len(), |i, j| if i == j { 2.0 * w[i] } else { 0.0 });
+        let diag = |w: &[f64]| {
+            Mat::from_fn(
+                w.len(),
+                w.len(),
+                |i, j| if i == j { 2.0 * w[i] } else { 0.0 },
+            )
+        };
         let err = |t: usize, x: &Col<f64>| x - task.reference_at(t);
         let eT = err(horizon, &plan.xs[horizon]);
         let mut Vx = Col::from_fn(n, |i| 2.0 * task.qf[i] * eT[i]);
@@ -245,7 +265,8 @@ impl Ilqr {
             }
             expected += -(Qu.transpose() * &k);
             Vx = &Qx + K.transpose() * (&Quu * &k) + K.transpose() * &Qu + Qux.transpose() * &k;
-            let vxx = &Qxx + K.transpose() * (&Quu * &K) + K.transpose() * &Qux + Qux.transpose() * &K;
+            let vxx =
+                &Qxx + K.transpose() * (&Quu * &K) + K.transpose() * &Qux + Qux.transpose() * &K;
             Vxx = Scale(0.5) * (&vxx + vxx.transpose());
             ks[t] = k;
             gains[t] = K;
@@ -266,17 +287,22 @@ impl Ilqr {
         task: &Task,
         x0: &Col<f64>,
     ) -> Result<(IlqrPolicy, f64), ControlError> {
-        let squash = Squash { bounds: sys.control_bounds() };
+        let squash = Squash {
+            bounds: sys.control_bounds(),
+        };
         let m = model.control_dim();
         let zeros = vec![Col::zeros(m); task.horizon];
         let mut plan = self
             .forward(model, sys, task, &squash, x0, None, &zeros)
-            .ok_or_else(|| ControlError::Diverged("roll-out of the zero control sequence is not finite".into()))?;
+            .ok_or_else(|| {
+                ControlError::Diverged("roll-out of the zero control sequence is not finite".into())
+            })?;
         let mut mu = self.mu_init;
         let mut gains = vec![Mat::zeros(m, model.state_dim()); task.horizon];
         let mut have_gains = false;
         for _ in 0..self.max_iterations {
-            let Some((ks, ks_gain, expected)) = self.backward(model, task, &squash, &plan, mu) else {
+            let Some((ks, ks_gain, expected)) = self.backward(model, task, &squash, &plan, mu)
+            else {
                 mu = (mu * 10.0).max(1e-6);
                 if mu > self.mu_max {
                     break;
@@ -286,10 +312,20 @@ impl Ilqr {
             let mut accepted = None;
             let mut alpha = 1.0;
             for _ in 0..self.line_search_steps {
-                if let Some(p) = self.forward(model, sys, task, &squash, x0, Some((&plan, &ks, &ks_gain, alpha)), &zeros) {
+                if let Some(p) = self.forward(
+                    model,
+                    sys,
+                    task,
+                    &squash,
+                    x0,
+                    Some((&plan, &ks, &ks_gain, alpha)),
+                    &zeros,
+                ) {
                     // Accept any decrease that is a fair share of the predicted one.
                     let predicted = alpha * expected.max(0.0);
-                    if p.cost < plan.cost && (plan.cost - p.cost) >= 1e-4 * predicted.min(plan.cost - p.cost + 1.0) {
+                    if p.cost < plan.cost
+                        && (plan.cost - p.cost) >= 1e-4 * predicted.min(plan.cost - p.cost + 1.0)
+                    {
                         accepted = Some(p);
                         break;
                     }
@@ -320,7 +356,9 @@ impl Ilqr {
             // has feedback; fail only if even that is impossible.
             let (_, g, _) = self
                 .backward(model, task, &squash, &plan, self.mu_max)
-                .ok_or_else(|| ControlError::NoConvergence("no positive-definite backward pass".into()))?;
+                .ok_or_else(|| {
+                    ControlError::NoConvergence("no positive-definite backward pass".into())
+                })?;
             gains = g;
         }
         // Gains in applied-control units: du = diag(∂u/∂v)·K dx.
@@ -334,7 +372,15 @@ impl Ilqr {
             })
             .collect();
         let cost = plan.cost;
-        Ok((IlqrPolicy { states: plan.xs, controls: plan.us, gains: applied, bounds: sys.control_bounds() }, cost))
+        Ok((
+            IlqrPolicy {
+                states: plan.xs,
+                controls: plan.us,
+                gains: applied,
+                bounds: sys.control_bounds(),
+            },
+            cost,
+        ))
     }
 }
 
@@ -342,7 +388,12 @@ impl Controller for Ilqr {
     fn name(&self) -> &'static str {
         "ilqr"
     }
-    fn synthesize(&self, model: &dyn Model, system: &dyn System, task: &Task) -> Result<Box<dyn Policy>, ControlError> {
+    fn synthesize(
+        &self,
+        model: &dyn Model,
+        system: &dyn System,
+        task: &Task,
+    ) -> Result<Box<dyn Policy>, ControlError> {
         let x0 = system.nominal_initial_state();
         let (policy, _) = self.plan(model, system, task, &x0)?;
         Ok(Box::new(policy))
@@ -371,7 +422,8 @@ mod tests {
             let mut a = Mat::zeros(4, 4);
             let mut b = Mat::zeros(4, 1);
             for j in 0..5 {
-                let (mut xp, mut xm, mut up, mut um) = (x.to_owned(), x.to_owned(), u.to_owned(), u.to_owned());
+                let (mut xp, mut xm, mut up, mut um) =
+                    (x.to_owned(), x.to_owned(), u.to_owned(), u.to_owned());
                 if j < 4 {
                     xp[j] += h;
                     xm[j] -= h;
@@ -379,7 +431,9 @@ mod tests {
                     up[0] += h;
                     um[0] -= h;
                 }
-                let d = (self.predict(xp.as_ref(), up.as_ref()) - self.predict(xm.as_ref(), um.as_ref())) * Scale(0.5 / h);
+                let d = (self.predict(xp.as_ref(), up.as_ref())
+                    - self.predict(xm.as_ref(), um.as_ref()))
+                    * Scale(0.5 / h);
                 for i in 0..4 {
                     if j < 4 {
                         a[(i, j)] = d[i];
@@ -394,7 +448,10 @@ mod tests {
 
     #[test]
     fn swings_the_true_cartpole_up_from_hanging() {
-        let sys = Cartpole { max_substep: 1e-3, ..Cartpole::default() };
+        let sys = Cartpole {
+            max_substep: 1e-3,
+            ..Cartpole::default()
+        };
         let task = sys.swing_up_task(100, &crate::system::cartpole::Nominal::default());
         let model = Exact(sys.clone());
         let x0 = sys.nominal_initial_state();

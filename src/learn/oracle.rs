@@ -35,7 +35,8 @@ impl Model for TrueModel<'_> {
         let mut a = Mat::zeros(n, n);
         let mut b = Mat::zeros(n, m);
         for j in 0..n + m {
-            let (mut xp, mut xm, mut up, mut um) = (x.to_owned(), x.to_owned(), u.to_owned(), u.to_owned());
+            let (mut xp, mut xm, mut up, mut um) =
+                (x.to_owned(), x.to_owned(), u.to_owned(), u.to_owned());
             let h = if j < n {
                 let h = self.step * (1.0 + x[j].abs());
                 xp[j] += h;

@@ -180,7 +180,10 @@ pub struct Nominal {
 
 impl Default for Nominal {
     fn default() -> Self {
-        Self { shape: NominalShape::Smoothstep, swing_steps: 60 }
+        Self {
+            shape: NominalShape::Smoothstep,
+            swing_steps: 60,
+        }
     }
 }
 

@@ -1,0 +1,169 @@
+//! The command line: exit codes, one-line errors naming file:line and key, no output on bad
+//! input, thread-count independence, every shipped config validates.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+fn dad() -> Command {
+    Command::cargo_bin("dad").expect("binary built")
+}
+
+/// Small settings so a run takes a second or two.
+const SMALL: [&str; 10] = [
+    "--set",
+    "experiment.trials=2",
+    "--set",
+    "experiment.iterations=3",
+    "--set",
+    "dad.iterations=5",
+    "--set",
+    "experiment.eval_rollouts=3",
+    "--set",
+    "experiment.initial_rollouts=3",
+];
+
+#[test]
+fn every_shipped_config_validates() {
+    for entry in std::fs::read_dir("configs").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = dad().arg("validate").arg(&path).output().unwrap();
+            assert!(
+                out.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(String::from_utf8_lossy(&out.stdout).contains("[experiment]"));
+        }
+    }
+}
+
+#[test]
+fn list_names_every_component_kind() {
+    let out = dad().arg("list").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in [
+        "cartpole", "ridge", "rff", "ilqr", "random", "expert", "none",
+    ] {
+        assert!(text.contains(name), "missing {name}");
+    }
+}
+
+fn bad_config_case(body: &str, expect_line: &str, expect_key: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, body).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = dad()
+        .arg("run")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(
+        err.contains(&format!("bad.toml:{expect_line}")),
+        "no file:line in {err}"
+    );
+    assert!(err.contains(expect_key), "no key {expect_key} in {err}");
+    assert!(
+        !Path::new(&out_dir).exists(),
+        "output folder written on bad input"
+    );
+}
+
+#[test]
+fn syntax_error_exits_2_naming_the_line() {
+    bad_config_case("[system.cartpole]\ndt = \n", "2:", "");
+}
+
+#[test]
+fn unknown_key_exits_2_naming_the_key() {
+    bad_config_case(
+        "[system.cartpole]\n\n[learner.ridge]\nlamda = 1e-3\n",
+        "4:1",
+        "learner.ridge.lamda",
+    );
+}
+
+#[test]
+fn wrong_dimension_exits_2_naming_the_key() {
+    bad_config_case(
+        "[system.cartpole]\n[task]\nq = [1.0, 2.0]\n",
+        "3:1",
+        "task.q",
+    );
+}
+
+#[test]
+fn negative_noise_exits_2_naming_the_key() {
+    bad_config_case(
+        "[system.cartpole]\nactuation_noise_std = -1.0\n",
+        "2:1",
+        "system.cartpole.actuation_noise_std",
+    );
+}
+
+#[test]
+fn one_and_two_threads_give_identical_curves() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}"));
+        dad()
+            .args([
+                "run",
+                "configs/cartpole.toml",
+                "--quiet",
+                "--threads",
+                threads,
+            ])
+            .args(SMALL)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        outputs.push(std::fs::read(out.join("curves.csv")).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1]);
+    let text = String::from_utf8_lossy(&outputs[0]);
+    assert!(text.starts_with("method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr"));
+    for m in ["dagger,", "dagger+dad,", "expert,", "zero,"] {
+        assert!(text.contains(m), "no {m} rows");
+    }
+}
+
+#[test]
+fn default_run_without_config_writes_all_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("default");
+    dad()
+        .args(["run", "--quiet"])
+        .args(SMALL)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    for f in ["trials.csv", "curves.csv", "config.toml", "summary.txt"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    // A different config into the same folder is refused with exit 2.
+    dad()
+        .args(["run", "--quiet", "--set", "experiment.seed=9"])
+        .args(SMALL)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2);
+}

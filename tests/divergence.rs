@@ -1,0 +1,79 @@
+//! A model that diverges is a result to record, never a panic.
+
+use std::sync::Arc;
+
+use dad::config::{load_str, validate::validate, Method};
+use dad::data::PairSet;
+use dad::learn::{Fit, FitError, Learner, Model};
+use dad::trial::{Shared, TrialData};
+use faer::{Col, ColRef, Mat};
+
+/// x̂' = 1e3·x: every roll-out of this model explodes within a few dozen steps.
+struct Exploding;
+struct ExplodingFit(usize);
+
+impl Model for Exploding {
+    fn state_dim(&self) -> usize {
+        4
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn predict(&self, x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> Col<f64> {
+        Col::from_fn(4, |i| 1e3 * x[i] + 1.0)
+    }
+    fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+        (
+            Mat::from_fn(4, 4, |i, j| if i == j { 1e3 } else { 0.0 }),
+            Mat::zeros(4, 1),
+        )
+    }
+}
+
+impl Fit for ExplodingFit {
+    fn add(&mut self, pairs: &PairSet) {
+        self.0 += pairs.len();
+    }
+    fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+        Ok(Box::new(Exploding))
+    }
+    fn rows(&self) -> usize {
+        self.0
+    }
+    fn boxed_clone(&self) -> Box<dyn Fit> {
+        Box::new(ExplodingFit(self.0))
+    }
+}
+
+struct ExplodingLearner;
+impl Learner for ExplodingLearner {
+    fn name(&self) -> &'static str {
+        "exploding"
+    }
+    fn start(&self, first: &PairSet, _seed: u64) -> Result<Box<dyn Fit>, FitError> {
+        Ok(Box::new(ExplodingFit(first.len())))
+    }
+}
+
+#[test]
+fn diverging_learned_model_ends_with_a_status_not_a_panic() {
+    let text = "[experiment]\ntrials = 1\niterations = 2\neval_rollouts = 2\ninitial_rollouts = 2\n[system.cartpole]\n[dad]\niterations = 3\n";
+    let (cfg, src) = load_str("t.toml", text, &[]).unwrap();
+    let mut spec = validate(cfg, &src).unwrap();
+    spec.controller = Arc::new(dad::control::ilqr::Ilqr {
+        max_iterations: 5,
+        ..Default::default()
+    });
+    let shared = Shared::build(&spec);
+    spec.learner = Arc::new(ExplodingLearner);
+    let data = TrialData::build(&spec, &shared, 0);
+    for method in [Method::Dagger, Method::DaggerDad] {
+        let records = dad::dagger::run(&spec, &shared, &data, method, &|| ());
+        assert_eq!(records.len(), 2);
+        for r in &records {
+            assert_eq!(r.status, "diverged", "{r:?}");
+            assert_eq!(r.cost, spec.task.cost_cap);
+            assert!(r.validation_error.is_infinite());
+        }
+    }
+}
