@@ -100,6 +100,10 @@ pub fn sign_test(w: usize, l: usize) -> f64 {
 /// (by counting rank sums) when there are no tied magnitudes and n ≤ 60; otherwise the
 /// normal approximation with tie correction.
 pub fn wilcoxon(d: &[f64]) -> f64 {
+    wilcoxon_with(d, false)
+}
+
+fn wilcoxon_with(d: &[f64], force_normal: bool) -> f64 {
     let mut v: Vec<f64> = d
         .iter()
         .copied()
@@ -139,7 +143,7 @@ pub fn wilcoxon(d: &[f64]) -> f64 {
         .sum();
     let total = (n * (n + 1)) as f64 / 2.0;
     let w = w_plus.min(total - w_plus);
-    if !ties && n <= 60 {
+    if !ties && n <= 60 && !force_normal {
         // counts[s] = number of subsets of {1..n} with rank sum s.
         let max = n * (n + 1) / 2;
         let mut counts = vec![0.0f64; max + 1];
@@ -215,10 +219,8 @@ mod tests {
             .map(|i| if i % 3 == 0 { -(i as f64) } else { i as f64 })
             .collect();
         let exact = wilcoxon(&d);
-        let mut tied = d.clone();
-        tied.push(20.0); // one tie forces the approximation
-        let approx = wilcoxon(&tied);
-        assert!((exact - approx).abs() < 0.05, "{exact} vs {approx}");
+        let approx = wilcoxon_with(&d, true);
+        assert!((exact - approx).abs() < 0.01, "{exact} vs {approx}");
     }
 
     #[test]
