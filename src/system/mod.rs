@@ -2,6 +2,7 @@
 //! trajectories. Simulators are deterministic given the random generator, and noise-free
 //! when no generator is passed.
 
+pub mod arm;
 pub mod cartpole;
 
 use faer::{Col, ColRef};
