@@ -1,9 +1,28 @@
 //! The true plants (simulators). A [`System`] holds no state: the trial owns the
 //! trajectories. Simulators are deterministic given the random generator, and noise-free
 //! when no generator is passed.
+//!
+//! # Simulator state and observation
+//! A simulator may carry more state than the learner is allowed to see: the Erratic base
+//! tracks its commanded velocities with a lag, so its simulator state is (x, y, θ, v, ω)
+//! while the paper's learner, cost and controller work on (x, y, θ) alone — the lag is an
+//! unmodelled effect, as on the real robot. The contract:
+//!
+//! - **Simulator state** s, of length [`System::state_dim`]: what [`System::step`],
+//!   [`System::sample_initial_state`], [`System::nominal_initial_state`] and
+//!   [`System::is_failed`] take and return. Only the trial loop handles it.
+//! - **Observation** x = [`System::observe`]\(s), of length [`System::observed_dim`]: what
+//!   trajectories record for learning, what models predict, what the task's reference and
+//!   cost weights are sized for, and what policies receive in `act`. [`System::zero_control`],
+//!   [`System::state_error`] and [`System::project`] take observations.
+//!
+//! The defaults make the two the same (identity `observe`, `observed_dim = state_dim`), so
+//! a fully observed system (cartpole, helicopter, arm) needs nothing extra. A controller
+//! plans from `observe(nominal_initial_state())`.
 
 pub mod arm;
 pub mod cartpole;
+pub mod erratic;
 
 use faer::{Col, ColRef};
 
@@ -13,39 +32,54 @@ use crate::rng::TrialRng;
 pub trait System: Send + Sync {
     /// Registry name, e.g. `cartpole`.
     fn name(&self) -> &'static str;
-    /// Number of state coordinates n.
+    /// Number of simulator state coordinates (see the module docs; the learner sees
+    /// [`System::observed_dim`]).
     fn state_dim(&self) -> usize;
     /// Number of control inputs m.
     fn control_dim(&self) -> usize;
     /// Control period in seconds.
     fn dt(&self) -> f64;
-    /// A draw from the system's own initial-state distribution (n).
+    /// A draw from the system's own initial-state distribution (simulator state).
     fn sample_initial_state(&self, rng: &mut TrialRng) -> Col<f64>;
-    /// The mean (nominal) initial state (n), used to plan.
+    /// The mean (nominal) initial simulator state; controllers plan from its observation.
     fn nominal_initial_state(&self) -> Col<f64>;
-    /// One control period from `x` (n) under the command `u` (m). With `rng` the
-    /// transition and actuation noise are drawn from it; with `None` the step is noise-free.
+    /// One control period from the simulator state `x` under the command `u` (m). With
+    /// `rng` the transition and actuation noise are drawn from it; with `None` the step is
+    /// noise-free.
     fn step(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, rng: Option<&mut TrialRng>) -> Col<f64>;
+
+    /// Number of observed coordinates n: the state the learner, the cost and the policies
+    /// see. Defaults to [`System::state_dim`].
+    fn observed_dim(&self) -> usize {
+        self.state_dim()
+    }
+    /// The observation (n) of the simulator state `x`. Identity by default; otherwise a
+    /// selection of coordinates, noise-free (observation noise, if any, belongs in `step`).
+    fn observe(&self, x: ColRef<'_, f64>) -> Col<f64> {
+        x.to_owned()
+    }
 
     /// Box limits `(lower, upper)` on the command (m each), if the actuators saturate.
     fn control_bounds(&self) -> Option<(Col<f64>, Col<f64>)> {
         None
     }
-    /// The "do nothing" command at `x` for the `zero` reference (zero force, trim, ...).
+    /// The "do nothing" command at the observation `x` for the `zero` reference (zero
+    /// force, trim, ...).
     fn zero_control(&self, _x: ColRef<'_, f64>) -> Col<f64> {
         Col::zeros(self.control_dim())
     }
-    /// The deviation of `x` from the reference `x_ref` that the quadratic cost (Eq. 6)
-    /// weighs, of length n. Plain difference by default; the helicopter uses its error-state.
+    /// The deviation of the observation `x` from the reference `x_ref` that the quadratic
+    /// cost (Eq. 6) weighs, of length n. Plain difference by default; the helicopter uses
+    /// its error-state, the Erratic wraps its heading.
     fn state_error(&self, x: ColRef<'_, f64>, x_ref: ColRef<'_, f64>) -> Col<f64> {
         Col::from_fn(x.nrows(), |i| x[i] - x_ref[i])
     }
-    /// True when `x` has left the region where the simulator is meaningful (a crash, a
-    /// blow-up). A roll-out stops there and its cost is capped.
+    /// True when the simulator state `x` has left the region where the simulator is
+    /// meaningful (a crash, a blow-up). A roll-out stops there and its cost is capped.
     fn is_failed(&self, x: ColRef<'_, f64>) -> bool {
         !x.iter().all(|v| v.is_finite())
     }
-    /// Maps a predicted state back onto the state manifold (e.g. renormalises a
+    /// Maps a predicted observation back onto the state manifold (e.g. renormalises a
     /// quaternion). Identity by default.
     fn project(&self, _x: &mut Col<f64>) {}
 }
