@@ -2,6 +2,8 @@
 //! true system: iLQR about a nominal trajectory (cartpole), steady-state LQR (helicopter,
 //! arm), an open-loop plan (Erratic), and the exploration policies.
 
+pub mod open_loop;
+
 use faer::{Col, ColRef};
 
 use crate::learn::Model;
@@ -21,6 +23,9 @@ pub enum ControlError {
     /// An iterative optimiser failed to make progress.
     #[error("optimiser failed: {0}")]
     NoConvergence(String),
+    /// The controller does not apply to this system, model or task (dimensions, goal).
+    #[error("unsupported: {0}")]
+    Unsupported(String),
 }
 
 /// A state-feedback law u_t = π(t, x_t).

@@ -325,7 +325,10 @@ mod tests {
                 )
             };
             // 70 composed sub-step arcs; measured error ≤ 1.6e-15.
-            assert!((s[0] - x).abs() < 1e-13 && (s[1] - y).abs() < 1e-13, "{v} {w}");
+            assert!(
+                (s[0] - x).abs() < 1e-13 && (s[1] - y).abs() < 1e-13,
+                "{v} {w}"
+            );
             assert!((s[2] - (th0 + w * t)).abs() < 1e-13);
             assert_eq!((s[3], s[4]), (v, w));
         }
@@ -336,7 +339,10 @@ mod tests {
         let e = Erratic::default();
         let s = col(&[1.0, 2.0, 3.0, 0.4, 0.5]);
         assert_eq!(e.observe(s.as_ref()), col(&[1.0, 2.0, 3.0]));
-        assert_eq!((e.state_dim(), e.observed_dim(), e.control_dim()), (5, 3, 2));
+        assert_eq!(
+            (e.state_dim(), e.observed_dim(), e.control_dim()),
+            (5, 3, 2)
+        );
         assert_eq!(e.nominal_initial_state(), Col::<f64>::zeros(5));
     }
 
@@ -368,14 +374,22 @@ mod tests {
             speed_limit: vec![0.45, 0.9],
             ..ideal()
         };
-        let s = e.step(Col::<f64>::zeros(5).as_ref(), col(&[0.5, 1.0]).as_ref(), None);
+        let s = e.step(
+            Col::<f64>::zeros(5).as_ref(),
+            col(&[0.5, 1.0]).as_ref(),
+            None,
+        );
         assert!((s[3] - 0.1).abs() < 1e-12 && (s[4] - 0.3).abs() < 1e-12);
         let mut s = s;
         for _ in 0..20 {
             s = e.step(s.as_ref(), col(&[5.0, -5.0]).as_ref(), None);
         }
         assert_eq!((s[3], s[4]), (0.45, -0.9));
-        let unlimited = ideal().step(Col::<f64>::zeros(5).as_ref(), col(&[5.0, 0.0]).as_ref(), None);
+        let unlimited = ideal().step(
+            Col::<f64>::zeros(5).as_ref(),
+            col(&[5.0, 0.0]).as_ref(),
+            None,
+        );
         assert_eq!(unlimited[3], 0.5);
     }
 
@@ -412,7 +426,10 @@ mod tests {
     #[test]
     fn heading_error_is_wrapped_and_goal_faces_the_goal() {
         let e = Erratic::default();
-        let d = e.state_error(col(&[0.0, 0.0, 3.0]).as_ref(), col(&[0.0, 0.0, -3.0]).as_ref());
+        let d = e.state_error(
+            col(&[0.0, 0.0, 3.0]).as_ref(),
+            col(&[0.0, 0.0, -3.0]).as_ref(),
+        );
         assert!((d[2] - (6.0 - std::f64::consts::TAU)).abs() < 1e-12);
         let g = e.goal_state();
         assert!((g[2] - 1.0f64.atan2(1.5)).abs() < 1e-15);
@@ -423,8 +440,16 @@ mod tests {
         let e = Erratic::default();
         let s = col(&[0.0, 0.0, 0.0, 0.2, 0.1]);
         let u = col(&[0.4, 0.3]);
-        let a = e.step(s.as_ref(), u.as_ref(), Some(&mut TrialRng::seed_from_u64(3)));
-        let b = e.step(s.as_ref(), u.as_ref(), Some(&mut TrialRng::seed_from_u64(3)));
+        let a = e.step(
+            s.as_ref(),
+            u.as_ref(),
+            Some(&mut TrialRng::seed_from_u64(3)),
+        );
+        let b = e.step(
+            s.as_ref(),
+            u.as_ref(),
+            Some(&mut TrialRng::seed_from_u64(3)),
+        );
         assert_eq!(a, b);
         assert_ne!(a, e.step(s.as_ref(), u.as_ref(), None));
     }

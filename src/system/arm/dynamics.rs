@@ -260,7 +260,8 @@ mod tests {
                 let (mut qp, mut qm) = (q, q);
                 qp[i] += h;
                 qm[i] -= h;
-                let fd = (chain.potential_energy(&qp, G) - chain.potential_energy(&qm, G)) / (2.0 * h);
+                let fd =
+                    (chain.potential_energy(&qp, G) - chain.potential_energy(&qm, G)) / (2.0 * h);
                 worst = worst.max((fd - tau[i]).abs());
             }
         }

@@ -207,7 +207,8 @@ impl Arm {
     pub fn integrate(&self, s: &State, tau: &Joints) -> State {
         let n = self.substeps();
         let h = self.dt / n as f64;
-        let add = |a: &State, b: &State, k: f64| -> State { std::array::from_fn(|i| a[i] + k * b[i]) };
+        let add =
+            |a: &State, b: &State, k: f64| -> State { std::array::from_fn(|i| a[i] + k * b[i]) };
         let mut s = *s;
         for _ in 0..n {
             let k1 = self.derivative(&s, tau);
@@ -272,7 +273,9 @@ impl System for Arm {
     }
     fn is_failed(&self, x: ColRef<'_, f64>) -> bool {
         !x.iter().all(|v| v.is_finite())
-            || x.subrows(DOF, DOF).iter().any(|v| v.abs() > self.failure_speed)
+            || x.subrows(DOF, DOF)
+                .iter()
+                .any(|v| v.abs() > self.failure_speed)
     }
 }
 
@@ -343,7 +346,11 @@ mod tests {
         let (coarse, fine) = (drift(1e-3), drift(5e-4));
         // Measured 7.7e-9 at h = 1 ms, ratio 16.1 on halving h (RK4: 16).
         assert!(coarse < 5e-8, "energy drift {coarse}");
-        assert!((10.0..25.0).contains(&(coarse / fine)), "ratio {}", coarse / fine);
+        assert!(
+            (10.0..25.0).contains(&(coarse / fine)),
+            "ratio {}",
+            coarse / fine
+        );
     }
 
     #[test]
@@ -376,7 +383,10 @@ mod tests {
         let x = arm.nominal_initial_state();
         let big = Col::from_fn(DOF, |i| if i % 2 == 0 { 1e4 } else { -1e4f64 });
         let lim = Col::from_fn(DOF, |i| big[i].signum() * arm.torque_limit[i]);
-        assert_eq!(arm.step(x.as_ref(), big.as_ref(), None), arm.step(x.as_ref(), lim.as_ref(), None));
+        assert_eq!(
+            arm.step(x.as_ref(), big.as_ref(), None),
+            arm.step(x.as_ref(), lim.as_ref(), None)
+        );
     }
 
     #[test]
@@ -384,15 +394,27 @@ mod tests {
         let arm = Arm::default();
         let x = arm.nominal_initial_state();
         let u = arm.trim_torque(x.subrows(0, DOF));
-        let a = arm.step(x.as_ref(), u.as_ref(), Some(&mut TrialRng::seed_from_u64(1)));
-        let b = arm.step(x.as_ref(), u.as_ref(), Some(&mut TrialRng::seed_from_u64(1)));
+        let a = arm.step(
+            x.as_ref(),
+            u.as_ref(),
+            Some(&mut TrialRng::seed_from_u64(1)),
+        );
+        let b = arm.step(
+            x.as_ref(),
+            u.as_ref(),
+            Some(&mut TrialRng::seed_from_u64(1)),
+        );
         assert_eq!(a, b);
         let quiet = Arm {
             actuation_noise_rel: 0.0,
             actuation_noise_abs: vec![0.0; DOF],
             ..Arm::default()
         };
-        let c = quiet.step(x.as_ref(), u.as_ref(), Some(&mut TrialRng::seed_from_u64(1)));
+        let c = quiet.step(
+            x.as_ref(),
+            u.as_ref(),
+            Some(&mut TrialRng::seed_from_u64(1)),
+        );
         assert!((&a - &x).norm_max() > 1e-4 && (&c - &x).norm_max() < 1e-12);
     }
 
@@ -427,10 +449,18 @@ mod tests {
         for (key, bad) in cases {
             let mut a = Arm::default();
             bad(&mut a);
-            assert_eq!(a.validate().map_err(|(k, _)| k), Err(key.to_string()), "{key}");
+            assert_eq!(
+                a.validate().map_err(|(k, _)| k),
+                Err(key.to_string()),
+                "{key}"
+            );
         }
         // No damping: any sub-step is stable.
-        let free = Arm { damping: vec![0.0; DOF], max_substep: 0.05, ..Arm::default() };
+        let free = Arm {
+            damping: vec![0.0; DOF],
+            max_substep: 0.05,
+            ..Arm::default()
+        };
         assert_eq!(free.validate(), Ok(()));
     }
 }

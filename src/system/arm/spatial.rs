@@ -150,10 +150,7 @@ impl Body {
             1.0 / mass,
             add(scale(self.mass, self.com), scale(other.mass, other.com)),
         );
-        let a = madd(
-            &self.inertia,
-            &point_inertia(self.mass, sub(self.com, com)),
-        );
+        let a = madd(&self.inertia, &point_inertia(self.mass, sub(self.com, com)));
         let b = madd(
             &other.inertia,
             &point_inertia(other.mass, sub(other.com, com)),
@@ -179,7 +176,10 @@ mod tests {
         let (r, p, y) = (0.3, -1.1, 2.0);
         let want = mm(
             &axis_angle([0.0, 0.0, 1.0], y),
-            &mm(&axis_angle([0.0, 1.0, 0.0], p), &axis_angle([1.0, 0.0, 0.0], r)),
+            &mm(
+                &axis_angle([0.0, 1.0, 0.0], p),
+                &axis_angle([1.0, 0.0, 0.0], r),
+            ),
         );
         assert!(close(&rpy(r, p, y), &want, 1e-15));
         let rt = rpy(r, p, y);
@@ -189,8 +189,16 @@ mod tests {
     #[test]
     fn lumping_two_point_masses_gives_the_dumbbell_inertia() {
         let zero = [[0.0; 3]; 3];
-        let a = Body { mass: 1.0, com: [1.0, 0.0, 0.0], inertia: zero };
-        let b = Body { mass: 3.0, com: [-1.0, 0.0, 0.0], inertia: zero };
+        let a = Body {
+            mass: 1.0,
+            com: [1.0, 0.0, 0.0],
+            inertia: zero,
+        };
+        let b = Body {
+            mass: 3.0,
+            com: [-1.0, 0.0, 0.0],
+            inertia: zero,
+        };
         let c = a.lumped(&b);
         assert_eq!(c.mass, 4.0);
         assert!((c.com[0] + 0.5).abs() < 1e-15);
@@ -198,7 +206,10 @@ mod tests {
         assert!((c.inertia[1][1] - 3.0).abs() < 1e-14 && (c.inertia[2][2] - 3.0).abs() < 1e-14);
         assert!(c.inertia[0][0].abs() < 1e-15);
         // Moving the pair to a rotated frame keeps the principal moments.
-        let t = c.transformed(&axis_angle([0.0, 0.0, 1.0], 0.5 * std::f64::consts::PI), [0.0; 3]);
+        let t = c.transformed(
+            &axis_angle([0.0, 0.0, 1.0], 0.5 * std::f64::consts::PI),
+            [0.0; 3],
+        );
         assert!((t.inertia[0][0] - 3.0).abs() < 1e-14 && t.inertia[1][1].abs() < 1e-14);
     }
 }
