@@ -234,6 +234,8 @@ mod tests {
 
     #[test]
     fn policy_replays_the_plan_whatever_the_state() {
+        fn send_sync<T: Send + Sync>() {}
+        send_sync::<(OpenLoop, OpenLoopPolicy)>();
         let sys = Erratic::default();
         let t = task(sys.goal_state(), 30);
         let ctl = OpenLoop::default();

@@ -481,6 +481,8 @@ mod tests {
 
     #[test]
     fn toml_keys_parse_including_inf() {
+        fn send_sync<T: Send + Sync>() {}
+        send_sync::<Erratic>();
         let e: Erratic = toml::from_str("accel_limit = [inf, inf]\nslip_std = 0.0").unwrap();
         assert!(e.accel_limit[0].is_infinite() && e.validate().is_ok());
         assert!(toml::from_str::<Erratic>("slip = 0.0").is_err());

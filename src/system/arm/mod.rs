@@ -179,8 +179,9 @@ impl Arm {
         [0.0, 0.0, -self.gravity]
     }
 
-    /// The trim torque of configuration `q` (7): the gravity torque of the true model,
-    /// which holds the arm at rest there.
+    /// The trim torque (7) of the configuration in the first 7 entries of `q` (a full
+    /// 14-D state works too): the gravity torque of the true model, which holds the arm
+    /// at rest there.
     pub fn trim_torque(&self, q: ColRef<'_, f64>) -> Col<f64> {
         let q: Joints = std::array::from_fn(|i| q[i]);
         let g = chain().gravity_torque(&q, self.gravity_vector());
@@ -427,6 +428,15 @@ mod tests {
         assert!(arm.is_failed(x.as_ref()));
         x[DOF + 3] = f64::NAN;
         assert!(arm.is_failed(x.as_ref()));
+    }
+
+    #[test]
+    fn parameters_parse_from_toml_and_types_are_send_sync() {
+        fn send_sync<T: Send + Sync>() {}
+        send_sync::<Arm>();
+        let a: Arm = toml::from_str("gravity = 0.0\ndamping = [0, 0, 0, 0, 0, 0, 0.0]").unwrap();
+        assert_eq!((a.gravity, a.dt), (0.0, 0.05));
+        assert!(toml::from_str::<Arm>("gravity_on = true").is_err());
     }
 
     #[test]
