@@ -4,6 +4,7 @@
 
 pub mod explore;
 pub mod ilqr;
+pub mod open_loop;
 
 use faer::{Col, ColRef};
 
@@ -24,6 +25,9 @@ pub enum ControlError {
     /// An iterative optimiser failed to make progress.
     #[error("optimiser failed: {0}")]
     NoConvergence(String),
+    /// The controller does not apply to this system, model or task (dimensions, goal).
+    #[error("unsupported: {0}")]
+    Unsupported(String),
 }
 
 /// A state-feedback law u_t = π(t, x_t).
