@@ -2,6 +2,9 @@
 //! true system: iLQR about a nominal trajectory (cartpole), steady-state LQR (helicopter,
 //! arm), an open-loop plan (Erratic), and the exploration policies.
 
+pub mod dare;
+pub mod lqr;
+
 use faer::{Col, ColRef};
 
 use crate::learn::Model;

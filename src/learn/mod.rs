@@ -6,6 +6,7 @@
 //! cheap and refitting is one solve. Trait objects (not an associated model type) keep the
 //! registry a plain `match` and let DaD wrap any learner.
 
+pub mod oracle;
 pub mod ridge;
 
 use faer::{Col, ColRef, Mat};

@@ -3,10 +3,16 @@
 //! when no generator is passed.
 
 pub mod cartpole;
+pub mod helicopter;
+
+use std::sync::Arc;
 
 use faer::{Col, ColRef};
 
 use crate::rng::TrialRng;
+
+/// An owned error-state map e = δ(x; x̄) (see [`System::state_error`]): arguments `(x, x_ref)`.
+pub type StateErrorFn = Arc<dyn Fn(ColRef<'_, f64>, ColRef<'_, f64>) -> Col<f64> + Send + Sync>;
 
 /// A simulated plant x_{t+1} = f(x_t, u_t) + w_t, one control period per step.
 pub trait System: Send + Sync {
@@ -38,6 +44,22 @@ pub trait System: Send + Sync {
     /// weighs, of length n. Plain difference by default; the helicopter uses its error-state.
     fn state_error(&self, x: ColRef<'_, f64>, x_ref: ColRef<'_, f64>) -> Col<f64> {
         Col::from_fn(x.nrows(), |i| x[i] - x_ref[i])
+    }
+    /// The inverse of [`System::state_error`]: the state x with `state_error(x, x_ref) = err`.
+    /// Plain sum by default; override together with `state_error`.
+    fn compose(&self, x_ref: ColRef<'_, f64>, err: ColRef<'_, f64>) -> Col<f64> {
+        Col::from_fn(x_ref.nrows(), |i| x_ref[i] + err[i])
+    }
+    /// Index of an error-state coordinate that is identically 1 (an affine constant, as the
+    /// helicopter's δ₂₀), if any. LQR drops it from the cost and uses it for the offset.
+    fn state_error_constant(&self) -> Option<usize> {
+        None
+    }
+    /// An owned copy of [`System::state_error`] that outlives the borrow of the system, for
+    /// policies returned as `Box<dyn Policy>`. It must agree with `state_error`: override
+    /// both together. Plain difference by default.
+    fn state_error_fn(&self) -> StateErrorFn {
+        Arc::new(|x, x_ref| Col::from_fn(x.nrows(), |i| x[i] - x_ref[i]))
     }
     /// True when `x` has left the region where the simulator is meaningful (a crash, a
     /// blow-up). A roll-out stops there and its cost is capped.
