@@ -325,3 +325,225 @@ pub fn solve(
         polished,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, Purpose};
+    use crate::system::cartpole::Cartpole;
+    use faer::mat;
+    use rand_distr::{Distribution, StandardNormal};
+
+    fn randn(r: usize, c: usize, scale: f64, seed: u32) -> Mat<f64> {
+        let mut rng = stream(11, seed, Purpose::Test, 0);
+        Mat::from_fn(r, c, |_, _| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            scale * z
+        })
+    }
+    fn eye(n: usize) -> Mat<f64> {
+        Mat::identity(n, n)
+    }
+    fn spd(n: usize, seed: u32) -> Mat<f64> {
+        let m = randn(n, n, 1.0, seed);
+        m.transpose() * &m + Scale(0.1) * eye(n)
+    }
+    /// Checks the identities a stabilising solution satisfies and returns it.
+    fn checked(
+        a: &Mat<f64>,
+        b: &Mat<f64>,
+        q: &Mat<f64>,
+        r: &Mat<f64>,
+        s: Option<&Mat<f64>>,
+    ) -> DareSolution {
+        let sv = s.map(|s| s.as_ref());
+        let sol = solve(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            sv,
+            &DareOptions::default(),
+        )
+        .unwrap();
+        let x = &sol.x;
+        assert!(sol.residual <= 1e-9, "residual {}", sol.residual);
+        let indep = riccati_residual(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            r.as_ref(),
+            sv,
+            x.as_ref(),
+        )
+        .unwrap();
+        assert!(indep <= 1e-9, "independent residual {indep}");
+        assert!((x - x.transpose()).norm_max() <= 1e-12 * x.norm_max());
+        let lam = x.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        assert!(lam[0] >= -1e-9 * x.norm_l2(), "X not PSD: {}", lam[0]);
+        let rho = spectral_radius((a - b * &sol.k).as_ref()).unwrap();
+        assert!(rho < 1.0 && (rho - sol.rho).abs() < 1e-12);
+        // K = (R + BᵀXB)⁻¹(BᵀXA + Sᵀ).
+        let mut c = b.transpose() * x * a;
+        if let Some(s) = s {
+            c += s.transpose();
+        }
+        let lhs = (r + b.transpose() * x * b) * &sol.k;
+        assert!((&lhs - &c).norm_max() <= 1e-9 * c.norm_max().max(1.0));
+        sol
+    }
+
+    #[test]
+    fn double_integrator_matches_value_iteration() {
+        let a = mat![[1.0, 0.1], [0.0, 1.0]];
+        let b = mat![[0.005], [0.1]];
+        let (q, r) = (eye(2), eye(1));
+        let sol = checked(&a, &b, &q, &r, None);
+        // Riccati (value) iteration from X = 0 converges to the stabilising solution.
+        let mut x = Mat::<f64>::zeros(2, 2);
+        for _ in 0..5000 {
+            let m = &r + b.transpose() * &x * &b;
+            let k = m.llt(Side::Lower).unwrap().solve(b.transpose() * &x * &a);
+            x = &q + a.transpose() * &x * &a - (a.transpose() * &x * &b) * &k;
+        }
+        assert!((&x - &sol.x).norm_max() <= 1e-9 * sol.x.norm_max());
+        assert!(sol.iterations < 20);
+    }
+
+    #[test]
+    fn open_loop_unstable_systems_are_stabilised() {
+        // Cart-pole upright, Euler dt = 0.02 on the continuous Jacobian.
+        let cp = Cartpole::default();
+        let f = |s: [f64; 4], u: f64| cp.derivative(s, u);
+        let h = 1e-6;
+        let mut a = eye(4);
+        for j in 0..4 {
+            let (mut sp, mut sm) = ([0.0; 4], [0.0; 4]);
+            (sp[j], sm[j]) = (h, -h);
+            let (fp, fm) = (f(sp, 0.0), f(sm, 0.0));
+            for i in 0..4 {
+                a[(i, j)] += 0.02 * (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        let fu = f([0.0; 4], 1.0);
+        let b = Mat::from_fn(4, 1, |i, _| 0.02 * fu[i]);
+        assert!(spectral_radius(a.as_ref()).unwrap() > 1.05);
+        checked(&a, &b, &eye(4), &eye(1), None);
+        // An unstable upper-triangular pair with a rank-one Q.
+        let a = mat![[2.0, 1.0], [0.0, 0.5]];
+        let b = mat![[0.0], [1.0]];
+        let q = mat![[1.0, 0.0], [0.0, 0.0]];
+        checked(&a, &b, &q, &eye(1), None);
+    }
+
+    #[test]
+    fn random_21_state_systems_solve_to_small_residual() {
+        let a = randn(21, 21, 1.1 / 21f64.sqrt(), 1);
+        let b = randn(21, 4, 1.0, 2);
+        assert!(spectral_radius(a.as_ref()).unwrap() > 1.0);
+        checked(&a, &b, &eye(21), &eye(4), None);
+        let c = randn(3, 21, 1.0, 3);
+        let q = Scale(1e4) * (c.transpose() * &c);
+        let sol = checked(&a, &b, &q, &(Scale(1e-3) * eye(4)), None);
+        assert!(
+            sol.residual <= 1e-12,
+            "badly scaled case residual {}",
+            sol.residual
+        );
+        let a = randn(21, 21, 1.6 / 21f64.sqrt(), 4);
+        checked(&a, &b, &spd(21, 5), &spd(4, 6), None);
+    }
+
+    #[test]
+    fn cross_term_solution_satisfies_the_cross_term_equation() {
+        let (n, m) = (6, 2);
+        let a = randn(n, n, 1.3 / (n as f64).sqrt(), 7);
+        let b = randn(n, m, 1.0, 8);
+        // [Q S; Sᵀ R] = MᵀM + εI is positive definite, so Q − SR⁻¹Sᵀ ⪰ 0.
+        let w = spd(n + m, 9);
+        let q = w.submatrix(0, 0, n, n).to_owned();
+        let s = w.submatrix(0, n, n, m).to_owned();
+        let r = w.submatrix(n, n, m, m).to_owned();
+        checked(&a, &b, &q, &r, Some(&s));
+    }
+
+    #[test]
+    fn non_stabilisable_pair_is_reported() {
+        let a = mat![[1.5, 0.0], [0.0, 0.5]];
+        let b = mat![[0.0], [1.0]];
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            eye(2).as_ref(),
+            eye(1).as_ref(),
+            None,
+            &DareOptions::default(),
+        );
+        assert!(matches!(e, Err(DareError::NotStabilizable(_))), "{e:?}");
+        let ce: ControlError = e.unwrap_err().into();
+        assert!(matches!(ce, ControlError::Riccati(_)));
+    }
+
+    #[test]
+    fn unreachable_unit_circle_mode_is_rejected_by_the_rho_check() {
+        let a = mat![[1.0, 0.0], [0.0, 0.5]];
+        let b = mat![[0.0], [1.0]];
+        let q = mat![[0.0, 0.0], [0.0, 1.0]];
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            eye(1).as_ref(),
+            None,
+            &DareOptions::default(),
+        );
+        match e {
+            Err(DareError::Unstable(rho)) => assert!((rho - 1.0).abs() < 1e-9),
+            other => panic!("expected Unstable, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_rejected() {
+        let opts = DareOptions::default();
+        let (a, b) = (eye(2), mat![[0.0], [1.0]]);
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            eye(2).as_ref(),
+            mat![[0.0]].as_ref(),
+            None,
+            &opts,
+        );
+        assert_eq!(e.unwrap_err(), DareError::RNotPositive);
+        let q = mat![[1.0, 0.0], [0.0, -1.0]];
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            eye(1).as_ref(),
+            None,
+            &opts,
+        );
+        assert!(matches!(e, Err(DareError::QNotPsd(_))));
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            eye(3).as_ref(),
+            eye(1).as_ref(),
+            None,
+            &opts,
+        );
+        assert!(matches!(e, Err(DareError::Shape(_))));
+        let q = mat![[f64::NAN, 0.0], [0.0, 1.0]];
+        let e = solve(
+            a.as_ref(),
+            b.as_ref(),
+            q.as_ref(),
+            eye(1).as_ref(),
+            None,
+            &opts,
+        );
+        assert_eq!(e.unwrap_err(), DareError::NonFinite("q"));
+    }
+}

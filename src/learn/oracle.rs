@@ -109,7 +109,7 @@ mod tests {
         let um = Col::from_fn(1, |_| 1.5 - e);
         let d = (sys.step(x.as_ref(), up.as_ref(), None) - sys.step(x.as_ref(), um.as_ref(), None))
             * (0.5 / e);
-        assert!((&d - &b.col(0)).norm_max() < 1e-6 * d.norm_max());
+        assert!((&d - b.col(0)).norm_max() < 1e-6 * d.norm_max());
         // A along a direction v versus a small two-sided difference along v.
         let v = Col::from_fn(4, |i| [0.3, -0.1, 0.2, 0.4][i]);
         let fp = sys.step((&x + e * &v).as_ref(), u.as_ref(), None);

@@ -1,4 +1,4 @@
-//! Helicopter hover (the paper's second experiment, "the simulator from [16]"): the
+//! Helicopter hover (the paper's second experiment, "the simulator from \[16\]"): the
 //! Abbeel–Coates 21-D control-increment model with the "tic toc + sweeps data model
 //! (20070927)" coefficients, explicit Euler at dt = 0.05 s, additive white force and torque
 //! noise. The full specification is `design/HELICOPTER.md`; section numbers below refer to it.
@@ -21,6 +21,11 @@ use serde::{Deserialize, Serialize};
 use super::{StateErrorFn, System};
 use crate::rng::TrialRng;
 use crate::task::Task;
+use quat::{axis_angle, conj, normalized, qmul, rotate, Quat};
+
+mod quat;
+#[cfg(test)]
+mod sanity;
 
 /// Mass m, kg (§4).
 pub const MASS: f64 = 5.0;
@@ -29,11 +34,11 @@ pub const INERTIA: [f64; 3] = [0.3, 0.3, 0.3];
 /// Gravity g, m/s².
 pub const GRAVITY: f64 = 9.81;
 /// Roll torque (Tx₀, Tx₁, Tx₂) = (−0.086, −3.47, 13.20)·Ixx: offset, rate damping, aileron gain.
-pub const TX: [f64; 3] = [-0.086 * 0.3, -3.47 * 0.3, 13.20 * 0.3];
+pub const TX: [f64; 3] = [-0.086 * INERTIA[0], -3.47 * INERTIA[0], 13.20 * INERTIA[0]];
 /// Pitch torque (Ty₀, Ty₁, Ty₂) = (0.015, −3.06, −9.21)·Iyy.
-pub const TY: [f64; 3] = [0.015 * 0.3, -3.06 * 0.3, -9.21 * 0.3];
+pub const TY: [f64; 3] = [0.015 * INERTIA[1], -3.06 * INERTIA[1], -9.21 * INERTIA[1]];
 /// Yaw torque (Tz₀, Tz₁, Tz₂) = (−0.139, −2.58, 14.84)·Izz.
-pub const TZ: [f64; 3] = [-0.139 * 0.3, -2.58 * 0.3, 14.84 * 0.3];
+pub const TZ: [f64; 3] = [-0.139 * INERTIA[2], -2.58 * INERTIA[2], 14.84 * INERTIA[2]];
 /// Body-x drag Fx = −0.048·m.
 pub const FX: f64 = -0.048 * MASS;
 /// Body-y force (Fy₀, Fy₁) = (−0.57, −0.12)·m: tail-rotor side force, drag.
@@ -89,61 +94,6 @@ impl Default for Helicopter {
     }
 }
 
-/// A quaternion (x, y, z, w), scalar last.
-type Quat = [f64; 4];
-
-/// Hamilton product a ⊗ b.
-fn qmul(a: Quat, b: Quat) -> Quat {
-    let (av, aw, bv, bw) = ([a[0], a[1], a[2]], a[3], [b[0], b[1], b[2]], b[3]);
-    let c = cross(av, bv);
-    [
-        aw * bv[0] + bw * av[0] + c[0],
-        aw * bv[1] + bw * av[1] + c[1],
-        aw * bv[2] + bw * av[2] + c[2],
-        aw * bw - (av[0] * bv[0] + av[1] * bv[1] + av[2] * bv[2]),
-    ]
-}
-
-fn conj(q: Quat) -> Quat {
-    [-q[0], -q[1], -q[2], q[3]]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// rot(q, v) = vector part of q ⊗ (v, 0) ⊗ q* = R(q) v.
-fn rotate(q: Quat, v: [f64; 3]) -> [f64; 3] {
-    let r = qmul(qmul(q, [v[0], v[1], v[2], 0.0]), conj(q));
-    [r[0], r[1], r[2]]
-}
-
-/// Axis-angle vector a → quaternion (§3): q_v = a/2 below θ = 1e-4, else (a/θ) sin(θ/2).
-fn axis_angle(a: [f64; 3]) -> Quat {
-    let th = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    let s = if th < 1e-4 {
-        0.5
-    } else {
-        (th / 2.0).sin() / th
-    };
-    let v = [a[0] * s, a[1] * s, a[2] * s];
-    [
-        v[0],
-        v[1],
-        v[2],
-        (1.0 - v[0] * v[0] - v[1] * v[1] - v[2] * v[2]).sqrt(),
-    ]
-}
-
-fn normalized(q: Quat) -> Quat {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
-}
-
 fn quat_of(x: ColRef<'_, f64>) -> Quat {
     [x[Q0], x[Q0 + 1], x[Q0 + 2], x[Q0 + 3]]
 }
@@ -160,6 +110,22 @@ pub fn error_state(x: ColRef<'_, f64>, x_ref: ColRef<'_, f64>) -> Col<f64> {
         20 => 1.0,
         _ => qe[i - Q0],
     })
+}
+
+/// The inverse of [`error_state`] (compose_dx, §6): x̄ + δ on 0..17 and
+/// q = (q̄/‖q̄‖) ⊗ (δ₁₇..₂₀, √(1 − ‖δ₁₇..₂₀‖²)); δ₂₀ is ignored. A vector part longer than 1
+/// is scaled to unit length (a half-turn).
+pub fn compose_state(x_ref: ColRef<'_, f64>, err: ColRef<'_, f64>) -> Col<f64> {
+    let mut v = [err[Q0], err[Q0 + 1], err[Q0 + 2]];
+    let s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let w = if s > 1.0 {
+        v = [v[0] / s.sqrt(), v[1] / s.sqrt(), v[2] / s.sqrt()];
+        0.0
+    } else {
+        (1.0 - s).sqrt()
+    };
+    let q = qmul(normalized(quat_of(x_ref)), [v[0], v[1], v[2], w]);
+    Col::from_fn(21, |i| if i < Q0 { x_ref[i] + err[i] } else { q[i - Q0] })
 }
 
 impl Helicopter {
@@ -222,22 +188,6 @@ impl Helicopter {
         x[Q0] = half.sin();
         x[Q0 + 3] = half.cos();
         x
-    }
-
-    /// The inverse of [`error_state`] (compose_dx, §6): x̄ + δ on 0..17 and
-    /// q = (q̄/‖q̄‖) ⊗ (δ₁₇..₂₀, √(1 − ‖δ₁₇..₂₀‖²)); δ₂₀ is ignored. A vector part longer than 1
-    /// is scaled to unit length (a half-turn).
-    pub fn compose(x_ref: ColRef<'_, f64>, err: ColRef<'_, f64>) -> Col<f64> {
-        let mut v = [err[Q0], err[Q0 + 1], err[Q0 + 2]];
-        let s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-        let w = if s > 1.0 {
-            v = [v[0] / s.sqrt(), v[1] / s.sqrt(), v[2] / s.sqrt()];
-            0.0
-        } else {
-            (1.0 - s).sqrt()
-        };
-        let q = qmul(normalized(quat_of(x_ref)), [v[0], v[1], v[2], w]);
-        Col::from_fn(21, |i| if i < Q0 { x_ref[i] + err[i] } else { q[i - Q0] })
     }
 
     /// One Euler step (§3) from `x` under the increment `du` with the given noise
@@ -344,7 +294,7 @@ impl System for Helicopter {
         error_state(x, x_ref)
     }
     fn compose(&self, x_ref: ColRef<'_, f64>, err: ColRef<'_, f64>) -> Col<f64> {
-        Self::compose(x_ref, err)
+        compose_state(x_ref, err)
     }
     fn state_error_constant(&self) -> Option<usize> {
         Some(20)
@@ -369,10 +319,7 @@ impl System for Helicopter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::lqr::linearize;
-    use crate::learn::oracle::TrueModel;
     use crate::rng::{stream, Purpose};
-    use faer::Mat;
 
     fn heli() -> Helicopter {
         Helicopter::default()
@@ -481,126 +428,6 @@ mod tests {
         let (a, dp) = accel(&h, &h.trim_state(), &du);
         assert!(close(&a, &[0.0, -0.569037, 9.776881], 1e-6), "{a:?}");
         assert_eq!(dp, [0.0; 3]);
-    }
-
-    #[test]
-    fn b_at_hover_matches_the_control_derivatives() {
-        let h = heli();
-        let xs = h.trim_state();
-        let lin = linearize(&TrueModel::new(&h), &h, xs.as_ref(), zero4().as_ref(), 1e-6).unwrap();
-        assert_eq!(lin.keep.len(), 20);
-        let b = &lin.b;
-        for j in 0..4 {
-            for i in 0..8 {
-                let want = if i % 4 == j { 1.0 } else { 0.0 };
-                assert!(
-                    (b[(i, j)] - want).abs() < 1e-9,
-                    "b[{i},{j}] = {}",
-                    b[(i, j)]
-                );
-            }
-        }
-        let phi = Helicopter::trim_roll();
-        let want = [
-            (14, 0, 0.66),
-            (15, 1, -0.4605),
-            (16, 2, 0.742),
-            (10, 3, 0.05 * FZ[2] * phi.cos() / MASS),
-            (9, 3, -0.05 * FZ[2] * phi.sin() / MASS),
-        ];
-        for (i, j, v) in want {
-            assert!(
-                (b[(i, j)] - v).abs() < 1e-8 * v.abs().max(1.0),
-                "b[{i},{j}]"
-            );
-        }
-        assert!((b[(10, 3)] + 1.372677).abs() < 1e-6 && (b[(9, 3)] - 0.079893).abs() < 1e-6);
-        assert!(
-            lin.c.norm_max() < 1e-12,
-            "offset at trim {}",
-            lin.c.norm_max()
-        );
-    }
-
-    #[test]
-    fn open_loop_is_marginally_unstable_with_a_defective_unit_eigenvalue() {
-        let h = heli();
-        let xs = h.trim_state();
-        let lin = linearize(&TrueModel::new(&h), &h, xs.as_ref(), zero4().as_ref(), 1e-6).unwrap();
-        let a = &lin.a;
-        // Ordered u_prev, ω, q, v, p, u_delta_prev, A is block lower triangular (each group
-        // feeds only later ones), so its spectrum is the union of the diagonal blocks'. A
-        // general eigensolver cannot resolve a defective eigenvalue 1 better than eps^(1/3).
-        let groups: [(usize, usize); 6] = [(0, 4), (14, 3), (17, 3), (8, 3), (11, 3), (4, 4)];
-        for (gi, &(r0, rn)) in groups.iter().enumerate() {
-            for &(c0, cn) in &groups[gi + 1..] {
-                let blk = a.submatrix(r0, c0, rn, cn);
-                assert!(
-                    blk.norm_max() <= 1e-12,
-                    "block ({r0}, {c0}) = {}",
-                    blk.norm_max()
-                );
-            }
-        }
-        let block = |g: (usize, usize)| a.submatrix(g.0, g.0, g.1, g.1).to_owned();
-        let eye = |k: usize| Mat::<f64>::identity(k, k);
-        for g in [groups[0], groups[2], groups[4]] {
-            assert!(
-                (block(g) - eye(g.1)).norm_max() < 1e-9,
-                "integrator block at {}",
-                g.0
-            );
-        }
-        assert!(block(groups[5]).norm_max() < 1e-12);
-        let moduli = |g: (usize, usize)| {
-            let mut m: Vec<f64> = block(g)
-                .eigenvalues()
-                .unwrap()
-                .iter()
-                .map(|z| z.norm())
-                .collect();
-            m.sort_by(f64::total_cmp);
-            m
-        };
-        // Rate damping 1 + dt·T·₁/I and drag 1 + dt·F/m (a rotation does not change them).
-        let rates = [
-            1.0 + 0.05 * TX[1] / 0.3,
-            1.0 + 0.05 * TY[1] / 0.3,
-            1.0 + 0.05 * TZ[1] / 0.3,
-        ];
-        assert!(close(&moduli(groups[1]), &[0.8265, 0.847, 0.871], 1e-9));
-        assert!(close(&moduli(groups[1]), &rates, 1e-9));
-        let drag = [
-            1.0 + 0.05 * FY[1] / MASS,
-            1.0 + 0.05 * FX / MASS,
-            1.0 + 0.05 * FZ[1] / MASS,
-        ];
-        assert!(close(&moduli(groups[3]), &drag, 1e-9));
-        assert!(close(&drag, &[0.994, 0.9976, 0.999975], 1e-12));
-        let rho = groups.iter().flat_map(|&g| moduli(g)).fold(0.0, f64::max);
-        assert!((rho - 1.0).abs() < 1e-9, "rho = {rho}");
-        let loose = a
-            .eigenvalues()
-            .unwrap()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max);
-        assert!((loose - 1.0).abs() < 1e-4, "eigensolver rho = {loose}");
-        // Eigenvalue 1: algebraic multiplicity 10 (the three identity blocks), geometric 4.
-        let sv = (a - eye(20)).singular_values().unwrap();
-        assert_eq!(sv.iter().filter(|s| **s > 1e-7).count(), 16);
-        let norm2 = |m: &Mat<f64>| m.singular_values().unwrap().into_iter().fold(0.0, f64::max);
-        let mut ak = eye(20);
-        let mut at100 = 0.0;
-        for k in 1..=1000 {
-            ak = &ak * a;
-            if k == 100 {
-                at100 = norm2(&ak);
-            }
-        }
-        let at1000 = norm2(&ak);
-        assert!((at100 / 6.9e2 - 1.0).abs() < 0.02, "|A^100| = {at100}");
-        assert!((at1000 / 3.7e5 - 1.0).abs() < 0.02, "|A^1000| = {at1000}");
     }
 
     #[test]
