@@ -511,6 +511,14 @@ mod tests {
     }
 
     #[test]
+    fn policy_and_parameters_are_send_and_sync() {
+        fn check<T: Send + Sync>() {}
+        check::<Lqr>();
+        check::<LqrPolicy>();
+        check::<TrueModel<'static>>();
+    }
+
+    #[test]
     fn defaults_validate_and_each_bad_key_is_named() {
         assert_eq!(Lqr::default().validate(), Ok(()));
         let d = Lqr::default;
