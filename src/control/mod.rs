@@ -2,8 +2,10 @@
 //! true system: iLQR about a nominal trajectory (cartpole), steady-state LQR (helicopter,
 //! arm), an open-loop plan (Erratic), and the exploration policies.
 
+pub mod dare;
 pub mod explore;
 pub mod ilqr;
+pub mod lqr;
 pub mod open_loop;
 
 use faer::{Col, ColRef};
