@@ -7,11 +7,13 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::control::ilqr::Ilqr;
+use crate::control::lqr::Lqr;
 use crate::control::Controller;
 use crate::learn::rff::Rff;
 use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
 use crate::system::cartpole::Cartpole;
+use crate::system::helicopter::Helicopter;
 use crate::system::System;
 
 /// `[system.<name>]`.
@@ -20,6 +22,8 @@ use crate::system::System;
 pub enum SystemConfig {
     /// Cartpole swing-up (Fig. 2).
     Cartpole(Cartpole),
+    /// Helicopter hover, 21-D (Fig. 3, 6).
+    Helicopter(Helicopter),
 }
 
 /// `[learner.<name>]`.
@@ -44,6 +48,8 @@ impl Default for LearnerConfig {
 pub enum ControllerConfig {
     /// iLQR about a nominal trajectory.
     Ilqr(Ilqr),
+    /// Steady-state LQR about the goal (affine error-state).
+    Lqr(Lqr),
 }
 
 impl Default for ControllerConfig {
@@ -60,6 +66,7 @@ impl SystemConfig {
     pub fn name(&self) -> &'static str {
         match self {
             SystemConfig::Cartpole(_) => "cartpole",
+            SystemConfig::Helicopter(_) => "helicopter",
         }
     }
     /// Checks the parameters.
@@ -69,12 +76,14 @@ impl SystemConfig {
     pub fn validate(&self) -> Result<(), Invalid> {
         match self {
             SystemConfig::Cartpole(c) => c.validate(),
+            SystemConfig::Helicopter(h) => h.validate(),
         }
     }
     /// Builds the simulator.
     pub fn build(&self) -> Arc<dyn System> {
         match self {
             SystemConfig::Cartpole(c) => Arc::new(c.clone()),
+            SystemConfig::Helicopter(h) => Arc::new(h.clone()),
         }
     }
 }
@@ -111,6 +120,7 @@ impl ControllerConfig {
     pub fn name(&self) -> &'static str {
         match self {
             ControllerConfig::Ilqr(_) => "ilqr",
+            ControllerConfig::Lqr(_) => "lqr",
         }
     }
     /// Checks the parameters.
@@ -120,12 +130,14 @@ impl ControllerConfig {
     pub fn validate(&self) -> Result<(), Invalid> {
         match self {
             ControllerConfig::Ilqr(c) => c.validate(),
+            ControllerConfig::Lqr(c) => c.validate(),
         }
     }
     /// Builds the controller.
     pub fn build(&self) -> Arc<dyn Controller> {
         match self {
             ControllerConfig::Ilqr(c) => Arc::new(c.clone()),
+            ControllerConfig::Lqr(c) => Arc::new(c.clone()),
         }
     }
 }

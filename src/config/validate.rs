@@ -54,23 +54,29 @@ fn task_defaults(system: &SystemConfig) -> TaskConfig {
                 cost_cap: Some(t.cost_cap),
             }
         }
+        SystemConfig::Helicopter(h) => {
+            let t = h.hover_task(100);
+            TaskConfig {
+                horizon: Some(100),
+                q: Some(t.q),
+                r: Some(t.r),
+                qf: Some(t.qf),
+                goal: None,
+                nominal: None,
+                cost_cap: Some(t.cost_cap),
+            }
+        }
     }
 }
 
 /// The reference x̄_0..x̄_T for the resolved task.
-fn reference(
-    system: &SystemConfig,
-    sys: &dyn System,
-    t: &TaskConfig,
-    horizon: usize,
-) -> Vec<Col<f64>> {
+fn reference(system: &SystemConfig, t: &TaskConfig, horizon: usize) -> Vec<Col<f64>> {
     match (system, &t.goal) {
         (_, Some(goal)) => vec![Col::from_fn(goal.len(), |i| goal[i]); horizon + 1],
         (SystemConfig::Cartpole(c), None) => {
             c.nominal_trajectory(horizon, &t.nominal.clone().unwrap_or_default())
         }
-        #[allow(unreachable_patterns)]
-        _ => vec![sys.nominal_initial_state(); horizon + 1],
+        (SystemConfig::Helicopter(h), None) => vec![h.trim_state(); horizon + 1],
     }
 }
 
@@ -183,7 +189,7 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         q,
         r,
         qf,
-        reference: reference(&config.system, system.as_ref(), t, horizon),
+        reference: reference(&config.system, t, horizon),
         cost_cap,
     };
 

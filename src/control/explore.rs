@@ -205,7 +205,7 @@ impl Policy for Perturbed {
     fn act(&self, t: usize, x: ColRef<'_, f64>, rng: &mut TrialRng) -> Col<f64> {
         let mut u = match &self.base {
             Some(p) => p.act(t, x, rng),
-            None => self.system.zero_control(x),
+            None => self.system.explore_base(x),
         };
         // Draw both numbers every step so the stream position does not depend on ε.
         let coin: f64 = rng.random();

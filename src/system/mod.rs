@@ -74,6 +74,12 @@ pub trait System: Send + Sync {
     fn zero_control(&self, _x: ColRef<'_, f64>) -> Col<f64> {
         Col::zeros(self.control_dim())
     }
+    /// The command that random exploration perturbs. The zero command by default; the
+    /// helicopter returns the increment back to trim (u* − u_prev), so its random policy draws
+    /// absolute controls u* + ε (HELICOPTER.md §7).
+    fn explore_base(&self, x: ColRef<'_, f64>) -> Col<f64> {
+        self.zero_control(x)
+    }
     /// The deviation of the observation `x` from the reference `x_ref` that the quadratic
     /// cost (Eq. 6) weighs, of length n. Plain difference by default; the helicopter uses
     /// its error-state, the Erratic wraps its heading.

@@ -287,6 +287,10 @@ impl System for Helicopter {
         self.step_with_noise(x, u, w)
     }
     /// Δu = 0: keeps the previous absolute controls, so it holds hover only from the trim.
+    fn explore_base(&self, x: ColRef<'_, f64>) -> Col<f64> {
+        let trim = Self::trim_controls();
+        Col::from_fn(4, |i| trim[i] - x[i])
+    }
     fn zero_control(&self, _x: ColRef<'_, f64>) -> Col<f64> {
         Col::zeros(4)
     }
