@@ -15,4 +15,4 @@ for i in $(seq "$repeats"); do
   end=$(date +%s.%N)
   times+=("$(echo "$end - $start" | bc)")
 done
-printf '%s\n' "${times[@]}" | sort -n | awk -v c="$config" '{t[NR]=$1} END {printf "%s: best %.2f s, median %.2f s over %d runs (%s cores)\n", c, t[1], t[int((NR+1)/2)], NR, ENVIRON["NPROC"]}' NPROC="$(nproc)"
+printf '%s\n' "${times[@]}" | sort -n | awk -v c="$config" -v nproc="$(nproc)" '{t[NR]=$1} END {printf "%s: best %.2f s, median %.2f s over %d runs (%s cores)\n", c, t[1], t[int((NR+1)/2)], NR, nproc}' 
