@@ -164,13 +164,19 @@ pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<
         return 0.0;
     }
     let pred = rollout(model, &tr.states[0], &tr.controls, project);
+    aligned_error(tr, &pred)
+}
+
+/// sqrt(mean over t = 1..T of ‖x_t − x̂_t‖²) for a roll-out `pred` of `tr`; infinite when the
+/// roll-out stopped early or the error is not finite.
+fn aligned_error(tr: &Trajectory, pred: &[Col<f64>]) -> f64 {
     if pred.len() < tr.states.len() {
         return f64::INFINITY;
     }
     let s: f64 = (1..tr.states.len())
         .map(|t| (&tr.states[t] - &pred[t]).squared_norm_l2())
         .sum();
-    let e = (s / tr.len() as f64).sqrt();
+    let e = (s / tr.len().max(1) as f64).sqrt();
     if e.is_finite() {
         e
     } else {
@@ -255,15 +261,7 @@ impl Dad {
             let errors: Vec<f64> = segments
                 .iter()
                 .zip(&rollouts)
-                .map(|(s, p)| {
-                    if p.len() < s.states.len() {
-                        return f64::INFINITY;
-                    }
-                    let sum: f64 = (1..s.states.len())
-                        .map(|t| (&s.states[t] - &p[t]).squared_norm_l2())
-                        .sum();
-                    (sum / s.len().max(1) as f64).sqrt()
-                })
+                .map(|(s, p)| aligned_error(s, p))
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
             let rollout_err = if finite.is_empty() {

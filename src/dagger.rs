@@ -58,12 +58,15 @@ pub fn run(
     let mut current: Option<Arc<dyn crate::control::Policy>> = None;
     for k in 0..e.iterations {
         let started = Instant::now();
-        let pairs = PairSet::from_trajectories(sys.state_dim(), sys.control_dim(), &trajectories);
+        let transitions: usize = trajectories.iter().map(Trajectory::len).sum();
         let learner_seed = seed ^ ((trial as u64) << 32) ^ (k as u64).wrapping_mul(0x9e37_79b9);
         let fitted: Result<(Arc<dyn Model>, f64), String> = match method {
             Method::Dagger => spec
                 .learner
-                .fit(&pairs, learner_seed)
+                .fit(
+                    &PairSet::from_trajectories(sys.state_dim(), sys.control_dim(), &trajectories),
+                    learner_seed,
+                )
                 .map_err(|e| e.to_string())
                 .map(|m| {
                     let m: Arc<dyn Model> = m.into();
@@ -72,25 +75,38 @@ pub fn run(
                 }),
             Method::DaggerDad => {
                 let mut rng = stream(seed, trial, Purpose::Dad, k as u32);
-                let (train, val) = split(
-                    &trajectories,
-                    spec.config.dad.validation,
-                    spec.config.dad.validation_fraction,
-                    &mut rng,
-                );
+                let held;
+                let (train, val): (&[Trajectory], &[Trajectory]) = match spec.config.dad.validation
+                {
+                    Validation::Train => (&trajectories, &trajectories),
+                    Validation::Holdout => {
+                        held = holdout_split(
+                            &trajectories,
+                            spec.config.dad.validation_fraction,
+                            &mut rng,
+                        );
+                        (&held.0, &held.1)
+                    }
+                };
                 spec.config
                     .dad
                     .run(
                         spec.learner.as_ref(),
-                        &train,
-                        &val,
+                        train,
+                        val,
                         &project,
                         learner_seed,
                         &mut rng,
                     )
                     .map_err(|e| e.to_string())
                     .map(|r| {
-                        let err = multistep_error(r.model.as_ref(), &trajectories, &project);
+                        // With `train` validation DaD already measured this very error.
+                        let err = match spec.config.dad.validation {
+                            Validation::Train => r.validation_error,
+                            Validation::Holdout => {
+                                multistep_error(r.model.as_ref(), &trajectories, &project)
+                            }
+                        };
                         (r.model, err)
                     })
             }
@@ -132,7 +148,7 @@ pub fn run(
             best_cost: best,
             validation_error,
             test_error,
-            dataset_size: pairs.len(),
+            dataset_size: transitions,
             status: status.split_whitespace().collect::<Vec<_>>().join(" "),
             seconds: started.elapsed().as_secs_f64(),
         });
@@ -179,32 +195,24 @@ pub fn run(
     records
 }
 
-/// The training and validation trajectories for DaD.
-fn split(
+/// `validation = "holdout"`: a seeded share `fraction` of the trajectories (at least one, and
+/// at least one left to train on) is held out of DaD's fit to select its model.
+fn holdout_split(
     trajectories: &[Trajectory],
-    validation: Validation,
     fraction: f64,
     rng: &mut crate::rng::TrialRng,
 ) -> (Vec<Trajectory>, Vec<Trajectory>) {
-    match validation {
-        Validation::Train => (trajectories.to_vec(), trajectories.to_vec()),
-        Validation::Holdout => {
-            let n = trajectories.len();
-            if n < 2 {
-                return (trajectories.to_vec(), trajectories.to_vec());
-            }
-            let k = ((n as f64 * fraction).round() as usize).clamp(1, n - 1);
-            let held: std::collections::BTreeSet<usize> =
-                rand::seq::index::sample(rng, n, k).into_iter().collect();
-            let (mut train, mut val) = (Vec::new(), Vec::new());
-            for (i, t) in trajectories.iter().enumerate() {
-                if held.contains(&i) {
-                    val.push(t.clone())
-                } else {
-                    train.push(t.clone())
-                }
-            }
-            (train, val)
-        }
+    let n = trajectories.len();
+    if n < 2 {
+        return (trajectories.to_vec(), trajectories.to_vec());
     }
+    let k = ((n as f64 * fraction).round() as usize).clamp(1, n - 1);
+    let held: std::collections::BTreeSet<usize> =
+        rand::seq::index::sample(rng, n, k).into_iter().collect();
+    let (val, train): (Vec<_>, Vec<_>) = trajectories
+        .iter()
+        .enumerate()
+        .partition(|(i, _)| held.contains(i));
+    let strip = |v: Vec<(usize, &Trajectory)>| v.into_iter().map(|(_, t)| t.clone()).collect();
+    (strip(train), strip(val))
 }

@@ -63,6 +63,26 @@ pub fn rollout(
     }
 }
 
+/// `n` roll-outs of `policy`, roll-out r drawing its initial state and noise from stream
+/// (seed, trial, purpose, base + r).
+#[allow(clippy::too_many_arguments)]
+fn seeded_rollouts<'a>(
+    system: &'a dyn System,
+    policy: &'a dyn Policy,
+    task: &'a Task,
+    n: usize,
+    seed: u64,
+    trial: u32,
+    purpose: Purpose,
+    base: u32,
+) -> impl Iterator<Item = Rollout> + 'a {
+    (0..n).map(move |r| {
+        let mut rng = stream(seed, trial, purpose, base + r as u32);
+        let x0 = system.sample_initial_state(&mut rng);
+        rollout(system, policy, task, x0, &mut rng)
+    })
+}
+
 /// Mean cost of `policy` over the trial's `n` evaluation roll-outs (initial state and noise
 /// from stream (seed, trial, Eval, r)), and how many of them failed.
 pub fn evaluate(
@@ -73,15 +93,8 @@ pub fn evaluate(
     seed: u64,
     trial: u32,
 ) -> (f64, usize) {
-    let mut total = 0.0;
-    let mut failures = 0;
-    for r in 0..n {
-        let mut rng = stream(seed, trial, Purpose::Eval, r as u32);
-        let x0 = system.sample_initial_state(&mut rng);
-        let ro = rollout(system, policy, task, x0, &mut rng);
-        total += ro.cost;
-        failures += ro.failed as usize;
-    }
+    let (total, failures) = seeded_rollouts(system, policy, task, n, seed, trial, Purpose::Eval, 0)
+        .fold((0.0, 0), |(c, f), ro| (c + ro.cost, f + ro.failed as usize));
     (total / n as f64, failures)
 }
 
@@ -97,12 +110,8 @@ pub fn collect(
     purpose: Purpose,
     base: u32,
 ) -> Vec<Trajectory> {
-    (0..n)
-        .map(|r| {
-            let mut rng = stream(seed, trial, purpose, base + r as u32);
-            let x0 = system.sample_initial_state(&mut rng);
-            rollout(system, policy, task, x0, &mut rng).trajectory
-        })
+    seeded_rollouts(system, policy, task, n, seed, trial, purpose, base)
+        .map(|ro| ro.trajectory)
         .filter(|t| !t.is_empty())
         .collect()
 }

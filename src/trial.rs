@@ -4,8 +4,6 @@
 
 use std::sync::Arc;
 
-use faer::Col;
-
 use crate::config::{ExperimentSpec, Reference};
 use crate::control::explore::random_policy;
 use crate::control::{Policy, ZeroPolicy};
@@ -137,9 +135,4 @@ impl TrialData {
             references,
         }
     }
-}
-
-/// The zero vector of length n (a helper for tests and callers building states).
-pub fn zeros(n: usize) -> Col<f64> {
-    Col::zeros(n)
 }

@@ -41,31 +41,21 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// The system's default task weights and horizon.
 fn task_defaults(system: &SystemConfig) -> TaskConfig {
-    match system {
-        SystemConfig::Cartpole(c) => {
-            let t = c.swing_up_task(100, &Default::default());
-            TaskConfig {
-                horizon: Some(100),
-                q: Some(t.q),
-                r: Some(t.r),
-                qf: Some(t.qf),
-                goal: None,
-                nominal: Some(Default::default()),
-                cost_cap: Some(t.cost_cap),
-            }
-        }
-        SystemConfig::Helicopter(h) => {
-            let t = h.hover_task(100);
-            TaskConfig {
-                horizon: Some(100),
-                q: Some(t.q),
-                r: Some(t.r),
-                qf: Some(t.qf),
-                goal: None,
-                nominal: None,
-                cost_cap: Some(t.cost_cap),
-            }
-        }
+    let (t, nominal) = match system {
+        SystemConfig::Cartpole(c) => (
+            c.swing_up_task(100, &Default::default()),
+            Some(Default::default()),
+        ),
+        SystemConfig::Helicopter(h) => (h.hover_task(100), None),
+    };
+    TaskConfig {
+        horizon: Some(t.horizon),
+        q: Some(t.q),
+        r: Some(t.r),
+        qf: Some(t.qf),
+        goal: None,
+        nominal,
+        cost_cap: Some(t.cost_cap),
     }
 }
 

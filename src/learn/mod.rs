@@ -32,6 +32,25 @@ pub enum FitError {
     NonFinite(&'static str),
 }
 
+/// Rejects an empty or non-finite first batch (what every learner's `start` checks).
+///
+/// # Errors
+/// [`FitError::Empty`] or [`FitError::NonFinite`].
+pub fn check_pairs(pairs: &PairSet) -> Result<(), FitError> {
+    if pairs.is_empty() {
+        return Err(FitError::Empty);
+    }
+    if !pairs
+        .inputs
+        .iter()
+        .chain(&pairs.targets)
+        .all(|v| v.is_finite())
+    {
+        return Err(FitError::NonFinite("training pairs"));
+    }
+    Ok(())
+}
+
 /// A fitted transition model.
 pub trait Model: Send + Sync {
     /// State dimension n.

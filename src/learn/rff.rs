@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use super::features::clear_avx_upper;
 use super::ridge::solve_ridge;
-use super::{Fit, FitError, Learner, Model, Standardizer};
+use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
 use crate::config::check::{self, Invalid};
 use crate::data::PairSet;
 
@@ -105,17 +105,7 @@ impl Rff {
 
     /// The fit of `first`, concretely typed (see [`Learner::start`]).
     fn start_fit(&self, first: &PairSet, seed: u64) -> Result<RffFit, FitError> {
-        if first.is_empty() {
-            return Err(FitError::Empty);
-        }
-        if !first
-            .inputs
-            .iter()
-            .chain(&first.targets)
-            .all(|v| v.is_finite())
-        {
-            return Err(FitError::NonFinite("training pairs"));
-        }
+        check_pairs(first)?;
         let scaler = Standardizer::from_pairs(first);
         let sigma = self.bandwidth * median_distance(first, &scaler, seed);
         if !(sigma.is_finite() && sigma > 0.0) {

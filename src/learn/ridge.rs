@@ -9,7 +9,7 @@ use faer::prelude::*;
 use faer::{Accum, Col, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
-use super::{Fit, FitError, Learner, Model, Standardizer};
+use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
 use crate::data::PairSet;
 
 /// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the product fast).
@@ -54,17 +54,7 @@ impl Learner for Ridge {
         "ridge"
     }
     fn start(&self, first: &PairSet, _seed: u64) -> Result<Box<dyn Fit>, FitError> {
-        if first.is_empty() {
-            return Err(FitError::Empty);
-        }
-        if !first
-            .inputs
-            .iter()
-            .chain(&first.targets)
-            .all(|v| v.is_finite())
-        {
-            return Err(FitError::NonFinite("training pairs"));
-        }
+        check_pairs(first)?;
         let scaler = if self.standardize {
             Standardizer::from_pairs(first)
         } else {
@@ -181,7 +171,7 @@ pub fn solve_ridge(
     }
     let trace: f64 = (0..p).map(|i| gram[(i, i)]).sum::<f64>() / p as f64;
     let mut lam = lambda;
-    for attempt in 0..5 {
+    for _ in 0..5 {
         let mut a = gram.clone();
         for i in 0..p {
             if !(last_free && i == p - 1) {
@@ -195,7 +185,6 @@ pub fn solve_ridge(
             }
             return Err(FitError::NonFinite("ridge solution"));
         }
-        let _ = attempt;
         lam = (lam * 10.0).max(1e-10 * trace.max(1e-300));
     }
     Err(FitError::Singular { dim: p })
@@ -336,8 +325,6 @@ mod tests {
         }
         .start(&p, 0)
         .unwrap();
-        let any = fit.boxed_clone();
-        let _ = any.rows();
         // Rebuild G, C directly and check (G + αD) W = C.
         let s = Standardizer::from_pairs(&p);
         let mut phi = Mat::<f64>::zeros(p.len(), 4);
@@ -361,6 +348,19 @@ mod tests {
         }
         let res = &a * &w - &c;
         assert!(res.norm_l2() < 1e-9 * c.norm_l2());
+        // The learner's own fit is that solution.
+        let m = fit.solve().unwrap();
+        let (x, u) = (
+            Col::from_fn(2, |i| 0.3 - i as f64),
+            Col::from_fn(1, |_| 0.4),
+        );
+        let mut zin = vec![0.0; 3];
+        s.apply(&[x[0], x[1], u[0]], &mut zin);
+        let y = m.predict(x.as_ref(), u.as_ref());
+        for k in 0..2 {
+            let want = x[k] + w[(3, k)] + (0..3).map(|c| w[(c, k)] * zin[c]).sum::<f64>();
+            assert!((y[k] - want).abs() < 1e-10);
+        }
     }
 
     #[test]
