@@ -186,8 +186,8 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         );
         let _ = writeln!(
             s,
-            "{label:<34} n={} ratio of means {:.3}, geometric mean ratio {:.3}, wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
-            p.n, p.ratio_of_means, p.geometric_mean_ratio, p.wins, p.losses, p.sign_p, p.wilcoxon_p
+            "{label:<34} n={} ratio of means {:.3}, geometric mean ratio {:.3} (per trial {:.3}..{:.3}, median {:.3}), wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
+            p.n, p.ratio_of_means, p.geometric_mean_ratio, p.ratio_min, p.ratio_max, p.ratio_median, p.wins, p.losses, p.sign_p, p.wilcoxon_p
         );
     };
     let _ = writeln!(s, "paired (B vs A, lower is better):");

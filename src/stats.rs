@@ -37,6 +37,12 @@ pub struct Paired {
     pub ratio_of_means: f64,
     /// exp(mean(ln(B_i / A_i))): robust to one heavy-tailed trial.
     pub geometric_mean_ratio: f64,
+    /// Smallest per-trial ratio B_i / A_i (the spread a mean hides).
+    pub ratio_min: f64,
+    /// Median per-trial ratio.
+    pub ratio_median: f64,
+    /// Largest per-trial ratio.
+    pub ratio_max: f64,
     /// Trials where B < A.
     pub wins: usize,
     /// Trials where B > A.
@@ -60,11 +66,26 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
     let wins = a.iter().zip(b).filter(|(x, y)| y < x).count();
     let losses = a.iter().zip(b).filter(|(x, y)| y > x).count();
     let diffs: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+    let mut ratios: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| **x > 0.0 && **y > 0.0)
+        .map(|(x, y)| y / x)
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let median = match ratios.len() {
+        0 => f64::NAN,
+        k if k % 2 == 1 => ratios[k / 2],
+        k => 0.5 * (ratios[k / 2 - 1] + ratios[k / 2]),
+    };
     Paired {
         n,
         mean_a: mean(a),
         mean_b: mean(b),
         ratio_of_means: mean(b) / mean(a),
+        ratio_min: ratios.first().copied().unwrap_or(f64::NAN),
+        ratio_median: median,
+        ratio_max: ratios.last().copied().unwrap_or(f64::NAN),
         geometric_mean_ratio: if logs.is_empty() {
             f64::NAN
         } else {
@@ -230,5 +251,8 @@ mod tests {
         let p = paired(&a, &b);
         assert!((p.geometric_mean_ratio - 0.5).abs() < 1e-12);
         assert_eq!((p.wins, p.losses), (4, 0));
+        assert_eq!((p.ratio_min, p.ratio_median, p.ratio_max), (0.5, 0.5, 0.5));
+        let q = paired(&[1.0, 2.0, 4.0], &[3.0, 1.0, 4.0]);
+        assert_eq!((q.ratio_min, q.ratio_median, q.ratio_max), (0.5, 1.0, 3.0));
     }
 }
