@@ -64,7 +64,11 @@ pub fn run(
             Method::Dagger => spec
                 .learner
                 .fit(
-                    &PairSet::from_trajectories(sys.state_dim(), sys.control_dim(), &trajectories),
+                    &PairSet::from_trajectories(
+                        sys.observed_dim(),
+                        sys.control_dim(),
+                        &trajectories,
+                    ),
                     learner_seed,
                 )
                 .map_err(|e| e.to_string())

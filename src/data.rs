@@ -2,8 +2,8 @@
 
 use faer::Col;
 
-/// One roll-out: T+1 states x_0..x_T (each n) and the T controls u_0..u_{T-1} (each m)
-/// applied between them.
+/// One roll-out: T+1 states x_0..x_T (each n, the system's observations) and the T controls
+/// u_0..u_{T-1} (each m) applied between them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     /// States x_0..x_T.

@@ -1,5 +1,6 @@
 //! Running a policy on the true system: one roll-out with its cumulative cost (Eq. 6), and
-//! the evaluation of a policy over the trial's fixed evaluation roll-outs.
+//! the evaluation of a policy over the trial's fixed evaluation roll-outs. The loop holds the
+//! simulator state; everything else sees its observation (`System::observe`).
 
 use faer::Col;
 
@@ -11,7 +12,8 @@ use crate::task::Task;
 
 /// A roll-out on the true system.
 pub struct Rollout {
-    /// The states and controls (truncated before the first non-finite state).
+    /// The observations ([`System::observe`] of the simulator states) and controls, truncated
+    /// before the first non-finite state.
     pub trajectory: Trajectory,
     /// Cumulative cost, capped at the task's `cost_cap`.
     pub cost: f64,
@@ -19,15 +21,19 @@ pub struct Rollout {
     pub failed: bool,
 }
 
-/// Runs `policy` for the task's horizon from `x0`, noise from `rng`.
+/// Runs `policy` for the task's horizon from the simulator state `s0`, noise from `rng`.
+///
+/// The simulator state s_t stays here: [`System::step`] and [`System::is_failed`] take it.
+/// The policy, the cost (Eq. 6) and the recorded trajectory see x_t = `observe(s_t)` only.
 pub fn rollout(
     system: &dyn System,
     policy: &dyn Policy,
     task: &Task,
-    x0: Col<f64>,
+    s0: Col<f64>,
     rng: &mut TrialRng,
 ) -> Rollout {
-    let mut states = vec![x0];
+    let mut states = vec![system.observe(s0.as_ref())];
+    let mut s = s0;
     let mut controls = Vec::with_capacity(task.horizon);
     let mut cost = 0.0;
     let mut failed = false;
@@ -35,18 +41,19 @@ pub fn rollout(
         let x = &states[t];
         let u = policy.act(t, x.as_ref(), rng);
         cost += task.stage_cost(system, t, x.as_ref(), u.as_ref());
-        let next = system.step(x.as_ref(), u.as_ref(), Some(rng));
+        let next = system.step(s.as_ref(), u.as_ref(), Some(rng));
         let finite = next.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
         if !finite || system.is_failed(next.as_ref()) || !cost.is_finite() {
             failed = true;
             if finite {
                 controls.push(u);
-                states.push(next);
+                states.push(system.observe(next.as_ref()));
             }
             break;
         }
         controls.push(u);
-        states.push(next);
+        states.push(system.observe(next.as_ref()));
+        s = next;
     }
     if !failed {
         cost += task.terminal_cost(system, states[task.horizon].as_ref());

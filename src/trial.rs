@@ -8,7 +8,6 @@ use crate::config::{ExperimentSpec, Reference};
 use crate::control::explore::random_policy;
 use crate::control::{Policy, ZeroPolicy};
 use crate::data::Trajectory;
-use crate::learn::oracle::TrueModel;
 use crate::rng::Purpose;
 use crate::rollout::{collect, evaluate};
 
@@ -23,12 +22,12 @@ pub struct Shared {
 }
 
 impl Shared {
-    /// Builds the expert (the configured controller on the noise-free true system) once.
+    /// Builds the expert (the configured controller on the noise-free true system, see
+    /// [`crate::control::Controller::expert`]) once.
     pub fn build(spec: &ExperimentSpec) -> Shared {
-        let truth = TrueModel::new(spec.system.as_ref());
         let expert: Result<Arc<dyn Policy>, String> = spec
             .controller
-            .synthesize(&truth, spec.system.as_ref(), &spec.task)
+            .expert(spec.system.as_ref(), &spec.task)
             .map(Arc::from)
             .map_err(|e| e.to_string());
         let explore =

@@ -127,7 +127,8 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         .validate()
         .map_err(at(source, &format!("system.{sys_name}")))?;
     let system = config.system.build();
-    let (n, m) = (system.state_dim(), system.control_dim());
+    // Costs, references and models live in observation space (system/mod.rs).
+    let (n, m) = (system.observed_dim(), system.control_dim());
 
     // Task: fill in the system's defaults, then check dimensions.
     let d = task_defaults(&config.system);

@@ -394,7 +394,7 @@ impl Controller for Ilqr {
         system: &dyn System,
         task: &Task,
     ) -> Result<Box<dyn Policy>, ControlError> {
-        let x0 = system.nominal_initial_state();
+        let x0 = system.observe(system.nominal_initial_state().as_ref());
         let (policy, _) = self.plan(model, system, task, &x0)?;
         Ok(Box::new(policy))
     }

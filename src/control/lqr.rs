@@ -88,7 +88,7 @@ pub fn linearize(
     u_ref: ColRef<'_, f64>,
     step: f64,
 ) -> Result<Linearization, ControlError> {
-    let (n, m) = (system.state_dim(), system.control_dim());
+    let (n, m) = (system.observed_dim(), system.control_dim());
     if model.state_dim() != n || model.control_dim() != m || x_ref.nrows() != n {
         return Err(ControlError::Riccati(format!(
             "model is {}x{} but system {} is {n}x{m}",
@@ -196,7 +196,7 @@ impl Lqr {
         system: &dyn System,
         task: &Task,
     ) -> Result<LqrPolicy, ControlError> {
-        let (n, m) = (system.state_dim(), system.control_dim());
+        let (n, m) = (system.observed_dim(), system.control_dim());
         if task.q.len() != n || task.r.len() != m {
             return Err(ControlError::Riccati(format!(
                 "task weights have {} + {} entries, expected {n} + {m}",

@@ -10,6 +10,7 @@ pub mod open_loop;
 
 use faer::{Col, ColRef};
 
+use crate::learn::oracle::TrueModel;
 use crate::learn::Model;
 use crate::rng::TrialRng;
 use crate::system::System;
@@ -53,6 +54,29 @@ pub trait Controller: Send + Sync {
         system: &dyn System,
         task: &Task,
     ) -> Result<Box<dyn Policy>, ControlError>;
+
+    /// The expert: this controller built on the true, noise-free dynamics (the `expert`
+    /// reference and exploration policies). By default [`Controller::synthesize`] on
+    /// [`TrueModel`], which is a model of the whole simulator state and so only stands for
+    /// the observation when nothing is hidden. A controller that can plan on the simulator
+    /// itself (the open-loop plan) overrides this for systems with hidden state.
+    ///
+    /// # Errors
+    /// As [`Controller::synthesize`]; [`ControlError::Unsupported`] when the system hides
+    /// part of its state and the controller has no expert path for that.
+    fn expert(&self, system: &dyn System, task: &Task) -> Result<Box<dyn Policy>, ControlError> {
+        if system.observed_dim() != system.state_dim() {
+            return Err(ControlError::Unsupported(format!(
+                "{} has no expert for {}: it observes {} of {} simulator states, so the true \
+                 dynamics are not a model of the observation",
+                self.name(),
+                system.name(),
+                system.observed_dim(),
+                system.state_dim()
+            )));
+        }
+        self.synthesize(&TrueModel::new(system), system, task)
+    }
 }
 
 /// Clips `u` into the system's control bounds, if any.

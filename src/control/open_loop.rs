@@ -107,18 +107,66 @@ impl OpenLoop {
         system: &dyn System,
         task: &Task,
     ) -> Result<Vec<Col<f64>>, ControlError> {
+        check_shapes(system)?;
         let n = system.observed_dim();
-        if system.control_dim() != 2 || model.control_dim() != 2 || n < 3 || model.state_dim() != n
-        {
+        if model.control_dim() != 2 || model.state_dim() != n {
             return Err(ControlError::Unsupported(format!(
-                "open_loop needs (x, y, θ, …) observations and (v, ω) commands; system {} observes {n} \
-                 with {} controls, model has {} states and {} controls",
+                "open_loop: system {} observes {n} states with {} controls, the model has {} \
+                 states and {} controls",
                 system.name(),
                 system.control_dim(),
                 model.state_dim(),
                 model.control_dim()
             )));
         }
+        let x0 = system.observe(system.nominal_initial_state().as_ref());
+        self.simulate(
+            system,
+            task,
+            x0,
+            |x, u| {
+                let mut next = model.predict(x, u);
+                system.project(&mut next);
+                next
+            },
+            |x| x.to_owned(),
+        )
+    }
+
+    /// The expert's plan: the same proportional law simulated on the noise-free simulator
+    /// itself, from the nominal initial simulator state. The planner carries the hidden
+    /// simulator state (the Erratic's actual velocities) from step to step, and the law
+    /// sees only its observation, exactly as it sees a learned model's prediction in
+    /// [`OpenLoop::plan`]. So the expert differs from the learned plans only in the dynamics
+    /// it plans with.
+    ///
+    /// # Errors
+    /// As [`OpenLoop::plan`].
+    pub fn plan_on_simulator(
+        &self,
+        system: &dyn System,
+        task: &Task,
+    ) -> Result<Vec<Col<f64>>, ControlError> {
+        check_shapes(system)?;
+        self.simulate(
+            system,
+            task,
+            system.nominal_initial_state(),
+            |s, u| system.step(s, u, None),
+            |s| system.observe(s),
+        )
+    }
+
+    /// Runs the proportional law for the task's horizon on the dynamics `step` from `s0`,
+    /// the law seeing `observe(s)`; returns the commands.
+    fn simulate(
+        &self,
+        system: &dyn System,
+        task: &Task,
+        s0: Col<f64>,
+        step: impl Fn(ColRef<'_, f64>, ColRef<'_, f64>) -> Col<f64>,
+        observe: impl Fn(ColRef<'_, f64>) -> Col<f64>,
+    ) -> Result<Vec<Col<f64>>, ControlError> {
         let goal_ref = task.reference_at(task.horizon);
         if goal_ref.nrows() < 2 {
             return Err(ControlError::Unsupported(format!(
@@ -127,23 +175,37 @@ impl OpenLoop {
             )));
         }
         let goal = [goal_ref[0], goal_ref[1]];
-        let mut x = system.observe(system.nominal_initial_state().as_ref());
+        let mut s = s0;
         let mut controls = Vec::with_capacity(task.horizon);
         for t in 0..task.horizon {
+            let x = observe(s.as_ref());
             let mut u = self.command(x.as_ref(), goal);
             clip_to_bounds(system, &mut u);
-            let mut next = model.predict(x.as_ref(), u.as_ref());
+            let next = step(s.as_ref(), u.as_ref());
             if !next.iter().all(|v| v.is_finite()) {
                 return Err(ControlError::Diverged(format!(
-                    "open-loop plan: the model's prediction at step {t} is not finite"
+                    "open-loop plan: the prediction at step {t} is not finite"
                 )));
             }
-            system.project(&mut next);
             controls.push(u);
-            x = next;
+            s = next;
         }
         Ok(controls)
     }
+}
+
+/// The open-loop plan needs (x, y, θ, …) observations and (v, ω) commands.
+fn check_shapes(system: &dyn System) -> Result<(), ControlError> {
+    if system.control_dim() != 2 || system.observed_dim() < 3 {
+        return Err(ControlError::Unsupported(format!(
+            "open_loop needs (x, y, θ, …) observations and (v, ω) commands; system {} \
+             observes {} states with {} controls",
+            system.name(),
+            system.observed_dim(),
+            system.control_dim()
+        )));
+    }
+    Ok(())
 }
 
 impl Controller for OpenLoop {
@@ -157,6 +219,15 @@ impl Controller for OpenLoop {
         task: &Task,
     ) -> Result<Box<dyn Policy>, ControlError> {
         let controls = self.plan(model, system, task)?;
+        Ok(Box::new(OpenLoopPolicy {
+            controls,
+            rest: Col::zeros(system.control_dim()),
+        }))
+    }
+    /// The plan made with the noise-free simulator ([`OpenLoop::plan_on_simulator`]); works
+    /// whether or not the system hides state.
+    fn expert(&self, system: &dyn System, task: &Task) -> Result<Box<dyn Policy>, ControlError> {
+        let controls = self.plan_on_simulator(system, task)?;
         Ok(Box::new(OpenLoopPolicy {
             controls,
             rest: Col::zeros(system.control_dim()),
