@@ -8,11 +8,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::ilqr::Ilqr;
 use crate::control::lqr::Lqr;
+use crate::control::open_loop::OpenLoop;
 use crate::control::Controller;
 use crate::learn::rff::Rff;
 use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
+use crate::system::arm::Arm;
 use crate::system::cartpole::Cartpole;
+use crate::system::erratic::Erratic;
 use crate::system::helicopter::Helicopter;
 use crate::system::System;
 
@@ -24,6 +27,10 @@ pub enum SystemConfig {
     Cartpole(Cartpole),
     /// Helicopter hover, 21-D (Fig. 3, 6).
     Helicopter(Helicopter),
+    /// Videre Erratic differential-drive base, pose observed (Fig. 4).
+    Erratic(Erratic),
+    /// Baxter left arm, 7 joints under torque control (Fig. 5).
+    Baxter(Arm),
 }
 
 /// `[learner.<name>]`.
@@ -50,6 +57,8 @@ pub enum ControllerConfig {
     Ilqr(Ilqr),
     /// Steady-state LQR about the goal (affine error-state).
     Lqr(Lqr),
+    /// Open-loop plan: the model simulated under a proportional law toward the goal.
+    OpenLoop(OpenLoop),
 }
 
 impl Default for ControllerConfig {
@@ -67,6 +76,8 @@ impl SystemConfig {
         match self {
             SystemConfig::Cartpole(_) => "cartpole",
             SystemConfig::Helicopter(_) => "helicopter",
+            SystemConfig::Erratic(_) => "erratic",
+            SystemConfig::Baxter(_) => "baxter",
         }
     }
     /// Checks the parameters.
@@ -77,6 +88,8 @@ impl SystemConfig {
         match self {
             SystemConfig::Cartpole(c) => c.validate(),
             SystemConfig::Helicopter(h) => h.validate(),
+            SystemConfig::Erratic(e) => e.validate(),
+            SystemConfig::Baxter(a) => a.validate(),
         }
     }
     /// Builds the simulator.
@@ -84,6 +97,8 @@ impl SystemConfig {
         match self {
             SystemConfig::Cartpole(c) => Arc::new(c.clone()),
             SystemConfig::Helicopter(h) => Arc::new(h.clone()),
+            SystemConfig::Erratic(e) => Arc::new(e.clone()),
+            SystemConfig::Baxter(a) => Arc::new(a.clone()),
         }
     }
 }
@@ -121,6 +136,7 @@ impl ControllerConfig {
         match self {
             ControllerConfig::Ilqr(_) => "ilqr",
             ControllerConfig::Lqr(_) => "lqr",
+            ControllerConfig::OpenLoop(_) => "open_loop",
         }
     }
     /// Checks the parameters.
@@ -131,6 +147,7 @@ impl ControllerConfig {
         match self {
             ControllerConfig::Ilqr(c) => c.validate(),
             ControllerConfig::Lqr(c) => c.validate(),
+            ControllerConfig::OpenLoop(c) => c.validate(),
         }
     }
     /// Builds the controller.
@@ -138,6 +155,7 @@ impl ControllerConfig {
         match self {
             ControllerConfig::Ilqr(c) => Arc::new(c.clone()),
             ControllerConfig::Lqr(c) => Arc::new(c.clone()),
+            ControllerConfig::OpenLoop(c) => Arc::new(c.clone()),
         }
     }
 }
@@ -185,6 +203,24 @@ pub fn entries() -> Vec<Entry> {
             &Cartpole::default(),
         ),
         entry(
+            "system",
+            "helicopter",
+            "helicopter hover, 21-D error-state (Fig. 3, 6)",
+            &Helicopter::default(),
+        ),
+        entry(
+            "system",
+            "erratic",
+            "Videre Erratic base: velocity lag, limits, wheel slip; pose (x, y, θ) observed (Fig. 4)",
+            &Erratic::default(),
+        ),
+        entry(
+            "system",
+            "baxter",
+            "Baxter left arm, 7 joints, torque control against gravity, actuator noise (Fig. 5)",
+            &Arm::default(),
+        ),
+        entry(
             "learner",
             "ridge",
             "ridge regression of the delta model on [x, u] (Eq. 5)",
@@ -201,6 +237,18 @@ pub fn entries() -> Vec<Entry> {
             "ilqr",
             "iLQR about the nominal trajectory, smooth force saturation",
             &Ilqr::default(),
+        ),
+        entry(
+            "controller",
+            "lqr",
+            "steady-state LQR about the goal, affine error-state (helicopter, Baxter)",
+            &Lqr::default(),
+        ),
+        entry(
+            "controller",
+            "open_loop",
+            "open-loop plan: the model under a proportional law toward the goal (Erratic)",
+            &OpenLoop::default(),
         ),
         entry(
             "exploration",

@@ -47,6 +47,8 @@ fn task_defaults(system: &SystemConfig) -> TaskConfig {
             Some(Default::default()),
         ),
         SystemConfig::Helicopter(h) => (h.hover_task(100), None),
+        SystemConfig::Erratic(e) => (e.goal_task(100), None),
+        SystemConfig::Baxter(a) => (a.reach_task(100), None),
     };
     TaskConfig {
         horizon: Some(t.horizon),
@@ -67,6 +69,8 @@ fn reference(system: &SystemConfig, t: &TaskConfig, horizon: usize) -> Vec<Col<f
             c.nominal_trajectory(horizon, &t.nominal.clone().unwrap_or_default())
         }
         (SystemConfig::Helicopter(h), None) => vec![h.trim_state(); horizon + 1],
+        (SystemConfig::Erratic(e), None) => vec![e.goal_state(); horizon + 1],
+        (SystemConfig::Baxter(a), None) => vec![a.target_state(); horizon + 1],
     }
 }
 

@@ -1,6 +1,7 @@
 //! Steady-state LQR about the task's goal (the paper's helicopter controller; also usable
 //! for the arm). The model is linearised in the system's error-state coordinates about
-//! (x̄, ū), x̄ = the reference at the horizon and ū = `System::zero_control(x̄)`:
+//! (x̄, ū), x̄ = the reference at the horizon and ū = `System::zero_control(x̄)` or, with
+//! `trim = "least_squares"`, the command that holds x̄ on the model ([`super::trim`]):
 //!
 //! ẽ_{t+1} ≈ A ẽ_t + B (u_t − ū) + c,  ẽ = δ(x; x̄) − δ(x̄; x̄) without the constant coordinate,
 //!
@@ -32,6 +33,7 @@ use crate::task::Task;
 /// | `r_ridge` | 1e-9 | added to R's diagonal: the hover R is 0 (HELICOPTER.md §6 allows 1e-9·I); needed only when R + BᵀQB is singular (see [`Lqr::solve`]) | ≥ 0 |
 /// | `error_map_step` | 1e-6 | relative central-difference step for the error-state maps' Jacobians | (0, 1e-2] |
 /// | `stability_margin` | 1e-9 | reject a solution with ρ(A − BK) ≥ 1 − margin | [0, 0.5] |
+/// | `trim` | "zero" | the nominal command ū: `zero` = `System::zero_control(x̄)` (the helicopter's hold), `least_squares` = the command that holds x̄ on the model ([`super::trim`]; the arm's trim torque) | `zero`, `least_squares` |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lqr {
@@ -41,6 +43,18 @@ pub struct Lqr {
     pub error_map_step: f64,
     /// Closed-loop stability margin.
     pub stability_margin: f64,
+    /// How the nominal command ū is chosen.
+    pub trim: Trim,
+}
+
+/// The nominal command ū the LQR linearises about.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Trim {
+    /// ū = `System::zero_control(x̄)`; the model's drift there goes into the affine term.
+    Zero,
+    /// ū = argmin_u ‖δ(f̂(x̄, u); x̄) − δ(x̄; x̄)‖² on the model ([`super::trim`]).
+    LeastSquares,
 }
 
 impl Default for Lqr {
@@ -49,6 +63,7 @@ impl Default for Lqr {
             r_ridge: 1e-9,
             error_map_step: 1e-6,
             stability_margin: 1e-9,
+            trim: Trim::Zero,
         }
     }
 }
@@ -205,7 +220,15 @@ impl Lqr {
             )));
         }
         let x_ref = task.reference_at(task.horizon);
-        let u_ref = system.zero_control(x_ref.as_ref());
+        let u_ref = match self.trim {
+            Trim::Zero => system.zero_control(x_ref.as_ref()),
+            Trim::LeastSquares => super::trim::least_squares_trim(
+                model,
+                system,
+                x_ref.as_ref(),
+                self.error_map_step,
+            )?,
+        };
         let lin = linearize(
             model,
             system,
@@ -564,5 +587,27 @@ mod tests {
             }
         );
         assert!(toml::from_str::<Lqr>("ridge = 1.0").is_err());
+        let l: Lqr = toml::from_str("trim = \"least_squares\"").unwrap();
+        assert_eq!(l.trim, Trim::LeastSquares);
+        assert!(toml::from_str::<Lqr>("trim = \"gravity\"").is_err());
+    }
+
+    #[test]
+    fn least_squares_trim_removes_a_drift_the_inputs_can_cancel() {
+        // d = B w: holding the goal 0 needs ū = −w, after which the drift is 0 and so is k.
+        let mut sys = plant([0.0; 4]);
+        let w = Col::from_fn(2, |i| [0.3, -0.2][i]);
+        sys.d = &sys.b * &w;
+        let t = task([0.0; 4]);
+        let ctl = Lqr {
+            trim: Trim::LeastSquares,
+            ..exact()
+        };
+        let pi = ctl.solve(&TrueModel::new(&sys), &sys, &t).unwrap();
+        assert!((&pi.u_ref + &w).norm_max() < 1e-9, "{:?}", pi.u_ref);
+        assert!(pi.feedforward.norm_max() < 1e-9);
+        // With the default trim the same plant needs a non-zero affine term.
+        let zero = exact().solve(&TrueModel::new(&sys), &sys, &t).unwrap();
+        assert!(zero.feedforward.norm_max() > 1e-3);
     }
 }

@@ -7,6 +7,7 @@ pub mod explore;
 pub mod ilqr;
 pub mod lqr;
 pub mod open_loop;
+pub mod trim;
 
 use faer::{Col, ColRef};
 

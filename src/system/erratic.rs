@@ -163,6 +163,22 @@ impl Erratic {
         Col::from_fn(3, |i| [gx, gy, gy.atan2(gx)][i])
     }
 
+    /// The default task (Eq. 6): the cost is quadratic in the distance to the goal position
+    /// at every step, Q = diag(1, 1, 0) (the heading is free), plus control effort
+    /// R = diag(0.1, 0.1) on (v, ω), and Q_f = diag(10, 10, 0) on the final position; the
+    /// reference is [`Erratic::goal_state`] throughout. The open-loop plan never sees these
+    /// weights: they only score it.
+    pub fn goal_task(&self, horizon: usize) -> crate::task::Task {
+        crate::task::Task {
+            horizon,
+            q: vec![1.0, 1.0, 0.0],
+            r: vec![0.1, 0.1],
+            qf: vec![10.0, 10.0, 0.0],
+            reference: vec![self.goal_state(); horizon + 1],
+            cost_cap: 1e6,
+        }
+    }
+
     /// One sub-step of velocity tracking for coordinate `k` (0 = v, 1 = ω): from `actual`
     /// toward `command` over `h` seconds, then the acceleration and speed clamps.
     fn track(&self, k: usize, actual: f64, command: f64, h: f64) -> f64 {

@@ -193,6 +193,24 @@ impl Arm {
         Col::from_fn(2 * DOF, |i| if i < DOF { self.target_q[i] } else { 0.0 })
     }
 
+    /// The default task (Eq. 6): reach [`Arm::target_state`] (the target angles at rest),
+    /// held as a constant reference; Q weighs each angle error 1 /rad² and each velocity
+    /// 0.1 (s/rad)², Q_f = 10 Q, and R = 1e-4 /(N·m)² on the commanded torque. R is on the
+    /// whole torque (Eq. 6's uᵀRu): holding the arm against gravity costs effort too.
+    pub fn reach_task(&self, horizon: usize) -> crate::task::Task {
+        let q: Vec<f64> = (0..2 * DOF)
+            .map(|i| if i < DOF { 1.0 } else { 0.1 })
+            .collect();
+        crate::task::Task {
+            horizon,
+            qf: q.iter().map(|w| 10.0 * w).collect(),
+            q,
+            r: vec![1e-4; DOF],
+            reference: vec![self.target_state(); horizon + 1],
+            cost_cap: 1e6,
+        }
+    }
+
     /// ṡ = (q̇, q̈) under the torque `tau`; NaN when the dynamics cannot be evaluated.
     fn derivative(&self, s: &State, tau: &Joints) -> State {
         let q: Joints = std::array::from_fn(|i| s[i]);
@@ -226,7 +244,7 @@ impl Arm {
 
 impl System for Arm {
     fn name(&self) -> &'static str {
-        "arm"
+        "baxter"
     }
     fn state_dim(&self) -> usize {
         2 * DOF
@@ -271,6 +289,13 @@ impl System for Arm {
     }
     fn zero_control(&self, _x: ColRef<'_, f64>) -> Col<f64> {
         Col::zeros(DOF)
+    }
+    /// Random exploration perturbs the torque that holds the observed configuration (the
+    /// URDF gravity model, which Baxter's own controller has), so random roll-outs explore
+    /// about where they start instead of falling; the `zero` reference stays at zero torque
+    /// and the learner still has to learn gravity from the commanded torques.
+    fn explore_base(&self, x: ColRef<'_, f64>) -> Col<f64> {
+        self.trim_torque(x)
     }
     fn is_failed(&self, x: ColRef<'_, f64>) -> bool {
         !x.iter().all(|v| v.is_finite())
