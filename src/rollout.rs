@@ -122,3 +122,45 @@ pub fn collect(
         .filter(|t| !t.is_empty())
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::stream;
+    use crate::system::erratic::Erratic;
+    use faer::ColRef;
+
+    /// A constant command that checks it is handed a 3-D observation.
+    struct Probe;
+    impl Policy for Probe {
+        fn act(&self, _t: usize, x: ColRef<'_, f64>, _rng: &mut TrialRng) -> Col<f64> {
+            assert_eq!(x.nrows(), 3, "policy saw the simulator state");
+            Col::from_fn(2, |i| [0.3, 0.4][i])
+        }
+    }
+
+    #[test]
+    fn erratic_rollout_records_and_scores_the_observed_pose() {
+        let sys = Erratic::default();
+        let task = sys.goal_task(20);
+        let mut rng = stream(0, 0, Purpose::Eval, 0);
+        let s0 = sys.sample_initial_state(&mut rng);
+        assert_eq!(s0.nrows(), 5);
+        let ro = rollout(&sys, &Probe, &task, s0.clone(), &mut rng);
+        assert!(!ro.failed);
+        let tr = &ro.trajectory;
+        assert_eq!((tr.states.len(), tr.len()), (21, 20));
+        assert!(tr.states.iter().all(|x| x.nrows() == 3));
+        assert_eq!(tr.states[0], sys.observe(s0.as_ref()));
+        // The cost is Eq. 6 on the recorded observations.
+        let mut cost = task.terminal_cost(&sys, tr.states[20].as_ref());
+        for t in 0..20 {
+            cost += task.stage_cost(&sys, t, tr.states[t].as_ref(), tr.controls[t].as_ref());
+        }
+        assert!((cost - ro.cost).abs() <= 1e-12 * cost);
+        // The hidden velocities carried on: with the lag the pose moved less than the commanded
+        // 0.3 m/s for 2 s would move it, but it did move.
+        let travelled = tr.states[20][0].hypot(tr.states[20][1]);
+        assert!(travelled > 0.3 && travelled < 0.6, "{travelled}");
+    }
+}

@@ -135,3 +135,53 @@ impl TrialData {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{load_str, validate::validate};
+    use crate::data::PairSet;
+
+    fn spec(text: &str) -> ExperimentSpec {
+        let (config, source) = load_str("test.toml", text, &[]).unwrap();
+        validate(config, &source).unwrap()
+    }
+
+    #[test]
+    fn erratic_data_sets_hold_3d_observations_and_the_expert_beats_standing_still() {
+        let spec = spec(
+            "[experiment]\ntrials = 1\ninitial_rollouts = 2\neval_rollouts = 2\n\
+             [system.erratic]\n[controller.open_loop]\n",
+        );
+        assert_eq!(
+            (spec.system.state_dim(), spec.system.observed_dim()),
+            (5, 3)
+        );
+        assert_eq!((spec.task.q.len(), spec.task.reference[0].nrows()), (3, 3));
+        let shared = Shared::build(&spec);
+        let data = TrialData::build(&spec, &shared, 0);
+        assert_eq!((data.initial.len(), data.test.len()), (2, TEST_ROLLOUTS));
+        for tr in data.initial.iter().chain(&data.test) {
+            assert!(tr.states.iter().all(|x| x.nrows() == 3));
+        }
+        let pairs = PairSet::from_trajectories(3, 2, &data.initial);
+        assert_eq!((pairs.input_dim(), pairs.len()), (5, 200));
+        let cost = |r: Reference| {
+            data.references
+                .iter()
+                .find(|(k, _, _)| *k == r)
+                .map(|(_, c, _)| *c)
+                .unwrap()
+        };
+        assert!(shared.expert.is_ok());
+        assert!(cost(Reference::Expert) < 0.5 * cost(Reference::Zero));
+    }
+
+    #[test]
+    fn lqr_has_no_expert_on_a_system_with_hidden_state() {
+        let spec = spec("[system.erratic]\n[controller.lqr]\n");
+        let shared = Shared::build(&spec);
+        let err = shared.expert.err().unwrap();
+        assert!(err.contains("observes 3 of 5"), "{err}");
+    }
+}

@@ -222,12 +222,9 @@ impl Lqr {
         let x_ref = task.reference_at(task.horizon);
         let u_ref = match self.trim {
             Trim::Zero => system.zero_control(x_ref.as_ref()),
-            Trim::LeastSquares => super::trim::least_squares_trim(
-                model,
-                system,
-                x_ref.as_ref(),
-                self.error_map_step,
-            )?,
+            Trim::LeastSquares => {
+                super::trim::least_squares_trim(model, system, x_ref.as_ref(), self.error_map_step)?
+            }
         };
         let lin = linearize(
             model,

@@ -98,7 +98,10 @@ mod tests {
         let u = least_squares_trim(&TrueModel::new(&arm), &arm, x.as_ref(), 1e-6).unwrap();
         let g = arm.trim_torque(x.as_ref());
         // Measured agreement 1e-9 N·m against torques of up to 30 N·m.
-        assert!((&u - &g).norm_max() < 1e-6 * (1.0 + g.norm_max()), "{u:?} vs {g:?}");
+        assert!(
+            (&u - &g).norm_max() < 1e-6 * (1.0 + g.norm_max()),
+            "{u:?} vs {g:?}"
+        );
         let held = arm.step(x.as_ref(), u.as_ref(), None);
         assert!((&held - &x).norm_max() < 1e-9);
     }
