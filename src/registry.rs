@@ -282,3 +282,63 @@ pub fn entries() -> Vec<Entry> {
         ),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::explore::ExplorationConfig;
+
+    /// Any one `[kind.name]` section.
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Section {
+        system: Option<SystemConfig>,
+        learner: Option<LearnerConfig>,
+        controller: Option<ControllerConfig>,
+        exploration: Option<ExplorationConfig>,
+    }
+
+    #[test]
+    fn every_listed_component_parses_back_from_its_defaults() {
+        let all = entries();
+        for name in ["erratic", "baxter", "open_loop", "lqr", "helicopter"] {
+            assert!(all.iter().any(|e| e.name == name), "{name} not listed");
+        }
+        for e in all {
+            let s: Section = toml::from_str(&e.defaults)
+                .unwrap_or_else(|err| panic!("{} {}: {err}", e.kind, e.name));
+            let parsed = match e.kind {
+                "system" => s.system.map(|c| c.name()),
+                "learner" => s.learner.map(|c| c.name()),
+                "controller" => s.controller.map(|c| c.name()),
+                "exploration" => s.exploration.map(|c| c.name()),
+                other => panic!("unknown kind {other}"),
+            };
+            assert_eq!(parsed, Some(e.name), "{}", e.defaults);
+        }
+    }
+
+    #[test]
+    fn robot_systems_build_with_their_names_and_dimensions() {
+        let erratic: SystemConfig = toml::from_str::<toml::Table>("[erratic]")
+            .unwrap()
+            .try_into()
+            .unwrap();
+        let baxter: SystemConfig = toml::from_str::<toml::Table>("[baxter]")
+            .unwrap()
+            .try_into()
+            .unwrap();
+        for (cfg, name, dims) in [
+            (erratic, "erratic", (5, 3, 2)),
+            (baxter, "baxter", (14, 14, 7)),
+        ] {
+            assert_eq!(cfg.validate(), Ok(()));
+            let sys = cfg.build();
+            assert_eq!((cfg.name(), sys.name()), (name, name));
+            assert_eq!(
+                (sys.state_dim(), sys.observed_dim(), sys.control_dim()),
+                dims
+            );
+        }
+    }
+}
