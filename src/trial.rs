@@ -1,6 +1,8 @@
 //! One trial: the data both methods share (initial exploration roll-outs, held-out test
 //! trajectories) and the reference costs (`expert`, `zero`) on the trial's evaluation
 //! roll-outs. Every stream derives from (seed, trial, purpose), never from the method.
+//! The expert is `Controller::expert`: the controller on `TrueModel` when the system is fully
+//! observed, and the open-loop plan simulated on the noise-free simulator for the Erratic.
 
 use std::sync::Arc;
 

@@ -1,6 +1,9 @@
 //! The true dynamics seen as a [`Model`]: the noise-free simulator step. A controller
 //! synthesised on it is the paper's *expert* (e.g. "LQR on the true dynamics" for the
-//! helicopter), and it is the reference the learned models are compared with.
+//! helicopter), and it is the reference the learned models are compared with. It models the
+//! whole simulator state, so it stands for the observation only when nothing is hidden;
+//! for the Erratic (hidden velocities) the expert is planned on the simulator itself
+//! (`Controller::expert`, `OpenLoop::plan_on_simulator`).
 
 use faer::{Col, ColRef, Mat};
 
