@@ -2,11 +2,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 
 use crate::config::{self, ConfigError, ExperimentSpec};
-use crate::{output, runner};
+use crate::{output, runner, store};
 
 /// The embedded default experiment (`configs/cartpole.toml`), run by `dad run` without a config.
 pub const DEFAULT_CONFIG: &str = include_str!("../configs/cartpole.toml");
@@ -35,6 +34,10 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run one experiment per point of seeds × grid, then combine them (sweep.csv, summary.csv).
+    Sweep(crate::sweep::SweepArgs),
+    /// Combine a sharded sweep's finished points into sweep.csv and summary.csv.
+    Merge(crate::sweep::MergeArgs),
 }
 
 /// `dad run` arguments.
@@ -71,6 +74,9 @@ pub enum CliError {
     /// A failure while running or writing results (exit 1).
     #[error("{0:#}")]
     Run(anyhow::Error),
+    /// A `dad sweep` or `dad merge` failure (its own exit code).
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
 }
 
 impl CliError {
@@ -79,6 +85,7 @@ impl CliError {
         match self {
             CliError::Input(_) | CliError::Usage(_) => 2,
             CliError::Run(_) => 1,
+            CliError::Sweep(e) => e.exit_code(),
         }
     }
 }
@@ -116,6 +123,8 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
         Command::Run(args) => run(args),
+        Command::Sweep(args) => Ok(crate::sweep::run(args)?),
+        Command::Merge(args) => Ok(crate::sweep::merge_command(args)?),
     }
 }
 
@@ -129,6 +138,28 @@ fn run(args: RunArgs) -> Result<(), CliError> {
     if args.threads == Some(0) {
         return Err(CliError::Usage("--threads: must be >= 1".into()));
     }
+    // One process per folder; re-checked under the lock, and a finished run is not redone.
+    std::fs::create_dir_all(&out).map_err(|e| {
+        CliError::Usage(format!(
+            "{}: cannot create the output folder: {e}",
+            out.display()
+        ))
+    })?;
+    let _lock = crate::lock::Lock::try_acquire(&out.join(crate::lock::LOCK_FILE))
+        .map_err(|e| CliError::Usage(e.to_string()))?;
+    check_output_dir(&out, &spec, args.force)?;
+    if store::status(&out, spec.hash) == store::Status::Done {
+        if !args.quiet {
+            print!(
+                "{}",
+                std::fs::read_to_string(out.join("summary.txt")).unwrap_or_default()
+            );
+            println!("results in {} (already complete)", out.display());
+        }
+        return Ok(());
+    }
+    crate::interrupt::install()
+        .map_err(|e| CliError::Run(anyhow::anyhow!("cannot handle Ctrl-C: {e}")))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -149,37 +180,18 @@ fn run(args: RunArgs) -> Result<(), CliError> {
 
 /// Refuses a folder holding results of a different config (unless `force`).
 fn check_output_dir(out: &Path, spec: &ExperimentSpec, force: bool) -> Result<(), CliError> {
-    let existing = out.join("config.toml");
-    if force || !existing.exists() {
-        return Ok(());
-    }
-    let old = std::fs::read_to_string(&existing).unwrap_or_default();
-    if crate::config::validate::fnv1a(old.as_bytes()) != spec.hash {
-        return Err(CliError::Usage(format!(
-            "{}: holds results of a different config; use --force to overwrite or --out to choose another folder",
-            out.display()
-        )));
-    }
-    Ok(())
+    store::check(out, spec.hash, force)
+        .map(|_| ())
+        .map_err(|e| CliError::Usage(e.to_string()))
 }
 
+/// Writes a run's files, each to a temporary name then renamed, and the `done` marker last.
 fn write_results(
     out: &Path,
     spec: &ExperimentSpec,
     result: &runner::RunResult,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("{}: cannot create the output folder", out.display()))?;
-    let name = &spec.config.experiment.name;
-    let files = [
-        ("trials.csv", output::trials_csv(&result.records)),
-        ("curves.csv", output::curves_csv(result)),
-        ("summary.txt", output::summary(result, name)),
-        ("config.toml", spec.resolved_toml.clone()),
-    ];
-    for (file, text) in files {
-        output::write_atomic(out, file, text.as_bytes())
-            .with_context(|| format!("{}: cannot write {file}", out.display()))?;
-    }
+    store::prepare(out)?;
+    store::write(out, spec, result)?;
     Ok(())
 }

@@ -8,7 +8,8 @@
 //! runner::run                       trials × methods in parallel (rayon)
 //!   trial::run_method               DAgger (dagger.rs): collect → learn (dad.rs: Alg. 1)
 //!                                   → synthesize (control/) → evaluate on the true system
-//! output                            trials.csv, curves.csv, config.toml, summary
+//! output, store                     trials.csv, curves.csv, config.toml, summary; `done` last
+//! sweep                             `dad sweep`/`dad merge`: seeds × grid, shards, resume
 //! ```
 #![warn(missing_docs)]
 
@@ -18,13 +19,17 @@ pub mod control;
 pub mod dad;
 pub mod dagger;
 pub mod data;
+pub mod interrupt;
 pub mod learn;
+pub mod lock;
 pub mod output;
 pub mod registry;
 pub mod rng;
 pub mod rollout;
 pub mod runner;
 pub mod stats;
+pub mod store;
+pub mod sweep;
 pub mod system;
 pub mod task;
 pub mod trial;

@@ -8,7 +8,7 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::config::ExperimentSpec;
+use crate::config::{ExperimentSpec, Reference};
 use crate::dagger::{self, IterationRecord};
 use crate::trial::{Shared, TrialData};
 
@@ -53,19 +53,40 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
         .flat_map(|t| (0..e.methods.len()).map(move |m| (t, m)))
         .collect();
     let tick = || bar.inc(1);
-    let mut records: Vec<IterationRecord> = jobs
+    let records: Vec<IterationRecord> = jobs
         .par_iter()
         .flat_map_iter(|&(t, m)| dagger::run(spec, &shared, &trials[t], e.methods[m], &tick))
         .collect();
+    bar.finish_and_clear();
+    let references: Vec<TrialReferences> = trials
+        .iter()
+        .map(|d| (d.trial, d.references.clone()))
+        .collect();
+    assemble(spec, records, &references, shared.expert.err())
+}
+
+/// One trial's reference results: (trial, [(reference, mean cost, failed roll-outs)]).
+pub type TrialReferences = (u32, Vec<(Reference, f64, usize)>);
+
+/// Builds a [`RunResult`] from the DAgger rows of every (trial, method) of `spec`: adds the
+/// reference rows (constant across iterations) and sorts by method order, trial,
+/// iteration, so the result does not depend on the order the jobs finished in.
+pub fn assemble(
+    spec: &ExperimentSpec,
+    mut records: Vec<IterationRecord>,
+    references: &[TrialReferences],
+    expert_error: Option<String>,
+) -> RunResult {
+    let e = &spec.config.experiment;
     let mut methods: Vec<String> = e.methods.iter().map(|m| m.as_str().to_string()).collect();
     for r in &e.references {
         methods.push(r.as_str().to_string());
     }
-    for data in &trials {
-        for (r, cost, failed) in &data.references {
+    for (trial, refs) in references {
+        for (r, cost, failed) in refs {
             for k in 0..e.iterations {
                 records.push(IterationRecord {
-                    trial: data.trial,
+                    trial: *trial,
                     method: r.as_str().to_string(),
                     iteration: k,
                     cost: *cost,
@@ -89,11 +110,10 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
     records.sort_by(|a, b| {
         (order(&a.method), a.trial, a.iteration).cmp(&(order(&b.method), b.trial, b.iteration))
     });
-    bar.finish_and_clear();
     RunResult {
         records,
         methods,
-        expert_error: shared.expert.err(),
+        expert_error,
         trajectories: Vec::new(),
     }
 }

@@ -1,0 +1,387 @@
+//! `dad sweep` and `dad merge`: many experiments, one per point of seeds × grid, each in its
+//! own folder under the sweep folder, on one rayon pool with one progress bar; shards for
+//! job arrays (Slurm); resumable (finished points are skipped) and crash-safe (files are
+//! renamed into place and a point is marked done last).
+//!
+//! ```text
+//! DIR/sweep.toml                      the points and their config hashes (manifest.rs)
+//! DIR/seed=0,dad.iterations=5/        one `dad run` folder per point (store.rs), `done` last
+//! DIR/sweep.csv, DIR/summary.csv      the combined results (merge.rs)
+//! ```
+//!
+//! The flow of [`run`]: parse the seeds, grid and shard (grid.rs, shard.rs); validate the
+//! config and every point before anything is written; lock the folder; write or check the
+//! manifest; skip the points already done; run the rest (exec.rs), writing each point when
+//! its last job ends; then, for a whole sweep, merge.
+
+pub mod exec;
+pub mod grid;
+pub mod manifest;
+pub mod merge;
+pub mod shard;
+
+use std::path::{Path, PathBuf};
+
+use crate::config::{self, validate::validate, ConfigError, ExperimentSpec};
+use crate::lock::{Lock, LockError, LOCK_FILE};
+use crate::store::{self, Status, StoreError};
+use grid::{Axis, Point};
+use manifest::{Manifest, PointEntry};
+
+/// A sweep or merge failure, with its exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// Bad arguments or an unusable folder, found before any result is written (exit 2).
+    #[error("{0}")]
+    Usage(String),
+    /// The config (with `--set`) is bad (exit 2).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// One point's config is bad (exit 2).
+    #[error("point {point}: {source}")]
+    Point {
+        /// The point's folder name.
+        point: String,
+        /// What is wrong.
+        source: ConfigError,
+    },
+    /// Another process holds a lock (exit 2).
+    #[error(transparent)]
+    Lock(#[from] LockError),
+    /// A folder holds results of a different config (exit 2).
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// `dad merge` before every point is done (exit 2).
+    #[error("{dir}: {missing} of {total} points not done (first: {first}); run the missing shards, then merge again")]
+    Incomplete {
+        /// The sweep folder.
+        dir: String,
+        /// Points not done.
+        missing: usize,
+        /// All points.
+        total: usize,
+        /// The first missing point.
+        first: String,
+    },
+    /// Reading or writing results failed while running (exit 1).
+    #[error("{path}: {msg}")]
+    Io {
+        /// The file or folder.
+        path: String,
+        /// What failed.
+        msg: String,
+    },
+}
+
+impl SweepError {
+    /// The process exit code: 2 for bad input or an unusable folder, 1 for a failure while
+    /// running.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            SweepError::Io { .. } => 1,
+            _ => 2,
+        }
+    }
+}
+
+/// `dad sweep` arguments.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The base config file (with its `--set` overrides it must be valid on its own).
+    pub config: PathBuf,
+    /// Seeds (experiment.seed): `A..B` is half-open like a Rust range (`0..4` runs 0, 1, 2,
+    /// 3), `A..=B` inclusive, or a list `0,5,9`. Default: the config's seed.
+    #[arg(long, value_name = "A..B")]
+    pub seeds: Option<String>,
+    /// A swept key and its values, `--grid dad.iterations=5,10` (repeatable; the sweep is
+    /// the product of all grids and the seeds). Values are TOML, as for `--set`.
+    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    pub grid: Vec<String>,
+    /// Override a key in every point: `--set experiment.trials=2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Sweep folder (default `results/<experiment.name>-sweep`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only shard K of N (1-based; round-robin over the sorted points). Default: from
+    /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT when set, else the whole sweep.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Worker threads shared by all points (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar, no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Replace a different sweep (or point results of a different config) in the folder;
+    /// finished points whose config is unchanged are still kept.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `dad merge` arguments.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The sweep folder (the `--out` of `dad sweep`).
+    pub dir: PathBuf,
+    /// No summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// A point with its validated experiment.
+struct Planned {
+    dir: String,
+    point: Point,
+    spec: ExperimentSpec,
+}
+
+fn usage(e: impl std::fmt::Display) -> SweepError {
+    SweepError::Usage(e.to_string())
+}
+
+/// Parses the arguments and validates every point; writes nothing.
+fn plan(args: &SweepArgs) -> Result<(Vec<Axis>, Vec<Planned>, PathBuf), SweepError> {
+    let seeds = args
+        .seeds
+        .as_deref()
+        .map(grid::parse_seeds)
+        .transpose()
+        .map_err(SweepError::Usage)?;
+    let axes = args
+        .grid
+        .iter()
+        .map(|g| grid::parse_axis(g))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(SweepError::Usage)?;
+    let axes = grid::canonical(axes).map_err(SweepError::Usage)?;
+    let set_key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_string());
+    for key in args.set.iter().filter_map(set_key) {
+        if axes.iter().any(|a| a.key == key) {
+            return Err(usage(format_args!(
+                "--set {key}: the key is also swept by --grid"
+            )));
+        }
+        if key == "experiment.seed" && seeds.is_some() {
+            return Err(usage("--set experiment.seed: the seed is swept by --seeds"));
+        }
+    }
+    let label = args.config.display().to_string();
+    let text = std::fs::read_to_string(&args.config).map_err(|e| ConfigError::Io {
+        path: label.clone(),
+        msg: e.to_string(),
+    })?;
+    let (cfg, source) = config::load_str(&label, &text, &args.set)?;
+    let base = validate(cfg, &source)?;
+    let seeds = seeds.unwrap_or_else(|| vec![base.config.experiment.seed]);
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("results").join(format!("{}-sweep", base.config.experiment.name))
+    });
+    let points = grid::points(&seeds, &axes).map_err(SweepError::Usage)?;
+    let mut planned = Vec::with_capacity(points.len());
+    let mut names = std::collections::HashSet::new();
+    for point in points {
+        let dir = grid::dir_name(&point, &axes);
+        if !names.insert(dir.clone()) {
+            return Err(usage(format_args!(
+                "two points share the folder name {dir}"
+            )));
+        }
+        let mut overrides = args.set.clone();
+        overrides.push(format!("experiment.seed={}", point.seed));
+        for (axis, value) in axes.iter().zip(&point.values) {
+            overrides.push(format!("{}={}", axis.key, value));
+        }
+        let point_err = |source| SweepError::Point {
+            point: dir.clone(),
+            source,
+        };
+        let (cfg, source) = config::load_str(&label, &text, &overrides).map_err(point_err)?;
+        let spec = validate(cfg, &source).map_err(point_err)?;
+        planned.push(Planned { dir, point, spec });
+    }
+    Ok((axes, planned, out))
+}
+
+/// Writes `out/sweep.toml`, or checks that the one there is the same sweep.
+fn settle_manifest(out: &Path, manifest: &Manifest, force: bool) -> Result<(), SweepError> {
+    // Shards may start together: one at a time compares and writes.
+    let _guard = Lock::wait_acquire(&out.join(".sweep.toml.lock"))?;
+    match Manifest::read(out).map_err(SweepError::Usage)? {
+        Some(old) if old.hash == manifest.hash => Ok(()),
+        Some(_) if !force => Err(usage(format_args!(
+            "{}: holds a different sweep ({}); use --force to replace it (finished points of unchanged configs are kept) or --out to choose another folder",
+            out.display(),
+            manifest::FILE
+        ))),
+        _ => crate::output::write_atomic(out, manifest::FILE, manifest.to_toml().as_bytes())
+            .map_err(|e| usage(format_args!("{}: cannot write {}: {e}", out.display(), manifest::FILE))),
+    }
+}
+
+/// Writes a finished point (under its own lock, unless another process already did).
+fn write_point(
+    dir: &Path,
+    spec: &ExperimentSpec,
+    result: &crate::runner::RunResult,
+) -> Result<(), SweepError> {
+    let io = |e: StoreError| SweepError::Io {
+        path: dir.display().to_string(),
+        msg: e.to_string(),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| SweepError::Io {
+        path: dir.display().to_string(),
+        msg: format!("cannot create the folder: {e}"),
+    })?;
+    let _lock = Lock::wait_acquire(&dir.join(LOCK_FILE)).map_err(|e| SweepError::Io {
+        path: dir.display().to_string(),
+        msg: e.to_string(),
+    })?;
+    if store::status(dir, spec.hash) == Status::Done {
+        return Ok(());
+    }
+    store::prepare(dir).map_err(io)?;
+    store::write(dir, spec, result).map_err(io)
+}
+
+/// Runs `dad sweep`.
+///
+/// # Errors
+/// [`SweepError`] with its exit code.
+pub fn run(args: SweepArgs) -> Result<(), SweepError> {
+    let (shard, shard_from) = shard::resolve(args.shard.as_deref(), |k| std::env::var(k).ok())
+        .map_err(SweepError::Usage)?;
+    if args.threads == Some(0) {
+        return Err(usage("--threads: must be >= 1"));
+    }
+    let (axes, planned, out) = plan(&args)?;
+    let mut keys = vec!["seed".to_string()];
+    keys.extend(axes.iter().map(|a| a.key.clone()));
+    let entries = planned
+        .iter()
+        .map(|p| {
+            let mut values = vec![p.point.seed.to_string()];
+            values.extend(p.point.values.iter().cloned());
+            PointEntry {
+                dir: p.dir.clone(),
+                values,
+                hash: format!("{:016x}", p.spec.hash),
+            }
+        })
+        .collect();
+    let manifest = Manifest::new(keys, entries);
+
+    std::fs::create_dir_all(&out).map_err(|e| {
+        usage(format_args!(
+            "{}: cannot create the sweep folder: {e}",
+            out.display()
+        ))
+    })?;
+    let lock_name = if shard.n == 1 {
+        LOCK_FILE.to_string()
+    } else {
+        format!("{LOCK_FILE}.shard-{}-of-{}", shard.k, shard.n)
+    };
+    let lock = Lock::try_acquire(&out.join(lock_name))?;
+    if let (Some(prev), false) = (lock.taken_over(), args.quiet) {
+        eprintln!("took over a stale lock ({prev})");
+    }
+    settle_manifest(&out, &manifest, args.force)?;
+    crate::interrupt::install().map_err(|e| usage(format_args!("cannot handle Ctrl-C: {e}")))?;
+
+    let mine: Vec<usize> = (0..planned.len()).filter(|&i| shard.contains(i)).collect();
+    let mut todo = Vec::new();
+    for &i in &mine {
+        let p = &planned[i];
+        if store::check(&out.join(&p.dir), p.spec.hash, args.force)? != Status::Done {
+            todo.push(i);
+        }
+    }
+    if !args.quiet {
+        let which = if shard.n == 1 {
+            String::new()
+        } else {
+            format!(", shard {shard} ({shard_from}): {} of them", mine.len())
+        };
+        eprintln!(
+            "sweep: {} points{which}; {} already done, {} to run; in {}",
+            planned.len(),
+            mine.len() - todo.len(),
+            todo.len(),
+            out.display()
+        );
+    }
+    let total: usize = todo
+        .iter()
+        .map(|&i| {
+            let e = &planned[i].spec.config.experiment;
+            e.trials * e.methods.len() * e.iterations
+        })
+        .sum();
+    let bar = crate::runner::progress_bar(total as u64, args.quiet);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| SweepError::Io {
+            path: out.display().to_string(),
+            msg: format!("cannot start the thread pool: {e}"),
+        })?;
+    let specs: Vec<&ExperimentSpec> = todo.iter().map(|&i| &planned[i].spec).collect();
+    pool.install(|| {
+        exec::run_points(&specs, &bar, |j, result| {
+            let p = &planned[todo[j]];
+            write_point(&out.join(&p.dir), &p.spec, &result)
+        })
+    })?;
+    if shard.n > 1 {
+        if !args.quiet {
+            println!(
+                "shard {shard} finished; when every shard has, run: dad merge {}",
+                out.display()
+            );
+        }
+        return Ok(());
+    }
+    let merged = merge::merge(&out)?;
+    drop(lock);
+    if !args.quiet {
+        print!(
+            "{}",
+            merge::table(
+                &axes.iter().map(|a| a.key.clone()).collect::<Vec<_>>(),
+                &merged.summary
+            )
+        );
+        println!(
+            "results in {}/{{{},{}}}",
+            out.display(),
+            merge::SWEEP_CSV,
+            merge::SUMMARY_CSV
+        );
+    }
+    Ok(())
+}
+
+/// Runs `dad merge`.
+///
+/// # Errors
+/// [`SweepError`] with its exit code.
+pub fn merge_command(args: MergeArgs) -> Result<(), SweepError> {
+    let merged = merge::merge(&args.dir)?;
+    if !args.quiet {
+        let keys = Manifest::read(&args.dir)
+            .ok()
+            .flatten()
+            .and_then(|m| m.keys.get(1..).map(<[String]>::to_vec))
+            .unwrap_or_default();
+        print!("{}", merge::table(&keys, &merged.summary));
+        println!(
+            "merged {} points into {}/{{{},{}}}",
+            merged.points,
+            args.dir.display(),
+            merge::SWEEP_CSV,
+            merge::SUMMARY_CSV
+        );
+    }
+    Ok(())
+}
