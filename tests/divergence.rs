@@ -77,3 +77,59 @@ fn diverging_learned_model_ends_with_a_status_not_a_panic() {
         }
     }
 }
+
+/// A learner with a bug: it panics.
+struct PanickingLearner;
+impl Learner for PanickingLearner {
+    fn name(&self) -> &'static str {
+        "panicking"
+    }
+    fn start(&self, _first: &PairSet, _seed: u64) -> Result<Box<dyn Fit>, FitError> {
+        panic!("a bug in a learner")
+    }
+}
+
+#[test]
+fn in_a_sweep_a_diverging_point_is_recorded_and_a_panicking_one_fails_alone() {
+    let text = "[experiment]\ntrials = 2\niterations = 2\neval_rollouts = 2\ninitial_rollouts = 2\n[system.cartpole]\nmax_substep = 0.01\n[controller.ilqr]\nmax_iterations = 5\n[dad]\niterations = 2\n";
+    let spec = || {
+        let (cfg, src) = load_str("t.toml", text, &[]).unwrap();
+        validate(cfg, &src).unwrap()
+    };
+    let (mut diverging, mut panicking, fine) = (spec(), spec(), spec());
+    diverging.learner = Arc::new(ExplodingLearner);
+    panicking.learner = Arc::new(PanickingLearner);
+    let specs = [&diverging, &panicking, &fine];
+    let written = std::sync::Mutex::new(Vec::new());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let failed = pool
+        .install(|| {
+            dad::sweep::exec::run_points(
+                &specs,
+                &indicatif::ProgressBar::hidden(),
+                |i, result| -> Result<(), ()> {
+                    written.lock().unwrap().push((i, result));
+                    Ok(())
+                },
+            )
+        })
+        .unwrap();
+    assert_eq!(failed.len(), 1);
+    assert_eq!(failed[0].0, 1);
+    assert!(
+        failed[0].1.contains("a bug in a learner"),
+        "{}",
+        failed[0].1
+    );
+    let mut written = written.into_inner().unwrap();
+    written.sort_by_key(|w| w.0);
+    assert_eq!(written.iter().map(|w| w.0).collect::<Vec<_>>(), [0, 2]);
+    let learned = |r: &&dad::dagger::IterationRecord| r.method.starts_with("dagger");
+    for r in written[0].1.records.iter().filter(learned) {
+        assert_eq!(r.status, "diverged", "{r:?}");
+    }
+    assert!(written[1].1.records.iter().filter(learned).count() == 2 * 2 * 2);
+}

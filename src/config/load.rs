@@ -88,10 +88,44 @@ impl Source {
     /// An [`ConfigError::Invalid`] for `key`.
     pub fn invalid(&self, key: &str, msg: impl Into<String>) -> ConfigError {
         ConfigError::Invalid {
-            loc: self.locate(key),
-            key: key.to_string(),
-            msg: msg.into(),
+            loc: one_line(&self.locate(key)),
+            key: one_line(key),
+            msg: one_line(&msg.into()),
         }
+    }
+}
+
+/// `s` with control characters escaped (`\r`, `\u{1b}`), so a message quoting the input
+/// stays one line however the input is written.
+fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// serde writes a mistyped float in full (`1e308` as 309 digits): put it in short form.
+fn shorten_float(msg: &str) -> String {
+    const AT: &str = "floating point `";
+    let Some(start) = msg.find(AT).map(|i| i + AT.len()) else {
+        return msg.to_string();
+    };
+    let Some(len) = msg[start..].find('`') else {
+        return msg.to_string();
+    };
+    match msg[start..start + len].parse::<f64>() {
+        Ok(v) => format!(
+            "{}{}{}",
+            &msg[..start],
+            super::check::show(v),
+            &msg[start + len..]
+        ),
+        Err(_) => msg.to_string(),
     }
 }
 
@@ -146,24 +180,27 @@ pub fn load_str(
                 .unwrap_or("invalid toml")
                 .trim()
                 .to_string();
-            return Err(ConfigError::Syntax { loc, msg });
+            return Err(ConfigError::Syntax {
+                loc: one_line(&loc),
+                msg: one_line(&msg),
+            });
         }
     };
     for arg in overrides {
         let (key, value) = arg.split_once('=').ok_or_else(|| ConfigError::Override {
-            arg: arg.clone(),
+            arg: one_line(arg),
             msg: "expected key.path=value".into(),
         })?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(|p| p.is_empty()) {
             return Err(ConfigError::Override {
-                arg: arg.clone(),
+                arg: one_line(arg),
                 msg: "empty key".into(),
             });
         }
         set_path(&mut table, key, parse_value(value.trim())).map_err(|msg| {
             ConfigError::Override {
-                arg: arg.clone(),
+                arg: one_line(arg),
                 msg,
             }
         })?;
@@ -175,12 +212,24 @@ pub fn load_str(
     let config: Config = serde_path_to_error::deserialize(value).map_err(|e| {
         let key = e.path().to_string();
         let inner = e.into_inner().to_string();
-        let msg = inner
-            .lines()
-            .find(|l| !l.trim().is_empty())
-            .unwrap_or("invalid value")
-            .trim()
-            .to_string();
+        // One line however the input is written: a line break in the message comes from a
+        // quoted value, so it is escaped (by `invalid`), not cut.
+        let msg = match inner.trim() {
+            "" => "invalid value".to_string(),
+            m => m.to_string(),
+        };
+        let msg = shorten_float(&msg);
+        // A missing field is reported at its parent (`.` for the top level): name the field.
+        if let Some(field) = msg
+            .strip_prefix("missing field `")
+            .and_then(|m| m.strip_suffix('`'))
+        {
+            let key = match key.as_str() {
+                "" | "." => field.to_string(),
+                parent => format!("{parent}.{field}"),
+            };
+            return source.invalid(&key, "required, but missing");
+        }
         source.invalid(&key, msg)
     })?;
     Ok((config, source))
@@ -242,6 +291,39 @@ mod tests {
             s.starts_with("x.toml:4:1: learner.ridge.lamda: unknown field"),
             "{s}"
         );
+    }
+
+    #[test]
+    fn a_huge_float_for_an_integer_key_is_shown_short() {
+        let e = load_str(
+            "x.toml",
+            "[system.cartpole]\n[dad]\niterations = 1e308\n",
+            &[],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("floating point `1e308`"), "{e}");
+    }
+
+    #[test]
+    fn missing_required_table_is_named() {
+        let e = load_str("x.toml", "[experiment]\ntrials = 2\n", &[])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "x.toml:1:1: system: required, but missing");
+    }
+
+    #[test]
+    fn control_characters_in_values_are_escaped_to_keep_one_line() {
+        let e = load_str(
+            "x.toml",
+            "[system.cartpole]\n[experiment]\nmethods = [\"a\\rb\\nc\"]\n",
+            &[],
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(e.lines().count(), 1, "{e:?}");
+        assert!(!e.contains('\r') && e.contains("a\\rb\\nc"), "{e:?}");
     }
 
     #[test]

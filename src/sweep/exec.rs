@@ -6,7 +6,12 @@
 //!
 //! Results do not depend on the thread count or the order jobs finish in: every random
 //! stream derives from (seed, trial, purpose), and [`runner::assemble`] sorts the rows.
+//!
+//! Numerical failures inside a trial are results (a `status` in trials.csv). A panic, which
+//! is a bug, fails only its point: the point is not written (so a re-run retries it), its
+//! other jobs are skipped, and every other point goes on.
 
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
@@ -33,6 +38,8 @@ struct Point<'a> {
     references: Mutex<Vec<TrialReferences>>,
     records: Mutex<Vec<IterationRecord>>,
     remaining: AtomicUsize,
+    /// Why the point failed (a job panicked), if it did.
+    failed: Mutex<Option<String>>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -60,10 +67,20 @@ impl Point<'_> {
     }
 }
 
+/// The message of a panic payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
 /// Runs every (trial, method) of every spec in `specs` on the current rayon pool, ticking
 /// `bar` once per DAgger iteration, and calls `done(i, result)` once point `i` has finished
-/// (on the worker that ran its last job). After `done` fails, no new job starts and the
-/// first error is returned.
+/// (on the worker that ran its last job). Returns the points that failed (a job panicked)
+/// with the reason, in point order; `done` is not called for them. After `done` fails, no
+/// new job starts and the first error is returned.
 ///
 /// # Errors
 /// The first error `done` returned.
@@ -71,7 +88,7 @@ pub fn run_points<E: Send>(
     specs: &[&ExperimentSpec],
     bar: &ProgressBar,
     done: impl Fn(usize, RunResult) -> Result<(), E> + Sync,
-) -> Result<(), E> {
+) -> Result<Vec<(usize, String)>, E> {
     faer::set_global_parallelism(faer::Par::Seq);
     let points: Vec<Point> = specs
         .iter()
@@ -84,6 +101,7 @@ pub fn run_points<E: Send>(
                 references: Mutex::new(Vec::new()),
                 records: Mutex::new(Vec::new()),
                 remaining: AtomicUsize::new(e.trials * e.methods.len()),
+                failed: Mutex::new(None),
             }
         })
         .collect();
@@ -97,12 +115,12 @@ pub fn run_points<E: Send>(
         })
         .collect();
     let next = AtomicUsize::new(0);
-    let failed = AtomicBool::new(false);
+    let stop = AtomicBool::new(false);
     let error: Mutex<Option<E>> = Mutex::new(None);
     let tick = || bar.inc(1);
     let workers = rayon::current_num_threads().max(1);
     (0..workers).into_par_iter().for_each(|_| loop {
-        if failed.load(Ordering::Relaxed) {
+        if stop.load(Ordering::Relaxed) {
             return;
         }
         let Some(&(p, t, m)) = jobs.get(next.fetch_add(1, Ordering::Relaxed)) else {
@@ -110,26 +128,49 @@ pub fn run_points<E: Send>(
         };
         let point = &points[p];
         let spec = point.spec;
-        let shared = point.shared.get_or_init(|| Shared::build(spec));
-        let data = point.trial(t, shared);
-        let method = spec.config.experiment.methods[m];
-        let rows = dagger::run(spec, shared, &data, method, &tick);
-        drop(data);
-        lock(&point.records).extend(rows);
-        if point.remaining.fetch_sub(1, Ordering::AcqRel) == 1 {
-            let records = std::mem::take(&mut *lock(&point.records));
-            let mut references = std::mem::take(&mut *lock(&point.references));
-            references.sort_by_key(|r| r.0);
-            let result = runner::assemble(spec, records, &references, shared.expert.clone().err());
-            if let Err(e) = done(p, result) {
-                failed.store(true, Ordering::Relaxed);
-                lock(&error).get_or_insert(e);
+        if lock(&point.failed).is_none() {
+            let job = catch_unwind(AssertUnwindSafe(|| {
+                let shared = point.shared.get_or_init(|| Shared::build(spec));
+                let data = point.trial(t, shared);
+                dagger::run(
+                    spec,
+                    shared,
+                    &data,
+                    spec.config.experiment.methods[m],
+                    &tick,
+                )
+            }));
+            match job {
+                Ok(rows) => lock(&point.records).extend(rows),
+                Err(payload) => {
+                    let msg = panic_message(payload.as_ref());
+                    lock(&point.failed).get_or_insert(format!("panicked: {msg}"));
+                }
             }
+        }
+        if point.remaining.fetch_sub(1, Ordering::AcqRel) != 1 || lock(&point.failed).is_some() {
+            continue;
+        }
+        let records = std::mem::take(&mut *lock(&point.records));
+        let mut references = std::mem::take(&mut *lock(&point.references));
+        references.sort_by_key(|r| r.0);
+        let expert_error = point
+            .shared
+            .get()
+            .and_then(|s| s.expert.as_ref().err().cloned());
+        let result = runner::assemble(spec, records, &references, expert_error);
+        if let Err(e) = done(p, result) {
+            stop.store(true, Ordering::Relaxed);
+            lock(&error).get_or_insert(e);
         }
     });
     bar.finish_and_clear();
-    match error.into_inner().unwrap_or_else(PoisonError::into_inner) {
-        Some(e) => Err(e),
-        None => Ok(()),
+    if let Some(e) = error.into_inner().unwrap_or_else(PoisonError::into_inner) {
+        return Err(e);
     }
+    Ok(points
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| lock(&p.failed).clone().map(|why| (i, why)))
+        .collect())
 }

@@ -63,6 +63,16 @@ pub enum SweepError {
         /// The first missing point.
         first: String,
     },
+    /// Points failed while running (a bug: a job panicked); the others were written (exit 1).
+    #[error("{count} point(s) failed and were not written (first: {first}: {why}); the others are kept, and a re-run retries these")]
+    Failed {
+        /// Failed points.
+        count: usize,
+        /// The first failed point's folder.
+        first: String,
+        /// Why it failed.
+        why: String,
+    },
     /// Reading or writing results failed while running (exit 1).
     #[error("{path}: {msg}")]
     Io {
@@ -78,7 +88,7 @@ impl SweepError {
     /// running.
     pub fn exit_code(&self) -> i32 {
         match self {
-            SweepError::Io { .. } => 1,
+            SweepError::Io { .. } | SweepError::Failed { .. } => 1,
             _ => 2,
         }
     }
@@ -327,12 +337,22 @@ pub fn run(args: SweepArgs) -> Result<(), SweepError> {
             msg: format!("cannot start the thread pool: {e}"),
         })?;
     let specs: Vec<&ExperimentSpec> = todo.iter().map(|&i| &planned[i].spec).collect();
-    pool.install(|| {
+    let failures = pool.install(|| {
         exec::run_points(&specs, &bar, |j, result| {
             let p = &planned[todo[j]];
             write_point(&out.join(&p.dir), &p.spec, &result)
         })
     })?;
+    if let Some((j, why)) = failures.first() {
+        for (j, why) in &failures {
+            eprintln!("point {} failed: {why}", planned[todo[*j]].dir);
+        }
+        return Err(SweepError::Failed {
+            count: failures.len(),
+            first: planned[todo[*j]].dir.clone(),
+            why: why.clone(),
+        });
+    }
     if shard.n > 1 {
         if !args.quiet {
             println!(
