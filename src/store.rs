@@ -114,17 +114,19 @@ pub fn prepare(dir: &Path) -> Result<(), StoreError> {
     Ok(())
 }
 
-/// Writes a run's files (trials.csv, curves.csv, summary.txt, config.toml), then `done`.
+/// Writes a run's files: config.toml first (so an interrupted write leaves a folder that
+/// is [`Status::Partial`] for this config, never one that claims another config), then
+/// trials.csv, curves.csv, summary.txt, and `done` last.
 ///
 /// # Errors
 /// [`StoreError::Io`] naming the file.
 pub fn write(dir: &Path, spec: &ExperimentSpec, result: &RunResult) -> Result<(), StoreError> {
     let name = &spec.config.experiment.name;
     let files = [
+        (CONFIG, spec.resolved_toml.clone()),
         ("trials.csv", output::trials_csv(&result.records)),
         ("curves.csv", output::curves_csv(result)),
         ("summary.txt", output::summary(result, name)),
-        (CONFIG, spec.resolved_toml.clone()),
         (DONE, done_text(spec.hash)),
     ];
     for (file, text) in files {
