@@ -35,6 +35,14 @@ pub enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Fit a learner without and with DaD on a trajectory file; save both models.
+    Fit(crate::commands::fit::FitArgs),
+    /// Multi-step and per-horizon error of a saved model on a trajectory file.
+    Eval(crate::commands::eval::EvalArgs),
+    /// A saved model's roll-outs from each trajectory's x_0, next to the truth.
+    Predict(crate::commands::predict::PredictArgs),
+    /// Replay each trajectory's x_0 and controls through a simulator.
+    Simulate(crate::commands::simulate::SimulateArgs),
 }
 
 /// `dad run` arguments.
@@ -57,6 +65,9 @@ pub struct RunArgs {
     /// Write into an output folder that holds results of a different config.
     #[arg(long)]
     pub force: bool,
+    /// Also write trajectories.csv: every trajectory collected on the true system.
+    #[arg(long)]
+    pub save_trajectories: bool,
 }
 
 /// A failure with its exit code: 2 for bad input, 1 for a failure while running.
@@ -116,6 +127,10 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
         Command::Run(args) => run(args),
+        Command::Fit(args) => crate::commands::fit::run(args),
+        Command::Eval(args) => crate::commands::eval::run(args),
+        Command::Predict(args) => crate::commands::predict::run(args),
+        Command::Simulate(args) => crate::commands::simulate::run(args),
     }
 }
 
@@ -140,6 +155,16 @@ fn run(args: RunArgs) -> Result<(), CliError> {
     );
     let result = pool.install(|| runner::run(&spec, &bar));
     write_results(&out, &spec, &result).map_err(CliError::Run)?;
+    if args.save_trajectories {
+        let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());
+        let text = crate::trajio::from_run(n, m, &result.trajectories).to_csv();
+        output::write_atomic(&out, "trajectories.csv", text.as_bytes()).map_err(|e| {
+            CliError::Run(anyhow::anyhow!(
+                "{}: cannot write trajectories.csv: {e}",
+                out.display()
+            ))
+        })?;
+    }
     if !args.quiet {
         print!("{}", output::summary(&result, &spec.config.experiment.name));
         println!("results in {}", out.display());

@@ -142,46 +142,106 @@ pub fn rollout(
     us: &[Col<f64>],
     project: Projection<'_>,
 ) -> Vec<Col<f64>> {
-    let mut out = Vec::with_capacity(us.len() + 1);
-    out.push(x0.clone());
-    for u in us {
-        let mut next = model.predict(out[out.len() - 1].as_ref(), u.as_ref());
-        project(&mut next);
-        let finite = next.iter().all(|v| v.is_finite());
-        out.push(next);
-        if !finite {
-            break;
+    let mut buf = RolloutBuffer::default();
+    buf.run(model, x0, us, project);
+    buf.states.truncate(buf.len);
+    buf.states
+}
+
+/// Roll-out states reused from one roll-out to the next, so DaD's repeated roll-outs and
+/// error evaluations allocate nothing once warm (allocation dominated its run time).
+#[derive(Default)]
+struct RolloutBuffer {
+    /// x̂_0, x̂_1, …; the first `len` belong to the last roll-out.
+    states: Vec<Col<f64>>,
+    /// Length of the last roll-out.
+    len: usize,
+}
+
+impl RolloutBuffer {
+    /// [`rollout`] into the buffer: afterwards `states[..len]` is the roll-out.
+    fn run(&mut self, model: &dyn Model, x0: &Col<f64>, us: &[Col<f64>], project: Projection<'_>) {
+        let n = x0.nrows();
+        if self.states.first().is_some_and(|x| x.nrows() != n) {
+            self.states.clear();
+        }
+        if self.states.len() < us.len() + 1 {
+            self.states.resize(us.len() + 1, Col::zeros(n));
+        }
+        self.states[0].copy_from(x0);
+        self.len = 1;
+        for (t, u) in us.iter().enumerate() {
+            let (done, rest) = self.states.split_at_mut(t + 1);
+            let next = &mut rest[0];
+            model.predict_to(done[t].as_ref(), u.as_ref(), next.as_mut());
+            project(next);
+            self.len += 1;
+            if !next.iter().all(|v| v.is_finite()) {
+                break;
+            }
         }
     }
-    out
+
+    /// ‖a − b‖², summed in coordinate order (a plain loop: for the few coordinates of a
+    /// state, faer's SIMD reductions cost more in dispatch than in arithmetic).
+    fn squared_distance(a: &Col<f64>, b: &Col<f64>) -> f64 {
+        a.iter().zip(b.iter()).map(|(p, q)| (p - q) * (p - q)).sum()
+    }
+
+    /// The aligned error of the last roll-out against `tr` (see [`trajectory_error`]).
+    fn aligned_error(&mut self, tr: &Trajectory) -> f64 {
+        if self.len < tr.states.len() {
+            return f64::INFINITY;
+        }
+        let states = &self.states;
+        let s: f64 = (1..tr.states.len())
+            .map(|t| Self::squared_distance(&tr.states[t], &states[t]))
+            .sum();
+        let e = (s / tr.len().max(1) as f64).sqrt();
+        if e.is_finite() {
+            e
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// [`trajectory_error`] with this buffer.
+    fn trajectory_error(
+        &mut self,
+        model: &dyn Model,
+        tr: &Trajectory,
+        project: Projection<'_>,
+    ) -> f64 {
+        if tr.is_empty() {
+            return 0.0;
+        }
+        self.run(model, &tr.states[0], &tr.controls, project);
+        self.aligned_error(tr)
+    }
+
+    /// [`multistep_error`] with this buffer.
+    fn multistep_error(
+        &mut self,
+        model: &dyn Model,
+        trajectories: &[Trajectory],
+        project: Projection<'_>,
+    ) -> f64 {
+        if trajectories.is_empty() {
+            return f64::NAN;
+        }
+        trajectories
+            .iter()
+            .map(|t| self.trajectory_error(model, t, project))
+            .sum::<f64>()
+            / trajectories.len() as f64
+    }
 }
 
 /// Multi-step error of one trajectory: sqrt(mean over t = 1..T of ‖x_t − x̂_t‖²), x̂ rolled
 /// out from the true x_0 with the recorded controls (the aligned form of REFERENCES.md).
 /// Infinite when the roll-out diverges.
 pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
-    if tr.is_empty() {
-        return 0.0;
-    }
-    let pred = rollout(model, &tr.states[0], &tr.controls, project);
-    aligned_error(tr, &pred)
-}
-
-/// sqrt(mean over t = 1..T of ‖x_t − x̂_t‖²) for a roll-out `pred` of `tr`; infinite when the
-/// roll-out stopped early or the error is not finite.
-fn aligned_error(tr: &Trajectory, pred: &[Col<f64>]) -> f64 {
-    if pred.len() < tr.states.len() {
-        return f64::INFINITY;
-    }
-    let s: f64 = (1..tr.states.len())
-        .map(|t| (&tr.states[t] - &pred[t]).squared_norm_l2())
-        .sum();
-    let e = (s / tr.len().max(1) as f64).sqrt();
-    if e.is_finite() {
-        e
-    } else {
-        f64::INFINITY
-    }
+    RolloutBuffer::default().trajectory_error(model, tr, project)
 }
 
 /// Mean of [`trajectory_error`] over `trajectories`.
@@ -190,14 +250,7 @@ pub fn multistep_error(
     trajectories: &[Trajectory],
     project: Projection<'_>,
 ) -> f64 {
-    if trajectories.is_empty() {
-        return f64::NAN;
-    }
-    trajectories
-        .iter()
-        .map(|t| trajectory_error(model, t, project))
-        .sum::<f64>()
-        / trajectories.len() as f64
+    RolloutBuffer::default().multistep_error(model, trajectories, project)
 }
 
 /// The identity projection.
@@ -237,7 +290,8 @@ impl Dad {
             None => learner.start(&data, seed)?,
         };
         let mut model: Arc<dyn Model> = fit.solve()?.into();
-        let err0 = multistep_error(model.as_ref(), validation, project);
+        let mut val_buf = RolloutBuffer::default();
+        let err0 = val_buf.multistep_error(model.as_ref(), validation, project);
         let mut iterations = vec![DadIteration {
             iteration: 0,
             generated: 0,
@@ -245,23 +299,30 @@ impl Dad {
             dataset_size: data.len(),
             validation_error: err0,
         }];
-        let segments: Vec<Trajectory> = train
-            .iter()
-            .flat_map(|t| t.segments(self.segment_length))
-            .collect();
+        let split: Vec<Trajectory>;
+        let segments: &[Trajectory] = if self.segment_length == 0 {
+            train
+        } else {
+            split = train
+                .iter()
+                .flat_map(|t| t.segments(self.segment_length))
+                .collect();
+            &split
+        };
         let power = train.iter().map(Trajectory::rms_power).sum::<f64>() / train.len() as f64;
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
+        let mut rollouts: Vec<RolloutBuffer> =
+            segments.iter().map(|_| RolloutBuffer::default()).collect();
         for n in 1..=self.iterations {
             // Alg. 1 lines 4–8: roll f̂ out along every training segment.
-            let rollouts: Vec<Vec<Col<f64>>> = segments
-                .iter()
-                .map(|s| rollout(model.as_ref(), &s.states[0], &s.controls, project))
-                .collect();
             let errors: Vec<f64> = segments
                 .iter()
-                .zip(&rollouts)
-                .map(|(s, p)| aligned_error(s, p))
+                .zip(rollouts.iter_mut())
+                .map(|(s, buf)| {
+                    buf.run(model.as_ref(), &s.states[0], &s.controls, project);
+                    buf.aligned_error(s)
+                })
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
             let rollout_err = if finite.is_empty() {
@@ -271,10 +332,11 @@ impl Dad {
             };
             let mut new = PairSet::new(n_x, n_u);
             let mut generated = 0;
-            for (s, pred) in segments.iter().zip(&rollouts) {
+            for (s, buf) in segments.iter().zip(rollouts.iter_mut()) {
+                let pred = &buf.states[..buf.len];
                 for (t, xh) in pred.iter().enumerate().take(s.len()).skip(1) {
                     generated += 1;
-                    let dev = (&s.states[t + 1] - xh).norm_l2();
+                    let dev = RolloutBuffer::squared_distance(&s.states[t + 1], xh).sqrt();
                     if dev.is_finite()
                         && dev < self.power_filter * power
                         && dev < self.error_filter * rollout_err
@@ -305,7 +367,7 @@ impl Dad {
                 Ok(m) => m.into(),
                 Err(_) => break,
             };
-            let err = multistep_error(model.as_ref(), validation, project);
+            let err = val_buf.multistep_error(model.as_ref(), validation, project);
             iterations.push(DadIteration {
                 iteration: n,
                 generated,

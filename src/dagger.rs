@@ -49,6 +49,19 @@ pub fn run(
     method: Method,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<IterationRecord> {
+    run_collecting(spec, shared, data, method, tick).0
+}
+
+/// As [`run`], also returning the roll-outs the loop collected on the true system, each
+/// with the iteration whose data set first holds it (`dad run --save-trajectories`).
+pub fn run_collecting(
+    spec: &ExperimentSpec,
+    shared: &Shared,
+    data: &TrialData,
+    method: Method,
+    tick: &(dyn Fn() + Sync),
+) -> (Vec<IterationRecord>, Vec<(usize, Trajectory)>) {
+    let mut collected = Vec::new();
     let e = &spec.config.experiment;
     let (sys, task, seed, trial) = (spec.system.as_ref(), &spec.task, e.seed, data.trial);
     let project = |x: &mut faer::Col<f64>| sys.project(x);
@@ -155,6 +168,7 @@ pub fn run(
         // Aggregate: roll-outs of the new policy, plus the constant share of exploration.
         if k + 1 < e.iterations {
             let base = (k as u32) * 1000;
+            let before = trajectories.len();
             let fallback = shared.explore.as_ref().unwrap_or(&shared.random);
             let policy = current.as_ref().unwrap_or(fallback);
             trajectories.extend(collect(
@@ -189,10 +203,11 @@ pub fn run(
                 Purpose::Explore,
                 base,
             ));
+            collected.extend(trajectories[before..].iter().map(|t| (k + 1, t.clone())));
         }
         tick();
     }
-    records
+    (records, collected)
 }
 
 /// `validation = "holdout"`: a seeded share `fraction` of the trajectories (at least one, and

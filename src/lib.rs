@@ -13,12 +13,15 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod commands;
 pub mod config;
 pub mod control;
 pub mod dad;
 pub mod dagger;
 pub mod data;
+pub mod demo;
 pub mod learn;
+pub mod model_file;
 pub mod output;
 pub mod registry;
 pub mod rng;
@@ -27,4 +30,5 @@ pub mod runner;
 pub mod stats;
 pub mod system;
 pub mod task;
+pub mod trajio;
 pub mod trial;

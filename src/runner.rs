@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use crate::config::ExperimentSpec;
 use crate::dagger::{self, IterationRecord};
+use crate::trajio::{RUN_INITIAL, RUN_TEST};
 use crate::trial::{Shared, TrialData};
 
 /// Everything a run produces.
@@ -21,7 +22,10 @@ pub struct RunResult {
     pub methods: Vec<String>,
     /// Why the expert is missing, if it is.
     pub expert_error: Option<String>,
-    /// Trajectories collected on the true system: (trial, method, iteration, trajectory).
+    /// Trajectories collected on the true system: (trial, method, iteration, trajectory),
+    /// per trial the shared initial data (method [`RUN_INITIAL`]) and test trajectories
+    /// ([`RUN_TEST`]), both iteration 0, then each method's roll-outs with the iteration
+    /// whose data set first holds them.
     pub trajectories: Vec<(u32, String, usize, crate::data::Trajectory)>,
 }
 
@@ -53,10 +57,29 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
         .flat_map(|t| (0..e.methods.len()).map(move |m| (t, m)))
         .collect();
     let tick = || bar.inc(1);
-    let mut records: Vec<IterationRecord> = jobs
+    let runs: Vec<_> = jobs
         .par_iter()
-        .flat_map_iter(|&(t, m)| dagger::run(spec, &shared, &trials[t], e.methods[m], &tick))
+        .map(|&(t, m)| dagger::run_collecting(spec, &shared, &trials[t], e.methods[m], &tick))
         .collect();
+    // What was collected on the true system (`dad run --save-trajectories`): per trial,
+    // the shared initial and test data, then each method's roll-outs.
+    let mut trajectories = Vec::new();
+    for (ti, data) in trials.iter().enumerate() {
+        for (name, set) in [(RUN_INITIAL, &data.initial), (RUN_TEST, &data.test)] {
+            let rows = set
+                .iter()
+                .map(|tr| (data.trial, name.to_string(), 0, tr.clone()));
+            trajectories.extend(rows);
+        }
+        for (&(_, m), (_, got)) in jobs.iter().zip(&runs).filter(|(j, _)| j.0 == ti) {
+            let method = e.methods[m].as_str();
+            let rows = got
+                .iter()
+                .map(|(k, tr)| (data.trial, method.to_string(), *k, tr.clone()));
+            trajectories.extend(rows);
+        }
+    }
+    let mut records: Vec<IterationRecord> = runs.into_iter().flat_map(|(r, _)| r).collect();
     let mut methods: Vec<String> = e.methods.iter().map(|m| m.as_str().to_string()).collect();
     for r in &e.references {
         methods.push(r.as_str().to_string());
@@ -94,6 +117,6 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
         records,
         methods,
         expert_error: shared.expert.err(),
-        trajectories: Vec::new(),
+        trajectories,
     }
 }

@@ -126,6 +126,18 @@ pub fn load_str(
     text: &str,
     overrides: &[String],
 ) -> Result<(Config, Source), ConfigError> {
+    load_str_as(label, text, overrides)
+}
+
+/// As [`load_str`], into any schema `T` (the `dad fit` and `dad simulate` settings).
+///
+/// # Errors
+/// As [`load`].
+pub fn load_str_as<T: serde::de::DeserializeOwned>(
+    label: &str,
+    text: &str,
+    overrides: &[String],
+) -> Result<(T, Source), ConfigError> {
     let mut source = Source {
         label: label.to_string(),
         text: text.to_string(),
@@ -172,7 +184,7 @@ pub fn load_str(
             .push((key.to_string(), value.trim().to_string()));
     }
     let value = toml::Value::Table(table);
-    let config: Config = serde_path_to_error::deserialize(value).map_err(|e| {
+    let config: T = serde_path_to_error::deserialize(value).map_err(|e| {
         let key = e.path().to_string();
         let inner = e.into_inner().to_string();
         let msg = inner

@@ -11,7 +11,7 @@ pub mod oracle;
 pub mod rff;
 pub mod ridge;
 
-use faer::{Col, ColRef, Mat};
+use faer::{Col, ColMut, ColRef, Mat};
 
 use crate::data::PairSet;
 
@@ -61,6 +61,17 @@ pub trait Model: Send + Sync {
     fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64>;
     /// The exact derivatives (∂x̂_{t+1}/∂x (n × n), ∂x̂_{t+1}/∂u (n × m)) of the learned map.
     fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>);
+    /// [`Model::predict`] written into `out` (n), so roll-outs can reuse their buffers. The
+    /// default calls `predict`; models override it to skip the allocation, with the same
+    /// arithmetic (the same bits).
+    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+        out.copy_from(self.predict(x, u));
+    }
+    /// The concrete model, for saving it to a file (`model_file`); `None` for models that
+    /// cannot be saved (the true dynamics, test doubles).
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
 
     /// Eq. 3 along `us`: x̂_0 = x0, x̂_{t+1} = predict(x̂_t, u_t). Returns `us.len() + 1`
     /// states; stops early (shorter output) once a prediction is not finite.

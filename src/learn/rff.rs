@@ -230,6 +230,23 @@ impl RandomFeatures {
     pub fn sigma(&self) -> f64 {
         self.sigma
     }
+    /// The frequencies Ω (D × d), in standardised units (already divided by σ).
+    pub fn omega(&self) -> MatRef<'_, f64> {
+        self.omega.as_ref()
+    }
+    /// The phases b (D).
+    pub fn phase(&self) -> &[f64] {
+        &self.phase
+    }
+    /// Rebuilds a feature map from saved parts; `None` when the shapes disagree
+    /// (`phase.len() != omega.nrows()`).
+    pub fn from_parts(omega: Mat<f64>, phase: Vec<f64>, sigma: f64) -> Option<Self> {
+        (phase.len() == omega.nrows()).then_some(Self {
+            omega,
+            phase,
+            sigma,
+        })
+    }
     /// √(2/D), the scale of every feature.
     fn scale(&self) -> f64 {
         (2.0 / self.count().max(1) as f64).sqrt()
@@ -430,6 +447,33 @@ impl RffModel {
     pub fn include_linear(&self) -> bool {
         self.include_linear
     }
+    /// Rebuilds a model from saved parts; `None` when the shapes disagree (scaler of
+    /// length n + m, features of input dimension n + m, weights of D (+ n + m) + 1 rows and
+    /// n columns).
+    pub fn from_parts(
+        features: RandomFeatures,
+        scaler: Standardizer,
+        weights: Mat<f64>,
+        include_linear: bool,
+        n_x: usize,
+        n_u: usize,
+    ) -> Option<Self> {
+        let d = n_x + n_u;
+        let p = features.count() + if include_linear { d } else { 0 } + 1;
+        let ok = scaler.mean.len() == d
+            && scaler.std.len() == d
+            && features.dim() == d
+            && weights.nrows() == p
+            && weights.ncols() == n_x;
+        ok.then_some(Self {
+            features,
+            scaler,
+            weights,
+            include_linear,
+            n_x,
+            n_u,
+        })
+    }
     /// z̃ = ([x, u] − μ)/s into `out` (d).
     fn standardize(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, out: &mut [f64]) {
         assert!(
@@ -546,6 +590,9 @@ impl Model for RffModel {
         let a = Mat::from_fn(n, n, |i, j| raw(i, j) + if i == j { 1.0 } else { 0.0 });
         let b = Mat::from_fn(n, m, |i, j| raw(i, n + j));
         (a, b)
+    }
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
     }
 }
 

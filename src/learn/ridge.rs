@@ -6,7 +6,7 @@
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
-use faer::{Accum, Col, ColRef, Mat, Side};
+use faer::{Accum, Col, ColMut, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
 use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
@@ -201,6 +201,9 @@ pub struct RidgeModel {
     n_u: usize,
     /// ∂Δ/∂z in raw input units, n × d (W[..d]ᵀ scaled by 1/σ).
     raw_jacobian: Mat<f64>,
+    /// W row-major ((d + 1) × n): row j, the weights of input j for every output, is
+    /// contiguous, so `predict` updates the n sums together.
+    rows: Vec<f64>,
 }
 
 impl RidgeModel {
@@ -208,12 +211,17 @@ impl RidgeModel {
     pub fn new(weights: Mat<f64>, scaler: Standardizer, n_x: usize, n_u: usize) -> Self {
         let d = n_x + n_u;
         let raw_jacobian = Mat::from_fn(n_x, d, |i, j| weights[(j, i)] / scaler.std[j]);
+        let rows = (0..weights.nrows())
+            .flat_map(|j| (0..n_x).map(move |i| (j, i)))
+            .map(|(j, i)| weights[(j, i)])
+            .collect();
         Self {
             weights,
             scaler,
             n_x,
             n_u,
             raw_jacobian,
+            rows,
         }
     }
 }
@@ -226,16 +234,39 @@ impl Model for RidgeModel {
         self.n_u
     }
     fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        let d = self.n_x + self.n_u;
-        let w = &self.weights;
-        Col::from_fn(self.n_x, |i| {
-            let mut acc = w[(d, i)];
-            for j in 0..d {
-                let v = if j < self.n_x { x[j] } else { u[j - self.n_x] };
-                acc += w[(j, i)] * (v - self.scaler.mean[j]) / self.scaler.std[j];
+        let mut out = Col::zeros(self.n_x);
+        self.predict_to(x, u, out.as_mut());
+        out
+    }
+    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+        let (n, d) = (self.n_x, self.n_x + self.n_u);
+        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        // out_i = x_i + (W_di + Σ_j W_ji (z_j − μ_j) / σ_j), summed over j = 0..d in order.
+        // The n sums advance together, one weight row at a time (elementwise, so the
+        // compiler vectorises it without reordering any sum).
+        let mut buf = [0.0f64; 16];
+        let mut heap = Vec::new();
+        let acc: &mut [f64] = if n <= buf.len() {
+            &mut buf[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        acc.copy_from_slice(&self.rows[d * n..(d + 1) * n]);
+        for j in 0..d {
+            let c = if j < n {
+                x[j] - mean[j]
+            } else {
+                u[j - n] - mean[j]
+            };
+            let s = std[j];
+            for (a, w) in acc.iter_mut().zip(&self.rows[j * n..(j + 1) * n]) {
+                *a += w * c / s;
             }
-            x[i] + acc
-        })
+        }
+        for (i, a) in acc.iter().enumerate() {
+            out[i] = x[i] + a;
+        }
     }
     fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         let n = self.n_x;
@@ -244,6 +275,9 @@ impl Model for RidgeModel {
         });
         let b = Mat::from_fn(n, self.n_u, |i, j| self.raw_jacobian[(i, n + j)]);
         (a, b)
+    }
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
     }
 }
 

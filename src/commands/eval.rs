@@ -1,0 +1,288 @@
+//! `dad eval`: a saved model's multi-step error on trajectories (per trajectory, per split
+//! and overall, the aligned error of [`crate::dad::trajectory_error`]) and its error as a
+//! function of the prediction horizon k = 1…T: the k-step error ‖x_k − x̂_k‖ of the
+//! open-loop roll-out x̂ from x_0 under the recorded controls (Eq. 3), the curve DaD lowers.
+
+use std::path::PathBuf;
+
+use super::fit::model_columns;
+use super::{num, write_folder, DataArgs};
+use crate::cli::CliError;
+use crate::dad::{multistep_error, no_projection, rollout, trajectory_error};
+use crate::data::Trajectory;
+use crate::learn::Model;
+use crate::model_file::ModelFile;
+use crate::trajio::{Logged, Split, TrajectoryFile};
+
+/// One point of the horizon curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HorizonPoint {
+    /// k.
+    pub horizon: usize,
+    /// Mean over the trajectories with at least k steps of ‖x_k − x̂_k‖₂ (infinite when a
+    /// roll-out diverged before k).
+    pub error: f64,
+    /// How many trajectories have at least k steps.
+    pub trajectories: usize,
+    /// The multi-step error with roll-outs cut at k: mean over the same trajectories of
+    /// sqrt(mean over t = 1..k of ‖x_t − x̂_t‖²). At k = T it is the multi-step error when
+    /// all trajectories have T steps.
+    pub multistep_error: f64,
+}
+
+/// ‖x_t − x̂_t‖₂ for t = 1..T along `tr` (infinite after the roll-out stopped).
+pub fn step_errors(model: &dyn Model, tr: &Trajectory) -> Vec<f64> {
+    let pred = rollout(model, &tr.states[0], &tr.controls, &no_projection);
+    (1..tr.states.len())
+        .map(|t| match pred.get(t) {
+            Some(p) => {
+                let e = (&tr.states[t] - p).norm_l2();
+                if e.is_finite() {
+                    e
+                } else {
+                    f64::INFINITY
+                }
+            }
+            None => f64::INFINITY,
+        })
+        .collect()
+}
+
+/// The horizon curve of `model` on `trajectories`, k = 1 … the longest T.
+pub fn horizon_curve(model: &dyn Model, trajectories: &[Trajectory]) -> Vec<HorizonPoint> {
+    let errors: Vec<Vec<f64>> = trajectories.iter().map(|t| step_errors(model, t)).collect();
+    let longest = errors.iter().map(Vec::len).max().unwrap_or(0);
+    let mut cumulative: Vec<f64> = vec![0.0; errors.len()];
+    (1..=longest)
+        .map(|k| {
+            let (mut sum, mut ms, mut n) = (0.0, 0.0, 0);
+            for (e, c) in errors.iter().zip(cumulative.iter_mut()) {
+                if let Some(v) = e.get(k - 1) {
+                    *c += v * v;
+                    sum += v;
+                    ms += (*c / k as f64).sqrt();
+                    n += 1;
+                }
+            }
+            HorizonPoint {
+                horizon: k,
+                error: sum / n as f64,
+                trajectories: n,
+                multistep_error: ms / n as f64,
+            }
+        })
+        .collect()
+}
+
+/// `horizon.csv`: `horizon,error,trajectories,multistep_error`.
+pub fn horizon_csv(curve: &[HorizonPoint]) -> String {
+    let mut out = String::from("horizon,error,trajectories,multistep_error\n");
+    for p in curve {
+        out.push_str(&format!(
+            "{},{},{},{}\n",
+            p.horizon,
+            num(p.error),
+            p.trajectories,
+            num(p.multistep_error)
+        ));
+    }
+    out
+}
+
+/// `dad eval` arguments.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// A model saved by `dad fit` (`dad.model.json`, `initial.model.json`).
+    #[arg(long, value_name = "FILE")]
+    pub model: PathBuf,
+    /// The data file and its columns (default: the columns the model was fitted on).
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Only the trajectories of this split (`train`, `validation`, `test`).
+    #[arg(long, value_name = "SPLIT")]
+    pub split: Option<String>,
+    /// Write `summary.csv`, `trajectories.csv` and `horizon.csv` into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite earlier files in `--out`.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Reads the model and the data (its columns default to the model's), keeps `split`, and
+/// checks that the dimensions agree.
+///
+/// # Errors
+/// [`CliError::Usage`] (exit 2) for a bad model file, bad data, an unknown split or a
+/// dimension mismatch.
+pub fn load(
+    model: &std::path::Path,
+    data: &DataArgs,
+    split: Option<&str>,
+) -> Result<(ModelFile, Box<dyn Model>, TrajectoryFile), CliError> {
+    let mf = ModelFile::read(model).map_err(|e| CliError::Usage(e.to_string()))?;
+    let m = mf.build().map_err(|e| CliError::Usage(e.to_string()))?;
+    let mut file = data.read(Some(&model_columns(&mf)))?;
+    if file.state_dim() != m.state_dim() || file.control_dim() != m.control_dim() {
+        return Err(CliError::Usage(format!(
+            "{}: {} states and {} controls, but the model {} has {} and {}",
+            data.data.display(),
+            file.state_dim(),
+            file.control_dim(),
+            model.display(),
+            m.state_dim(),
+            m.control_dim()
+        )));
+    }
+    if let Some(s) = split {
+        let s = Split::parse(s).ok_or_else(|| {
+            CliError::Usage(format!("--split {s}: expected train, validation or test"))
+        })?;
+        file.trajectories.retain(|l| l.split == s);
+        if file.trajectories.is_empty() {
+            return Err(CliError::Usage(format!(
+                "{}: no trajectory has split {}",
+                data.data.display(),
+                s.as_str()
+            )));
+        }
+    }
+    Ok((mf, m, file))
+}
+
+/// Runs `dad eval`.
+///
+/// # Errors
+/// Exit 2 for bad input (nothing written), 1 when files cannot be written.
+pub fn run(args: EvalArgs) -> Result<(), CliError> {
+    let (mf, model, file) = load(&args.model, &args.data, args.split.as_deref())?;
+    let m = model.as_ref();
+    let all: Vec<Trajectory> = file
+        .trajectories
+        .iter()
+        .map(|l| l.trajectory.clone())
+        .collect();
+    let mut sets: Vec<(&str, Vec<Trajectory>)> = vec![("all", all.clone())];
+    for s in [Split::Train, Split::Validation, Split::Test] {
+        let t = file.of_split(s);
+        if !t.is_empty() {
+            sets.push((s.as_str(), t));
+        }
+    }
+    let mut summary = String::from("model,set,trajectories,error\n");
+    for (name, trajs) in &sets {
+        summary.push_str(&format!(
+            "{},{},{},{}\n",
+            mf.method,
+            name,
+            trajs.len(),
+            num(multistep_error(m, trajs, &no_projection))
+        ));
+    }
+    let per = per_trajectory_csv(m, &file.trajectories);
+    let curve = horizon_curve(m, &all);
+    if let Some(out) = &args.out {
+        write_folder(
+            out,
+            &[
+                ("summary.csv", summary.clone()),
+                ("trajectories.csv", per),
+                ("horizon.csv", horizon_csv(&curve)),
+            ],
+            args.force,
+        )?;
+    }
+    println!(
+        "dad eval {} ({}, {}, DaD iteration {}) on {}",
+        args.model.display(),
+        mf.model.learner(),
+        mf.method,
+        mf.dad_iteration,
+        args.data.data.display()
+    );
+    println!("multi-step error:");
+    for (name, trajs) in &sets {
+        println!(
+            "  {name:<12} {:>5} trajectories  {}",
+            trajs.len(),
+            num(multistep_error(m, trajs, &no_projection))
+        );
+    }
+    let marks: Vec<String> = curve
+        .iter()
+        .filter(|p| {
+            [1, 2, 5, 10, 20, 50, 100, 200, 500].contains(&p.horizon) || p.horizon == curve.len()
+        })
+        .map(|p| format!("k={} {:.6}", p.horizon, p.error))
+        .collect();
+    println!("k-step error: {}", marks.join(", "));
+    if let Some(out) = &args.out {
+        println!("files in {}", out.display());
+    }
+    Ok(())
+}
+
+/// `trajectories.csv`: `traj,split,steps,error`, one row per trajectory.
+fn per_trajectory_csv(model: &dyn Model, trajectories: &[Logged]) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let _ = w.write_record(["traj", "split", "steps", "error"]);
+    for l in trajectories {
+        let e = trajectory_error(model, &l.trajectory, &no_projection);
+        let _ = w.write_record([
+            l.id.clone(),
+            l.split.as_str().to_string(),
+            l.trajectory.len().to_string(),
+            num(e),
+        ]);
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::ridge::RidgeModel;
+    use crate::learn::Standardizer;
+    use faer::{Col, Mat};
+
+    /// x' = x + 0.1 (one state, one control, ignored).
+    fn drift() -> RidgeModel {
+        let mut w = Mat::zeros(3, 1);
+        w[(2, 0)] = 0.1;
+        RidgeModel::new(
+            w,
+            Standardizer {
+                mean: vec![0.0; 2],
+                std: vec![1.0; 2],
+            },
+            1,
+            1,
+        )
+    }
+
+    #[test]
+    fn horizon_curve_of_a_constant_bias_grows_linearly_and_ends_at_the_multistep_error() {
+        // Truth stays at 0; the model drifts by 0.1 per step: ‖x_k − x̂_k‖ = 0.1 k.
+        let tr = Trajectory {
+            states: vec![Col::zeros(1); 5],
+            controls: vec![Col::zeros(1); 4],
+        };
+        let short = Trajectory {
+            states: vec![Col::zeros(1); 3],
+            controls: vec![Col::zeros(1); 2],
+        };
+        let m = drift();
+        let curve = horizon_curve(&m, &[tr.clone(), short]);
+        assert_eq!(curve.len(), 4);
+        for p in &curve {
+            assert!((p.error - 0.1 * p.horizon as f64).abs() < 1e-12, "{p:?}");
+        }
+        assert_eq!(
+            curve.iter().map(|p| p.trajectories).collect::<Vec<_>>(),
+            [2, 2, 1, 1]
+        );
+        let last = &curve[3];
+        let whole = trajectory_error(&m, &tr, &no_projection);
+        assert!((last.multistep_error - whole).abs() < 1e-15);
+    }
+}

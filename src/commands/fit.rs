@@ -1,0 +1,442 @@
+//! `dad fit`: the configured learner fitted on logged trajectories without and with Data as
+//! Demonstrator (Alg. 1), as the authors' DaD demo does: the initial model is the learner on
+//! the training trajectories' one-step pairs (Alg. 1, line 1–2), the DaD model the one
+//! (initial included) with the lowest multi-step error on the validation trajectories
+//! (line 11). Test trajectories are only reported on.
+//!
+//! Settings: the embedded [`DEFAULT_CONFIG`] with `--learner NAME` (that learner at its
+//! defaults) and `--set key=value` overrides, checked and located as experiment configs.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use rand::seq::index::sample;
+use serde::{Deserialize, Serialize};
+
+use super::{num, write_folder, DataArgs};
+use crate::cli::CliError;
+use crate::config::load::{load_str_as, ConfigError};
+use crate::dad::{multistep_error, no_projection, Dad, DadResult, Validation};
+use crate::data::{PairSet, Trajectory};
+use crate::learn::{FitError, Model};
+use crate::model_file::{ModelFile, SavedModel, FORMAT, VERSION};
+use crate::registry::LearnerConfig;
+use crate::rng::{stream, Purpose, TrialRng};
+use crate::trajio::{Columns, Split, TrajectoryFile};
+
+/// The `dad fit` defaults (the authors' DaD demo: ridge α = 1e-4 with an unpenalised
+/// intercept, 25 DaD iterations, half of the training trajectories held out for validation
+/// when the data marks none). `[learner.ridge]` is replaced by `--learner NAME`.
+pub const DEFAULT_CONFIG: &str = r#"# dad fit defaults; change with --learner NAME and --set KEY=VALUE.
+[fit]
+seed = 0
+
+[learner.ridge]
+alpha = 1e-4
+standardize = true
+
+[dad]
+iterations = 25
+power_filter = 1.0
+error_filter = 1.5
+segment_length = 0
+validation = "holdout"
+validation_fraction = 0.5
+max_train_pairs = 200000
+max_pairs = 900000
+"#;
+
+/// `[fit]`.
+///
+/// | name | default | meaning | valid range |
+/// |---|---|---|---|
+/// | `seed` | 0 | seeds the validation hold-out, DaD's sub-sampling and the learner (RFF features) | any |
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitSection {
+    /// Seed of every random draw of the fit.
+    pub seed: u64,
+}
+
+/// The `dad fit` settings: `[fit]`, `[learner.<name>]` (as in experiment configs) and
+/// `[dad]` (Alg. 1; [`Dad`] documents the keys). With no trajectory marked `validation` in
+/// the data, `dad.validation = "holdout"` holds out a seeded `dad.validation_fraction` of
+/// the training trajectories (at least one, and one left to train on), and `"train"`
+/// selects on the training trajectories themselves.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FitConfig {
+    /// `[fit]`.
+    #[serde(default)]
+    pub fit: FitSection,
+    /// `[learner.<name>]`.
+    #[serde(default)]
+    pub learner: LearnerConfig,
+    /// `[dad]`.
+    #[serde(default)]
+    pub dad: Dad,
+}
+
+impl FitConfig {
+    /// Parses [`DEFAULT_CONFIG`] with the learner `learner` (at its defaults, when given)
+    /// and `overrides`, and checks ranges.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the key (or the `--set` argument) at fault.
+    pub fn load(
+        learner: Option<&str>,
+        overrides: &[String],
+    ) -> Result<(FitConfig, String), ConfigError> {
+        let label = "<dad fit defaults>";
+        let mut text = DEFAULT_CONFIG.to_string();
+        if let Some(name) = learner {
+            let entries = crate::registry::entries();
+            let learners: Vec<_> = entries.iter().filter(|e| e.kind == "learner").collect();
+            let entry =
+                learners
+                    .iter()
+                    .find(|e| e.name == name)
+                    .ok_or_else(|| ConfigError::Override {
+                        arg: format!("--learner {name}"),
+                        msg: format!(
+                            "unknown learner; expected one of {}",
+                            learners
+                                .iter()
+                                .map(|e| e.name)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    })?;
+            let start = text.find("[learner.").unwrap_or(text.len());
+            let end = text.find("[dad]").unwrap_or(text.len());
+            text.replace_range(start..end, &format!("{}\n", entry.defaults));
+        }
+        let (cfg, source): (FitConfig, _) = load_str_as(label, &text, overrides)?;
+        let src = &source;
+        let at = |section: String| {
+            move |(k, m): (String, String)| src.invalid(&format!("{section}.{k}"), m)
+        };
+        cfg.learner
+            .validate()
+            .map_err(at(format!("learner.{}", cfg.learner.name())))?;
+        cfg.dad.validate().map_err(at("dad".into()))?;
+        let resolved = toml::to_string(&cfg)
+            .map_err(|e| source.invalid("", format!("cannot serialise: {e}")))?;
+        Ok((cfg, resolved))
+    }
+}
+
+/// Why a fit could not be made.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum FitCommandError {
+    /// The data has no trajectory to fit on.
+    #[error("{0}: no training trajectories (every trajectory is marked validation or test)")]
+    NoTraining(String),
+    /// The learner failed on the training pairs.
+    #[error("fit failed: {0}")]
+    Fit(#[from] FitError),
+    /// A fitted model has no file format.
+    #[error("cannot save the model: {0}")]
+    Save(String),
+}
+
+/// One summary row: a model's multi-step error on one set of trajectories.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SummaryRow {
+    /// `initial` or `dad`.
+    pub model: &'static str,
+    /// `train`, `validation` or `test`.
+    pub set: &'static str,
+    /// Number of trajectories (0: the error is NaN).
+    pub trajectories: usize,
+    /// Mean multi-step error (README, "Multi-step error").
+    pub error: f64,
+}
+
+/// What `dad fit` computed.
+pub struct FitOutcome {
+    /// Indices (into the file's trajectories) of the training trajectories.
+    pub train: Vec<usize>,
+    /// Of the validation trajectories.
+    pub validation: Vec<usize>,
+    /// Of the test trajectories.
+    pub test: Vec<usize>,
+    /// Where the validation set came from.
+    pub validation_source: &'static str,
+    /// The learner alone on the training trajectories.
+    pub initial: Arc<dyn Model>,
+    /// Alg. 1's result (its `model` is the DaD model).
+    pub dad: DadResult,
+    /// Initial and DaD model on train, validation and test.
+    pub summary: Vec<SummaryRow>,
+}
+
+/// Which trajectories a fit uses, and the generator DaD continues with.
+fn split(
+    file: &TrajectoryFile,
+    cfg: &FitConfig,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>, &'static str, TrialRng) {
+    let of = |s: Split| -> Vec<usize> {
+        (0..file.trajectories.len())
+            .filter(|&i| file.trajectories[i].split == s)
+            .collect()
+    };
+    let (mut train, marked, test) = (of(Split::Train), of(Split::Validation), of(Split::Test));
+    let mut rng = stream(cfg.fit.seed, 0, Purpose::Dad, 0);
+    let (validation, source) = if !marked.is_empty() {
+        (marked, "marked validation in the data")
+    } else if cfg.dad.validation == Validation::Train || train.len() < 2 {
+        (train.clone(), "the training trajectories")
+    } else {
+        // The rule of `dad.validation = "holdout"` in experiments: round(n·fraction),
+        // at least one, and at least one left to train on.
+        let n = train.len();
+        let k = ((n as f64 * cfg.dad.validation_fraction).round() as usize).clamp(1, n - 1);
+        let mut held = sample(&mut rng, n, k).into_vec();
+        held.sort_unstable();
+        let validation: Vec<usize> = held.iter().map(|&i| train[i]).collect();
+        train.retain(|i| !validation.contains(i));
+        (validation, "held out of the training trajectories (seeded)")
+    };
+    (train, validation, test, source, rng)
+}
+
+/// Fits the initial and the DaD model on `file` (see the module docs).
+///
+/// # Errors
+/// [`FitCommandError`] when there is nothing to train on or the learner fails.
+pub fn fit(
+    file: &TrajectoryFile,
+    cfg: &FitConfig,
+    label: &str,
+) -> Result<FitOutcome, FitCommandError> {
+    let (train, validation, test, validation_source, mut rng) = split(file, cfg);
+    if train.is_empty() {
+        return Err(FitCommandError::NoTraining(label.to_string()));
+    }
+    let pick = |idx: &[usize]| -> Vec<Trajectory> {
+        idx.iter()
+            .map(|&i| file.trajectories[i].trajectory.clone())
+            .collect()
+    };
+    let (tr, va, te) = (pick(&train), pick(&validation), pick(&test));
+    let learner = cfg.learner.build();
+    let seed = cfg.fit.seed;
+    let (n_x, n_u) = (file.state_dim(), file.control_dim());
+    let initial: Arc<dyn Model> = learner
+        .fit(&PairSet::from_trajectories(n_x, n_u, &tr), seed)?
+        .into();
+    let dad = cfg
+        .dad
+        .run(learner.as_ref(), &tr, &va, &no_projection, seed, &mut rng)?;
+    let mut summary = Vec::new();
+    for (name, model) in [("initial", &initial), ("dad", &dad.model)] {
+        for (set, trajs) in [("train", &tr), ("validation", &va), ("test", &te)] {
+            summary.push(SummaryRow {
+                model: name,
+                set,
+                trajectories: trajs.len(),
+                error: multistep_error(model.as_ref(), trajs, &no_projection),
+            });
+        }
+    }
+    Ok(FitOutcome {
+        train,
+        validation,
+        test,
+        validation_source,
+        initial,
+        dad,
+        summary,
+    })
+}
+
+/// `fit.csv`: one row per DaD iteration (0 = the initial model).
+pub fn fit_csv(r: &DadResult) -> String {
+    let mut out = String::from("iteration,generated,kept,dataset_size,validation_error\n");
+    for it in &r.iterations {
+        out.push_str(&format!(
+            "{},{},{},{},{}\n",
+            it.iteration,
+            it.generated,
+            it.kept,
+            it.dataset_size,
+            num(it.validation_error)
+        ));
+    }
+    out
+}
+
+/// `summary.csv`: `model,set,trajectories,error`.
+pub fn summary_csv(rows: &[SummaryRow]) -> String {
+    let mut out = String::from("model,set,trajectories,error\n");
+    for r in rows {
+        out.push_str(&format!(
+            "{},{},{},{}\n",
+            r.model,
+            r.set,
+            r.trajectories,
+            num(r.error)
+        ));
+    }
+    out
+}
+
+/// The printed summary.
+pub fn summary_text(o: &FitOutcome, learner: &str, label: &str, n_x: usize, n_u: usize) -> String {
+    let err = |model: &str, set: &str| {
+        o.summary
+            .iter()
+            .find(|r| r.model == model && r.set == set)
+            .map_or(f64::NAN, |r| r.error)
+    };
+    let mut s = format!(
+        "dad fit {label}: {} trajectories ({} train, {} validation, {} test), n = {n_x}, m = {n_u}, learner {learner}\n",
+        o.train.len() + o.validation.len() + o.test.len(),
+        o.train.len(),
+        o.validation.len(),
+        o.test.len(),
+    );
+    s.push_str(&format!(
+        "validation trajectories: {}\n",
+        o.validation_source
+    ));
+    let last = o.dad.iterations.last();
+    s.push_str(&format!(
+        "DaD: {} iterations, {} pairs at the end, selected iteration {}\n",
+        o.dad.iterations.len().saturating_sub(1),
+        last.map_or(0, |i| i.dataset_size),
+        o.dad.best_iteration
+    ));
+    s.push_str("multi-step error   initial        dad            dad / initial\n");
+    for set in ["train", "validation", "test"] {
+        let (a, b) = (err("initial", set), err("dad", set));
+        s.push_str(&format!(
+            "  {set:<16} {:<14} {:<14} {}\n",
+            short(a),
+            short(b),
+            short(b / a)
+        ));
+    }
+    s
+}
+
+/// Six significant digits for the printed table (the CSV files keep every digit).
+fn short(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.6}")
+    } else {
+        num(v)
+    }
+}
+
+/// `dad fit` arguments.
+#[derive(Debug, clap::Args)]
+pub struct FitArgs {
+    /// The data file and its columns.
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Learner, at its defaults before `--set` (`ridge` or `rff`; default ridge).
+    #[arg(long, value_name = "NAME")]
+    pub learner: Option<String>,
+    /// Override a setting: `--set dad.iterations=10`, `--set learner.ridge.alpha=1e-3`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output folder (default `results/fit-<data file stem>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite the files of an earlier fit in the output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing on success.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Runs `dad fit`.
+///
+/// # Errors
+/// Exit 2 for bad settings, data or an occupied output folder (nothing written); exit 1
+/// when the learner fails or the files cannot be written.
+pub fn run(args: FitArgs) -> Result<(), CliError> {
+    let (cfg, resolved) = FitConfig::load(args.learner.as_deref(), &args.set)?;
+    let file = args.data.read(None)?;
+    let label = args.data.data.display().to_string();
+    let outcome = fit(&file, &cfg, &label).map_err(|e| match e {
+        FitCommandError::NoTraining(_) => CliError::Usage(e.to_string()),
+        _ => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+    })?;
+    let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {
+        let f = ModelFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            method: method.into(),
+            dad_iteration: iteration,
+            validation_error: err,
+            state_columns: file.state_columns.clone(),
+            control_columns: file.control_columns.clone(),
+            data: label.clone(),
+            config: resolved.clone(),
+            model: SavedModel::of(model).map_err(|e| CliError::Run(anyhow::anyhow!("{e}")))?,
+        };
+        Ok::<String, CliError>(f.to_json())
+    };
+    let initial_err = outcome
+        .dad
+        .iterations
+        .first()
+        .map_or(f64::NAN, |i| i.validation_error);
+    let files = [
+        ("fit.csv", fit_csv(&outcome.dad)),
+        ("summary.csv", summary_csv(&outcome.summary)),
+        ("config.toml", resolved.clone()),
+        (
+            "initial.model.json",
+            save("initial", outcome.initial.as_ref(), 0, initial_err)?,
+        ),
+        (
+            "dad.model.json",
+            save(
+                "dad",
+                outcome.dad.model.as_ref(),
+                outcome.dad.best_iteration,
+                outcome.dad.validation_error,
+            )?,
+        ),
+    ];
+    let out = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .data
+            .data
+            .file_stem()
+            .map_or("data".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("results").join(format!("fit-{stem}"))
+    });
+    write_folder(&out, &files, args.force)?;
+    if !args.quiet {
+        print!(
+            "{}",
+            summary_text(
+                &outcome,
+                cfg.learner.name(),
+                &label,
+                file.state_dim(),
+                file.control_dim()
+            )
+        );
+        println!(
+            "models: {} and {}",
+            out.join("initial.model.json").display(),
+            out.join("dad.model.json").display()
+        );
+    }
+    Ok(())
+}
+
+/// The columns a saved model was fitted on, as a mapping for reading more data.
+pub fn model_columns(m: &ModelFile) -> Columns {
+    Columns {
+        state: Some(m.state_columns.clone()),
+        control: Some(m.control_columns.clone()),
+    }
+}

@@ -1,0 +1,79 @@
+//! The authors' DaD demo job (REFERENCES.md), rebuilt for the benchmark, the `dad fit`
+//! timing and the tests: 50 cartpole trajectories × 50 steps, half for DaD's training and
+//! half for validation, ridge α = 1e-4 with an intercept, 25 DaD iterations.
+//!
+//! Data: the cartpole (the authors' equations and RK4 sub-steps) under a fixed random linear
+//! policy u_t = K (x_t − x̄_0) + 2 ε_t, ε_t ~ N(0, 1), clipped to the force limit, from
+//! initial states x̄_0 + N(0, 0.2²) per coordinate, with the transition noise off. As in
+//! the authors' demo the simulated state evolves without noise; unlike it, there is no
+//! observation noise and the force is the policy's (their demo applies a constant 0.1 by a
+//! call-order slip). `tests/dad_learning.rs` found that DaD helps a linear model on cartpole
+//! only in this noise-free setting.
+
+use faer::Col;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::data::Trajectory;
+use crate::rng::{stream, Purpose};
+use crate::system::cartpole::Cartpole;
+use crate::system::System;
+use crate::trajio::TrajectoryFile;
+
+/// Trajectories in the demo.
+pub const TRAJECTORIES: usize = 50;
+/// Steps per trajectory.
+pub const STEPS: usize = 50;
+/// K of the random linear policy (drawn once, written down).
+pub const GAIN: [f64; 4] = [0.8, -0.5, 1.5, 0.3];
+/// Std of the policy's Gaussian force term, N.
+pub const POLICY_STD: f64 = 2.0;
+
+/// The demo's cartpole: defaults with initial std 0.2 and no transition noise.
+pub fn system() -> Cartpole {
+    Cartpole {
+        initial_std: vec![0.2; 4],
+        transition_noise_std: vec![0.0; 4],
+        ..Cartpole::default()
+    }
+}
+
+/// `n` trajectories of `steps` steps under the demo policy; trajectory i draws from stream
+/// (seed, 0, `purpose`, i).
+pub fn trajectories(
+    sys: &Cartpole,
+    n: usize,
+    steps: usize,
+    seed: u64,
+    purpose: Purpose,
+) -> Vec<Trajectory> {
+    (0..n as u32)
+        .map(|i| {
+            let mut rng = stream(seed, 0, purpose, i);
+            let mut x = sys.sample_initial_state(&mut rng);
+            let mut states = vec![x.clone()];
+            let mut controls = Vec::with_capacity(steps);
+            for _ in 0..steps {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                let lin: f64 = (0..4)
+                    .map(|j| GAIN[j] * (x[j] - sys.initial_state[j]))
+                    .sum();
+                let f = (lin + POLICY_STD * z).clamp(-sys.force_limit, sys.force_limit);
+                let u = Col::from_fn(1, |_| f);
+                x = sys.step(x.as_ref(), u.as_ref(), None);
+                states.push(x.clone());
+                controls.push(u);
+            }
+            Trajectory { states, controls }
+        })
+        .collect()
+}
+
+/// The demo data set as a trajectory file (no `split` column: `dad fit` holds out half).
+pub fn file(seed: u64) -> TrajectoryFile {
+    let sys = system();
+    TrajectoryFile::from_trajectories(
+        4,
+        1,
+        trajectories(&sys, TRAJECTORIES, STEPS, seed, Purpose::InitialData),
+    )
+}

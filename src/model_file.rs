@@ -1,0 +1,465 @@
+//! Saved models: the JSON files `dad fit` writes and `dad eval` / `dad predict` read.
+//!
+//! Format `dad-model`, version 1 (one JSON object):
+//!
+//! | key | meaning |
+//! |---|---|
+//! | `format` | `"dad-model"` |
+//! | `version` | `1`; a reader refuses other versions |
+//! | `method` | `"initial"` (the learner alone) or `"dad"` (Alg. 1's selected model) |
+//! | `dad_iteration` | the DaD iteration the model comes from (0 = the initial model) |
+//! | `validation_error` | its multi-step error on the validation trajectories |
+//! | `state_columns`, `control_columns` | the data columns of x and u, in order |
+//! | `data` | the data file it was fitted on, as given |
+//! | `config` | the resolved `dad fit` config (TOML) that made it |
+//! | `model` | the fitted map, tagged by `learner` (below) |
+//!
+//! `model` for `"learner": "ridge"`: `n_x`, `n_u`, the input standardisation `mean` and
+//! `std` (n + m each), and `weights`, (n + m + 1) × n with the intercept last, so that
+//! x̂' = x + Wᵀ[(z − mean)/std; 1]. For `"learner": "rff"`: the same plus `include_linear`,
+//! `sigma`, the random features `omega` (D × (n + m), standardised units) and `phase` (D),
+//! and `weights` of D (+ n + m) + 1 rows. A matrix is `{"rows", "cols", "data"}` with `data`
+//! row-major. Numbers are written in shortest round-trip form and read back exactly, so a
+//! loaded model predicts the same bits as the one that was saved.
+
+use std::path::Path;
+
+use faer::Mat;
+use serde::{Deserialize, Serialize};
+
+use crate::learn::rff::{RandomFeatures, RffModel};
+use crate::learn::ridge::RidgeModel;
+use crate::learn::{Model, Standardizer};
+
+/// The `format` value.
+pub const FORMAT: &str = "dad-model";
+/// The version this build writes and reads.
+pub const VERSION: u32 = 1;
+
+/// Why a model file could not be written or read.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum ModelFileError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {msg}")]
+    Io {
+        /// The file name as given.
+        path: String,
+        /// The OS error.
+        msg: String,
+    },
+    /// Not valid JSON, or not this schema.
+    #[error("{path}:{line}:{col}: {msg}")]
+    Parse {
+        /// The file name as given.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// The parser's message.
+        msg: String,
+    },
+    /// Valid JSON with inconsistent content (format, version, shapes, non-finite values).
+    #[error("{path}: {msg}")]
+    Invalid {
+        /// The file name as given.
+        path: String,
+        /// What is wrong.
+        msg: String,
+    },
+    /// The model type has no file format.
+    #[error("this model type cannot be saved")]
+    Unsupported,
+}
+
+/// A dense matrix, row-major.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Matrix {
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// `rows × cols` entries, row by row.
+    pub data: Vec<f64>,
+}
+
+impl Matrix {
+    fn from_mat(m: faer::MatRef<'_, f64>) -> Self {
+        Matrix {
+            rows: m.nrows(),
+            cols: m.ncols(),
+            data: (0..m.nrows())
+                .flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)]))
+                .collect(),
+        }
+    }
+    fn to_mat(&self, what: &str) -> Result<Mat<f64>, String> {
+        if self.data.len() != self.rows * self.cols {
+            return Err(format!(
+                "{what}: {} entries for {} × {}",
+                self.data.len(),
+                self.rows,
+                self.cols
+            ));
+        }
+        Ok(Mat::from_fn(self.rows, self.cols, |i, j| {
+            self.data[i * self.cols + j]
+        }))
+    }
+}
+
+/// The fitted map, tagged by learner.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "learner", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SavedModel {
+    /// [`RidgeModel`].
+    Ridge {
+        /// State dimension n.
+        n_x: usize,
+        /// Control dimension m.
+        n_u: usize,
+        /// Input means (n + m).
+        mean: Vec<f64>,
+        /// Input standard deviations (n + m).
+        std: Vec<f64>,
+        /// (n + m + 1) × n, intercept last.
+        weights: Matrix,
+    },
+    /// [`RffModel`].
+    Rff {
+        /// State dimension n.
+        n_x: usize,
+        /// Control dimension m.
+        n_u: usize,
+        /// Input means (n + m).
+        mean: Vec<f64>,
+        /// Input standard deviations (n + m).
+        std: Vec<f64>,
+        /// Regress on [φ; z; 1] rather than [φ; 1].
+        include_linear: bool,
+        /// RBF length scale σ (standardised units).
+        sigma: f64,
+        /// Frequencies Ω, D × (n + m).
+        omega: Matrix,
+        /// Phases b (D).
+        phase: Vec<f64>,
+        /// D (+ n + m) + 1 rows, n columns, intercept last.
+        weights: Matrix,
+    },
+}
+
+/// A saved model with what made it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// [`FORMAT`].
+    pub format: String,
+    /// [`VERSION`].
+    pub version: u32,
+    /// `initial` or `dad`.
+    pub method: String,
+    /// DaD iteration of the model (0 = initial).
+    pub dad_iteration: usize,
+    /// Multi-step error on the validation trajectories.
+    pub validation_error: f64,
+    /// State column names.
+    pub state_columns: Vec<String>,
+    /// Control column names.
+    pub control_columns: Vec<String>,
+    /// The data file, as given.
+    pub data: String,
+    /// The resolved `dad fit` config (TOML).
+    pub config: String,
+    /// The fitted map.
+    pub model: SavedModel,
+}
+
+impl SavedModel {
+    /// The saved form of `model`.
+    ///
+    /// # Errors
+    /// [`ModelFileError::Unsupported`] for a model other than ridge or RFF.
+    pub fn of(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
+        let any = model.as_any().ok_or(ModelFileError::Unsupported)?;
+        if let Some(m) = any.downcast_ref::<RidgeModel>() {
+            return Ok(SavedModel::Ridge {
+                n_x: m.state_dim(),
+                n_u: m.control_dim(),
+                mean: m.scaler.mean.clone(),
+                std: m.scaler.std.clone(),
+                weights: Matrix::from_mat(m.weights.as_ref()),
+            });
+        }
+        if let Some(m) = any.downcast_ref::<RffModel>() {
+            let f = m.features();
+            return Ok(SavedModel::Rff {
+                n_x: m.state_dim(),
+                n_u: m.control_dim(),
+                mean: m.scaler().mean.clone(),
+                std: m.scaler().std.clone(),
+                include_linear: m.include_linear(),
+                sigma: f.sigma(),
+                omega: Matrix::from_mat(f.omega()),
+                phase: f.phase().to_vec(),
+                weights: Matrix::from_mat(m.weights()),
+            });
+        }
+        Err(ModelFileError::Unsupported)
+    }
+
+    /// Registry name of the learner.
+    pub fn learner(&self) -> &'static str {
+        match self {
+            SavedModel::Ridge { .. } => "ridge",
+            SavedModel::Rff { .. } => "rff",
+        }
+    }
+
+    /// The model, checked: shapes agree, every number finite, standard deviations > 0.
+    ///
+    /// # Errors
+    /// A message naming the inconsistent field.
+    pub fn build(&self) -> Result<Box<dyn Model>, String> {
+        let finite = |what: &str, v: &[f64]| -> Result<(), String> {
+            match v.iter().position(|x| !x.is_finite()) {
+                Some(i) => Err(format!("{what}[{i}] is not finite")),
+                None => Ok(()),
+            }
+        };
+        let scaler = |n_x: usize, n_u: usize, mean: &[f64], std: &[f64]| {
+            let d = n_x + n_u;
+            if n_x == 0 || mean.len() != d || std.len() != d {
+                return Err(format!(
+                    "model: mean and std need n_x + n_u = {d} entries (got {}, {}), n_x >= 1",
+                    mean.len(),
+                    std.len()
+                ));
+            }
+            finite("model.mean", mean)?;
+            finite("model.std", std)?;
+            if std.iter().any(|s| *s <= 0.0) {
+                return Err("model.std: entries must be > 0".into());
+            }
+            Ok(Standardizer {
+                mean: mean.to_vec(),
+                std: std.to_vec(),
+            })
+        };
+        match self {
+            SavedModel::Ridge {
+                n_x,
+                n_u,
+                mean,
+                std,
+                weights,
+            } => {
+                let s = scaler(*n_x, *n_u, mean, std)?;
+                finite("model.weights.data", &weights.data)?;
+                let w = weights.to_mat("model.weights")?;
+                if w.nrows() != n_x + n_u + 1 || w.ncols() != *n_x {
+                    return Err(format!(
+                        "model.weights: ridge needs {} × {n_x} (got {} × {})",
+                        n_x + n_u + 1,
+                        w.nrows(),
+                        w.ncols()
+                    ));
+                }
+                Ok(Box::new(RidgeModel::new(w, s, *n_x, *n_u)))
+            }
+            SavedModel::Rff {
+                n_x,
+                n_u,
+                mean,
+                std,
+                include_linear,
+                sigma,
+                omega,
+                phase,
+                weights,
+            } => {
+                let s = scaler(*n_x, *n_u, mean, std)?;
+                finite("model.omega.data", &omega.data)?;
+                finite("model.phase", phase)?;
+                finite("model.weights.data", &weights.data)?;
+                if !(sigma.is_finite() && *sigma > 0.0) {
+                    return Err(format!("model.sigma: must be > 0 (got {sigma})"));
+                }
+                let features =
+                    RandomFeatures::from_parts(omega.to_mat("model.omega")?, phase.clone(), *sigma)
+                        .ok_or("model.phase: needs one entry per row of omega")?;
+                let w = weights.to_mat("model.weights")?;
+                RffModel::from_parts(features, s, w, *include_linear, *n_x, *n_u)
+                    .map(|m| Box::new(m) as Box<dyn Model>)
+                    .ok_or_else(|| {
+                        "model: omega, weights and n_x + n_u do not fit together".to_string()
+                    })
+            }
+        }
+    }
+}
+
+impl ModelFile {
+    /// The file as pretty JSON.
+    pub fn to_json(&self) -> String {
+        // Only strings, integers, finite floats and arrays: serialisation cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+    }
+
+    /// Parses `text` (labelled `label`) and checks format and version.
+    ///
+    /// # Errors
+    /// [`ModelFileError::Parse`] or [`ModelFileError::Invalid`].
+    pub fn parse(label: &str, text: &str) -> Result<ModelFile, ModelFileError> {
+        // Check the header first, so a future version gets a clear message rather than a
+        // schema error.
+        #[derive(Deserialize)]
+        struct Header {
+            format: Option<String>,
+            version: Option<u32>,
+        }
+        let parse_err = |e: serde_json::Error| ModelFileError::Parse {
+            path: label.to_string(),
+            line: e.line(),
+            col: e.column(),
+            msg: e.to_string().split(" at line ").next().unwrap_or("").into(),
+        };
+        let invalid = |msg: String| ModelFileError::Invalid {
+            path: label.to_string(),
+            msg,
+        };
+        let h: Header = serde_json::from_str(text).map_err(parse_err)?;
+        if h.format.as_deref() != Some(FORMAT) {
+            return Err(invalid(format!(
+                "not a dad model file (format = {:?}, expected {FORMAT:?})",
+                h.format.unwrap_or_default()
+            )));
+        }
+        if h.version != Some(VERSION) {
+            let got = h.version.map_or("missing".to_string(), |v| v.to_string());
+            return Err(invalid(format!(
+                "model file version {got}; this dad reads version {VERSION}"
+            )));
+        }
+        let f: ModelFile = serde_json::from_str(text).map_err(parse_err)?;
+        f.model.build().map_err(invalid)?;
+        Ok(f)
+    }
+
+    /// Reads and checks `path`.
+    ///
+    /// # Errors
+    /// As [`ModelFile::parse`], and [`ModelFileError::Io`].
+    pub fn read(path: &Path) -> Result<ModelFile, ModelFileError> {
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelFileError::Io {
+            path: label.clone(),
+            msg: e.to_string(),
+        })?;
+        Self::parse(&label, &text)
+    }
+
+    /// The model (checked when the file was read).
+    ///
+    /// # Errors
+    /// [`ModelFileError::Invalid`] for inconsistent content (only for a hand-built value).
+    pub fn build(&self) -> Result<Box<dyn Model>, ModelFileError> {
+        self.model.build().map_err(|msg| ModelFileError::Invalid {
+            path: String::new(),
+            msg,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::PairSet;
+    use crate::learn::rff::Rff;
+    use crate::learn::ridge::Ridge;
+    use crate::learn::Learner;
+    use faer::Col;
+    use rand::{Rng, SeedableRng};
+
+    fn pairs() -> PairSet {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut p = PairSet::new(2, 1);
+        for _ in 0..200 {
+            let x = Col::from_fn(2, |_| rng.random_range(-2.0f64..2.0));
+            let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
+            let next = Col::from_fn(2, |i| (x[i] + 0.3 * u[0]).sin() + 0.01 * i as f64);
+            p.push(&x, &u, &next);
+        }
+        p
+    }
+
+    fn file(model: &dyn Model) -> ModelFile {
+        ModelFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            method: "dad".into(),
+            dad_iteration: 3,
+            validation_error: 0.125,
+            state_columns: vec!["x0".into(), "x1".into()],
+            control_columns: vec!["u0".into()],
+            data: "d.csv".into(),
+            config: "[fit]\nseed = 0\n".into(),
+            model: SavedModel::of(model).unwrap(),
+        }
+    }
+
+    fn same_predictions(a: &dyn Model, b: &dyn Model) {
+        for k in 0..20 {
+            let x = Col::from_fn(2, |i| (k as f64 * 0.37 + i as f64).sin() * 2.0);
+            let u = Col::from_fn(1, |_| (k as f64 * 0.11).cos());
+            let (ya, yb) = (
+                a.predict(x.as_ref(), u.as_ref()),
+                b.predict(x.as_ref(), u.as_ref()),
+            );
+            for i in 0..2 {
+                assert_eq!(ya[i].to_bits(), yb[i].to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn ridge_and_rff_models_round_trip_to_the_same_bits() {
+        let p = pairs();
+        let ridge = Ridge::default().fit(&p, 0).unwrap();
+        let rff = Rff {
+            features: 50,
+            ..Rff::default()
+        }
+        .fit(&p, 7)
+        .unwrap();
+        for m in [ridge, rff] {
+            let f = file(m.as_ref());
+            let text = f.to_json();
+            let g = ModelFile::parse("m.json", &text).unwrap();
+            assert_eq!(f, g);
+            same_predictions(m.as_ref(), g.build().unwrap().as_ref());
+        }
+    }
+
+    #[test]
+    fn wrong_format_version_and_shapes_are_errors() {
+        let p = pairs();
+        let m = Ridge::default().fit(&p, 0).unwrap();
+        let text = file(m.as_ref()).to_json();
+        let v2 = text.replace("\"version\": 1", "\"version\": 2");
+        let e = ModelFile::parse("m.json", &v2).unwrap_err().to_string();
+        assert!(e.contains("version 2; this dad reads version 1"), "{e}");
+        let other = text.replace("dad-model", "something");
+        assert!(ModelFile::parse("m.json", &other)
+            .unwrap_err()
+            .to_string()
+            .contains("not a dad model file"));
+        let short = text.replace("\"rows\": 4", "\"rows\": 3");
+        let e = ModelFile::parse("m.json", &short).unwrap_err().to_string();
+        assert!(e.starts_with("m.json: model.weights"), "{e}");
+        let e = ModelFile::parse("m.json", "{ not json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("m.json:1:"), "{e}");
+    }
+}
