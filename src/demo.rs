@@ -77,3 +77,20 @@ pub fn file(seed: u64) -> TrajectoryFile {
         trajectories(&sys, TRAJECTORIES, STEPS, seed, Purpose::InitialData),
     )
 }
+
+/// The demo data set followed by `test` more trajectories (stream purpose `Test`) marked
+/// `split = test`; the first [`TRAJECTORIES`] are `train` (so `dad fit` holds out half of
+/// them for validation).
+pub fn file_with_test(seed: u64, test: usize) -> TrajectoryFile {
+    let mut f = file(seed);
+    let sys = system();
+    let more = trajectories(&sys, test, STEPS, seed, Purpose::Test);
+    let extra = TrajectoryFile::from_trajectories(4, 1, more);
+    f.has_split = true;
+    for (k, mut l) in extra.trajectories.into_iter().enumerate() {
+        l.id = (TRAJECTORIES + k).to_string();
+        l.split = crate::trajio::Split::Test;
+        f.trajectories.push(l);
+    }
+    f
+}

@@ -1,0 +1,519 @@
+//! `dad fit`, `dad eval`, `dad predict`, `dad simulate` and `dad run --save-trajectories` on
+//! trajectory files: saved models reproduce the reported errors, a noise-free replay
+//! reproduces a run's trajectories bit for bit, bad data exits 2 with one line naming the
+//! row and writes nothing, a linear system is recovered, and DaD lowers the cartpole test
+//! error (with the transition noise off, the authors' demo setting).
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use assert_cmd::Command;
+use dad::data::Trajectory;
+use dad::model_file::ModelFile;
+use dad::rng::{stream, Purpose};
+use dad::trajio::{Split, TrajectoryFile};
+use faer::{Col, Mat};
+use rand::Rng;
+
+fn dad() -> Command {
+    Command::cargo_bin("dad").expect("binary built")
+}
+
+/// A fresh folder under cargo's per-target scratch space.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("fit_cli")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A small cartpole `dad run` with the transition noise off and `--save-trajectories`,
+/// made once for every test that needs it.
+fn saved_run() -> &'static Path {
+    static RUN: OnceLock<PathBuf> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = scratch("run").join("out");
+        dad()
+            .args(["run", "--quiet", "--save-trajectories"])
+            .args(["--set", "experiment.trials=2"])
+            .args(["--set", "experiment.iterations=3"])
+            .args(["--set", "dad.iterations=3"])
+            .args(["--set", "experiment.eval_rollouts=2"])
+            .args(["--set", "experiment.initial_rollouts=3"])
+            .args([
+                "--set",
+                "system.cartpole.transition_noise_std=[0.0, 0.0, 0.0, 0.0]",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        out.join("trajectories.csv")
+    })
+}
+
+/// `model,set,trajectories,error` rows as (model, set) → error.
+fn summary(path: &Path) -> Vec<(String, String, f64)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].to_string(), f[1].to_string(), f[3].parse().unwrap())
+        })
+        .collect()
+}
+
+fn error_of(rows: &[(String, String, f64)], model: &str, set: &str) -> f64 {
+    rows.iter()
+        .find(|r| r.0 == model && r.1 == set)
+        .unwrap_or_else(|| panic!("no {model}/{set} row"))
+        .2
+}
+
+#[test]
+fn saved_run_file_has_every_collected_trajectory() {
+    let f = TrajectoryFile::read(saved_run(), &Default::default()).unwrap();
+    assert_eq!(f.extra_columns, ["trial", "method", "iteration"]);
+    let count = |method: &str| {
+        f.trajectories
+            .iter()
+            .filter(|l| l.extras[0][1] == method)
+            .count()
+    };
+    // Per trial: 3 initial, 5 test; per method and later iteration: 1 policy + 1 explore.
+    assert_eq!(count("initial"), 2 * 3);
+    assert_eq!(count("test"), 2 * 5);
+    assert_eq!(count("dagger"), 2 * 2 * 2);
+    assert_eq!(count("dagger+dad"), 2 * 2 * 2);
+    assert!(f
+        .trajectories
+        .iter()
+        .all(|l| (l.split == Split::Test) == (l.extras[0][1] == "test")));
+}
+
+#[test]
+fn eval_of_the_saved_models_reproduces_the_errors_fit_reported() {
+    let dir = scratch("reproduce");
+    let data = saved_run();
+    for learner in ["ridge", "rff"] {
+        let fit = dir.join(learner);
+        let mut args = vec!["fit", "--quiet", "--learner", learner];
+        if learner == "rff" {
+            args.extend(["--set", "learner.rff.features=60"]);
+        }
+        dad()
+            .args(&args)
+            .arg("--data")
+            .arg(data)
+            .arg("--out")
+            .arg(&fit)
+            .assert()
+            .success();
+        let reported = summary(&fit.join("summary.csv"));
+        for (model, file) in [("initial", "initial.model.json"), ("dad", "dad.model.json")] {
+            let out = dir.join(format!("{learner}-{model}-eval"));
+            dad()
+                .args(["eval", "--split", "test"])
+                .arg("--model")
+                .arg(fit.join(file))
+                .arg("--data")
+                .arg(data)
+                .arg("--out")
+                .arg(&out)
+                .assert()
+                .success();
+            let got = error_of(&summary(&out.join("summary.csv")), model, "test");
+            let want = error_of(&reported, model, "test");
+            assert!(
+                (got - want).abs() <= 1e-12,
+                "{learner} {model}: eval {got}, fit {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn simulate_without_noise_reproduces_the_run_bit_for_bit() {
+    let dir = scratch("simulate");
+    let out = dir.join("sim.csv");
+    dad()
+        .args(["simulate", "--system", "cartpole"])
+        .arg("--data")
+        .arg(saved_run())
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let recorded = std::fs::read(saved_run()).unwrap();
+    let simulated = std::fs::read(&out).unwrap();
+    assert!(
+        recorded == simulated,
+        "simulated trajectories differ from the recorded ones"
+    );
+    // A different simulator gives different trajectories.
+    let other = dir.join("heavy.csv");
+    dad()
+        .args([
+            "simulate",
+            "--system",
+            "cartpole",
+            "--set",
+            "system.pole_mass=0.2",
+        ])
+        .arg("--data")
+        .arg(saved_run())
+        .arg("--out")
+        .arg(&other)
+        .assert()
+        .success();
+    assert!(std::fs::read(&other).unwrap() != recorded);
+}
+
+/// Writes `file` into `dir/name` and returns the path.
+fn write(dir: &Path, name: &str, file: &TrajectoryFile) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, file.to_csv()).unwrap();
+    p
+}
+
+#[test]
+fn both_models_recover_a_known_linear_system() {
+    let a = faer::mat![[0.98, 0.05, 0.0], [-0.05, 0.97, 0.02], [0.0, 0.0, 0.9]];
+    let b = faer::mat![[0.0], [0.1], [0.05]];
+    let mut rng = stream(3, 0, Purpose::Test, 0);
+    let trajs: Vec<Trajectory> = (0..12)
+        .map(|_| {
+            let mut x = Col::from_fn(3, |_| rng.random_range(-1.0..1.0));
+            let mut states = vec![x.clone()];
+            let mut controls = vec![];
+            for _ in 0..30 {
+                let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
+                x = &a * &x + &b * &u;
+                states.push(x.clone());
+                controls.push(u);
+            }
+            Trajectory { states, controls }
+        })
+        .collect();
+    let dir = scratch("linear");
+    let data = write(
+        &dir,
+        "linear.csv",
+        &TrajectoryFile::from_trajectories(3, 1, trajs),
+    );
+    let out = dir.join("fit");
+    dad()
+        .args(["fit", "--quiet", "--set", "learner.ridge.alpha=1e-10"])
+        .args(["--set", "dad.iterations=5"])
+        .arg("--data")
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    for file in ["initial.model.json", "dad.model.json"] {
+        let m = ModelFile::read(&out.join(file)).unwrap().build().unwrap();
+        let x = Col::from_fn(3, |i| 0.3 * i as f64 - 0.2);
+        let (ah, bh) = m.jacobians(x.as_ref(), Col::zeros(1).as_ref());
+        let err = |p: &Mat<f64>, q: &Mat<f64>| (p - q).norm_max();
+        assert!(err(&ah, &a) < 1e-6, "{file}: A error {}", err(&ah, &a));
+        assert!(err(&bh, &b) < 1e-6, "{file}: B error {}", err(&bh, &b));
+    }
+    let rows = summary(&out.join("summary.csv"));
+    for model in ["initial", "dad"] {
+        assert!(error_of(&rows, model, "validation") < 1e-6);
+    }
+}
+
+#[test]
+fn dad_lowers_the_cartpole_test_error_with_transition_noise_off() {
+    // The authors' demo setting (`dad::demo`): the state evolves without transition noise.
+    // With the default noise, tests/dad_learning.rs and the README find DaD keeps the initial
+    // model. Measured here: initial 0.0691, DaD 0.0626 on 50 test trajectories.
+    let sys = dad::demo::system();
+    let mut file = TrajectoryFile::from_trajectories(4, 1, Vec::new());
+    file.has_split = true;
+    for (purpose, n, split) in [
+        (Purpose::InitialData, 25, Split::Train),
+        (Purpose::Eval, 25, Split::Validation),
+        (Purpose::Test, 50, Split::Test),
+    ] {
+        let part = TrajectoryFile::from_trajectories(
+            4,
+            1,
+            dad::demo::trajectories(&sys, n, dad::demo::STEPS, 0, purpose),
+        );
+        for mut l in part.trajectories {
+            l.id = file.trajectories.len().to_string();
+            l.split = split;
+            file.trajectories.push(l);
+        }
+    }
+    let dir = scratch("cartpole");
+    let data = write(&dir, "cartpole.csv", &file);
+    let out = dir.join("fit");
+    let printed = dad()
+        .arg("fit")
+        .arg("--data")
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(printed.status.success());
+    let text = String::from_utf8_lossy(&printed.stdout);
+    assert!(text.contains("25 train, 25 validation, 50 test"), "{text}");
+    let rows = summary(&out.join("summary.csv"));
+    let (initial, with_dad) = (
+        error_of(&rows, "initial", "test"),
+        error_of(&rows, "dad", "test"),
+    );
+    assert!(
+        with_dad < 0.95 * initial,
+        "initial {initial}, dad {with_dad}"
+    );
+    let fit_csv = std::fs::read_to_string(out.join("fit.csv")).unwrap();
+    assert!(
+        fit_csv.starts_with("iteration,generated,kept,dataset_size,validation_error\n0,0,0,1250,")
+    );
+    assert_eq!(fit_csv.lines().count(), 1 + 26);
+}
+
+#[test]
+fn predict_writes_the_roll_out_next_to_the_truth() {
+    let dir = scratch("predict");
+    let fit = dir.join("fit");
+    dad()
+        .args(["fit", "--quiet", "--set", "dad.iterations=2"])
+        .arg("--data")
+        .arg(saved_run())
+        .arg("--out")
+        .arg(&fit)
+        .assert()
+        .success();
+    let out = dir.join("pred.csv");
+    dad()
+        .args(["predict", "--split", "test"])
+        .arg("--model")
+        .arg(fit.join("dad.model.json"))
+        .arg("--data")
+        .arg(saved_run())
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "traj,t,x0,x1,x2,x3,u0,split,trial,method,iteration,pred_x0,pred_x1,pred_x2,pred_x3,error"
+    );
+    // The file reads back as the truth, and with the pred_ columns as the roll-out.
+    let truth = TrajectoryFile::read(&out, &Default::default()).unwrap();
+    assert!(truth.trajectories.iter().all(|l| l.split == Split::Test));
+    let cols = dad::trajio::Columns::from_lists(Some("pred_x0,pred_x1,pred_x2,pred_x3"), None);
+    let pred = TrajectoryFile::read(&out, &cols).unwrap();
+    let (t0, p0) = (
+        &truth.trajectories[0].trajectory,
+        &pred.trajectories[0].trajectory,
+    );
+    assert_eq!(t0.states[0], p0.states[0]);
+    assert_ne!(t0.states[5], p0.states[5]);
+}
+
+/// Runs `args`, expecting exit 2, one line on stderr containing `want`, and no `out`.
+fn rejects(args: &[&str], data: &Path, out: &Path, want: &str) {
+    let o = dad()
+        .args(args)
+        .arg("--data")
+        .arg(data)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(err.contains(want), "{args:?}: {err:?} lacks {want:?}");
+    assert!(!out.exists(), "{args:?}: output written on bad input");
+}
+
+#[test]
+fn every_bad_data_case_exits_2_naming_the_row_and_writes_nothing() {
+    let dir = scratch("bad");
+    let good =
+        "traj,t,x0,x1,u0\n0,0,1,2,0.5\n0,1,1.1,2.1,0.4\n0,2,1.2,2.2,\n1,0,0,0,1\n1,1,0.1,0.2,\n";
+    let cases = [
+        (
+            "missing_traj",
+            "t,x0,x1,u0\n0,1,2,0.5\n1,1,2,\n",
+            "bad.csv:1: missing column `traj`",
+        ),
+        (
+            "missing_state",
+            "traj,t,x1,u0\n0,0,2,0.5\n0,1,2,\n",
+            "bad.csv:1: missing column `x0`",
+        ),
+        (
+            "nan_state",
+            "traj,t,x0,x1,u0\n0,0,1,2,0.5\n0,1,nan,2,\n",
+            "bad.csv:3: x0 = \"nan\" is not finite",
+        ),
+        (
+            "inf_control",
+            "traj,t,x0,x1,u0\n0,0,1,2,inf\n0,1,1,2,\n",
+            "bad.csv:2: u0 = \"inf\" is not finite",
+        ),
+        (
+            "gap",
+            "traj,t,x0,x1,u0\n0,0,1,2,0.5\n0,2,1,2,\n",
+            "bad.csv:3: traj 0: t = 2 follows t = 0 (a gap in t)",
+        ),
+        (
+            "duplicate",
+            "traj,t,x0,x1,u0\n0,0,1,2,0.5\n0,1,1,2,1\n0,1,1,2,\n",
+            "bad.csv:4: traj 0: duplicate t = 1",
+        ),
+        (
+            "short",
+            "traj,t,x0,x1,u0\n0,0,1,2,0.5\n0,1,1,2,\n1,0,1,2,\n",
+            "bad.csv:4: traj 1 has 1 row",
+        ),
+        (
+            "missing_control",
+            "traj,t,x0,x1,u0\n0,0,1,2,\n0,1,1,2,\n",
+            "bad.csv:2: traj 0: controls are empty or nan before its last row",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let data = dir.join("bad.csv");
+        std::fs::write(&data, text).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        rejects(&["fit"], &data, &out, want);
+        rejects(&["simulate", "--system", "cartpole"], &data, &out, want);
+    }
+    // The same data is fine; eval and predict reject bad data the same way.
+    let data = dir.join("good.csv");
+    std::fs::write(&data, good).unwrap();
+    let fit = dir.join("fit");
+    dad()
+        .args(["fit", "--quiet", "--set", "dad.iterations=1"])
+        .arg("--data")
+        .arg(&data)
+        .arg("--out")
+        .arg(&fit)
+        .assert()
+        .success();
+    let model = fit.join("dad.model.json");
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "traj,t,x0,x1,u0\n0,0,1,2,0.5\n0,2,1,2,\n").unwrap();
+    let m = model.to_str().unwrap();
+    rejects(
+        &["eval", "--model", m],
+        &bad,
+        &dir.join("eval-out"),
+        "bad.csv:3:",
+    );
+    rejects(
+        &["predict", "--model", m],
+        &bad,
+        &dir.join("pred.csv"),
+        "bad.csv:3:",
+    );
+    // Column mapping: other names work when given, and a missing one is named.
+    let named = dir.join("named.csv");
+    std::fs::write(&named, good.replacen("x0,x1,u0", "pos,vel,force", 1)).unwrap();
+    rejects(
+        &["fit", "--state-columns", "pos,speed"],
+        &named,
+        &dir.join("o1"),
+        "missing column `speed`",
+    );
+    dad()
+        .args([
+            "fit",
+            "--quiet",
+            "--state-columns",
+            "pos,vel",
+            "--control-columns",
+            "force",
+        ])
+        .args(["--set", "dad.iterations=1"])
+        .arg("--data")
+        .arg(&named)
+        .arg("--out")
+        .arg(dir.join("named-fit"))
+        .assert()
+        .success();
+    // Wrong dimensions for the model or the simulator.
+    rejects(
+        &["simulate", "--system", "cartpole"],
+        &data,
+        &dir.join("sim.csv"),
+        "2 states and 1 controls, but cartpole has 4 and 1",
+    );
+}
+
+#[test]
+fn bad_settings_and_an_occupied_folder_exit_2() {
+    let dir = scratch("settings");
+    let data = saved_run();
+    let out = dir.join("fit");
+    rejects(
+        &["fit", "--learner", "gp"],
+        data,
+        &out,
+        "--learner gp: unknown learner; expected one of ridge, rff",
+    );
+    rejects(
+        &["fit", "--set", "learner.ridge.alpha=-1"],
+        data,
+        &out,
+        "learner.ridge.alpha: must be >= 0",
+    );
+    rejects(&["fit", "--set", "fit.sed=3"], data, &out, "fit.sed");
+    rejects(
+        &["simulate", "--system", "glider"],
+        data,
+        &dir.join("s.csv"),
+        "unknown variant `glider`",
+    );
+    rejects(
+        &["simulate", "--system", "cartpole", "--set", "system.dt=-1"],
+        data,
+        &dir.join("s.csv"),
+        "system.cartpole.dt: must be > 0",
+    );
+    let args = ["fit", "--quiet", "--set", "dad.iterations=1"];
+    dad()
+        .args(args)
+        .arg("--data")
+        .arg(data)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let o = dad()
+        .args(args)
+        .arg("--data")
+        .arg(data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("already exists; use --force"));
+    dad()
+        .args(args)
+        .arg("--force")
+        .arg("--data")
+        .arg(data)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+}
