@@ -1,42 +1,45 @@
 //! The authors' DaD demo job (REFERENCES.md, `dad::demo`): 50 cartpole trajectories × 50
-//! steps, 25 for DaD's training and 25 for validation, ridge α = 1e-4 with an unpenalised
-//! intercept, 25 DaD iterations. Their Python takes about 0.35 s for the DaD call; the
-//! target here is under 3.5 ms. `cargo bench --bench dad_demo`.
+//! steps, 25 for DaD's training and 25 for validation (the seeded half `dad fit` holds out),
+//! ridge α = 1e-4 with an unpenalised intercept, 25 DaD iterations. Their Python takes
+//! about 0.35 s for the DaD call; the target here is under 3.5 ms.
+//! `cargo bench --bench dad_demo`.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dad::commands::fit::{fit, fit_csv, summary_csv, FitConfig};
-use dad::dad::{no_projection, Dad};
+use dad::commands::fit::{fit, fit_csv, select, summary_csv, FitConfig};
+use dad::dad::no_projection;
 use dad::data::{PairSet, Trajectory};
 use dad::learn::ridge::Ridge;
 use dad::learn::Learner;
 use dad::model_file::SavedModel;
-use dad::rng::{stream, Purpose};
 use dad::trajio::{Columns, TrajectoryFile};
 
 fn demo(c: &mut Criterion) {
     let file = dad::demo::file(0);
-    let all: Vec<Trajectory> = file
-        .trajectories
-        .iter()
-        .map(|l| l.trajectory.clone())
-        .collect();
-    let (train, validation) = all.split_at(25);
+    let (cfg, _) = FitConfig::load(None, &[]).expect("defaults");
+    let sel = select(&file, &cfg);
+    let pick = |idx: &[usize]| -> Vec<Trajectory> {
+        idx.iter()
+            .map(|&i| file.trajectories[i].trajectory.clone())
+            .collect()
+    };
+    let (train, validation) = (pick(&sel.train), pick(&sel.validation));
+    assert_eq!((train.len(), validation.len()), (25, 25));
     let ridge = Ridge::default();
-    let alg = Dad::default();
+    let alg = cfg.dad.clone();
     assert_eq!((ridge.alpha, alg.iterations), (1e-4, 25));
     let mut g = c.benchmark_group("dad_demo");
     g.measurement_time(Duration::from_secs(4));
     g.bench_function("dad_run/ridge/trajs=25+25/steps=50/iters=25", |b| {
         b.iter(|| {
-            let mut rng = stream(0, 0, Purpose::Dad, 0);
+            let mut rng = sel.rng.clone();
             let r = alg
                 .run(
                     &ridge,
-                    black_box(train),
-                    validation,
+                    black_box(&train),
+                    &validation,
                     &no_projection,
                     0,
                     &mut rng,
@@ -45,13 +48,12 @@ fn demo(c: &mut Criterion) {
             black_box(r.validation_error)
         })
     });
-    let pairs = PairSet::from_trajectories(4, 1, train);
+    let pairs = PairSet::from_trajectories(4, 1, &train);
     g.bench_function("initial_fit/ridge/pairs=1250", |b| {
         b.iter(|| black_box(ridge.fit(black_box(&pairs), 0).expect("fit").state_dim()))
     });
     // `dad fit` without process start and file I/O: parse the CSV, both fits, the outputs.
     let text = file.to_csv();
-    let (cfg, _) = FitConfig::load(None, &[]).expect("defaults");
     g.bench_function("fit_in_process/trajs=50/steps=50", |b| {
         b.iter(|| {
             let f = TrajectoryFile::parse("demo.csv", black_box(&text), &Columns::default())

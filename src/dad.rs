@@ -314,6 +314,12 @@ impl Dad {
         let mut fit_is_full = data.len() <= self.max_train_pairs;
         let mut rollouts: Vec<RolloutBuffer> =
             segments.iter().map(|_| RolloutBuffer::default()).collect();
+        // At most one synthetic pair per training step and iteration: reserve it once rather
+        // than growing (and copying) the aggregated set every iteration.
+        let per_iteration: usize = segments.iter().map(Trajectory::len).sum();
+        data.reserve(
+            (per_iteration * self.iterations).min(self.max_pairs.saturating_sub(data.len())),
+        );
         for n in 1..=self.iterations {
             // Alg. 1 lines 4–8: roll f̂ out along every training segment.
             let errors: Vec<f64> = segments
@@ -331,6 +337,7 @@ impl Dad {
                 finite.iter().sum::<f64>() / finite.len() as f64
             };
             let mut new = PairSet::new(n_x, n_u);
+            new.reserve(per_iteration);
             let mut generated = 0;
             for (s, buf) in segments.iter().zip(rollouts.iter_mut()) {
                 let pred = &buf.states[..buf.len];

@@ -70,6 +70,11 @@ impl PairSet {
             targets: Vec::new(),
         }
     }
+    /// Makes room for `additional` more pairs.
+    pub fn reserve(&mut self, additional: usize) {
+        self.inputs.reserve(additional * self.input_dim());
+        self.targets.reserve(additional * self.n_x);
+    }
     /// Number of pairs.
     pub fn len(&self) -> usize {
         self.targets.len() / self.n_x.max(1)

@@ -266,8 +266,9 @@ impl TrajectoryFile {
 
         let mut index: HashMap<String, usize> = HashMap::new();
         let mut building: Vec<Building> = Vec::new();
-        for record in reader.records() {
-            let record = record.map_err(|e| {
+        let mut record = csv::StringRecord::new();
+        loop {
+            let more = reader.read_record(&mut record).map_err(|e| {
                 let line = e.position().map_or(0, |p| p.line());
                 let msg = match e.kind() {
                     csv::ErrorKind::UnequalLengths {
@@ -279,8 +280,11 @@ impl TrajectoryFile {
                 };
                 bad(line, msg)
             })?;
+            if !more {
+                break;
+            }
             let line = record.position().map_or(0, |p| p.line());
-            let id = record[traj_col].to_string();
+            let id = &record[traj_col];
             if id.is_empty() {
                 return Err(bad(line, "empty `traj`".into()));
             }
@@ -305,18 +309,19 @@ impl TrajectoryFile {
                     ))
                 }
             };
-            let state = state_cols
-                .iter()
-                .map(|&c| number(c))
-                .collect::<Result<Vec<f64>, _>>()?;
+            let mut state = Col::zeros(state_cols.len());
+            for (i, &c) in state_cols.iter().enumerate() {
+                state[i] = number(c)?;
+            }
             let missing = |c: usize| record[c].is_empty() || record[c].eq_ignore_ascii_case("nan");
             let control = if !control_cols.is_empty() && control_cols.iter().all(|&c| missing(c)) {
                 Err(line)
             } else {
-                Ok(control_cols
-                    .iter()
-                    .map(|&c| number(c))
-                    .collect::<Result<Vec<f64>, _>>()?)
+                let mut u = Col::zeros(control_cols.len());
+                for (i, &c) in control_cols.iter().enumerate() {
+                    u[i] = number(c)?;
+                }
+                Ok(u)
             };
             let split = match split_col.map(|c| &record[c]) {
                 None | Some("") => None,
@@ -327,17 +332,21 @@ impl TrajectoryFile {
                     )
                 })?),
             };
-            let k = *index.entry(id.clone()).or_insert_with(|| {
-                building.push(Building {
-                    id: id.clone(),
-                    line,
-                    split: None,
-                    states: Vec::new(),
-                    controls: Vec::new(),
-                    extras: Vec::new(),
-                });
-                building.len() - 1
-            });
+            let k = match index.get(id) {
+                Some(&k) => k,
+                None => {
+                    building.push(Building {
+                        id: id.to_string(),
+                        line,
+                        split: None,
+                        states: Vec::new(),
+                        controls: Vec::new(),
+                        extras: Vec::new(),
+                    });
+                    index.insert(id.to_string(), building.len() - 1);
+                    building.len() - 1
+                }
+            };
             let b = &mut building[k];
             let expected = b.states.len();
             if t != expected {
@@ -371,9 +380,8 @@ impl TrajectoryFile {
                 }
                 Some(_) => {}
             }
-            b.states.push(Col::from_fn(state.len(), |i| state[i]));
-            b.controls
-                .push(control.map(|u| Col::from_fn(u.len(), |i| u[i])));
+            b.states.push(state);
+            b.controls.push(control);
             b.extras
                 .push(extra_cols.iter().map(|&c| record[c].to_string()).collect());
         }

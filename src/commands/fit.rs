@@ -171,11 +171,24 @@ pub struct FitOutcome {
     pub summary: Vec<SummaryRow>,
 }
 
-/// Which trajectories a fit uses, and the generator DaD continues with.
-fn split(
-    file: &TrajectoryFile,
-    cfg: &FitConfig,
-) -> (Vec<usize>, Vec<usize>, Vec<usize>, &'static str, TrialRng) {
+/// Which trajectories a fit trains on, selects with and reports on (indices into the
+/// file's trajectories), and the generator DaD continues with.
+pub struct Selection {
+    /// Training trajectories.
+    pub train: Vec<usize>,
+    /// Validation trajectories.
+    pub validation: Vec<usize>,
+    /// Test trajectories.
+    pub test: Vec<usize>,
+    /// Where the validation set came from.
+    pub source: &'static str,
+    /// Stream (seed, 0, Dad, 0) after the hold-out draw.
+    pub rng: TrialRng,
+}
+
+/// The trajectories of each role: `split` marks, and without `validation` marks the
+/// hold-out rule of [`FitConfig`].
+pub fn select(file: &TrajectoryFile, cfg: &FitConfig) -> Selection {
     let of = |s: Split| -> Vec<usize> {
         (0..file.trajectories.len())
             .filter(|&i| file.trajectories[i].split == s)
@@ -198,7 +211,13 @@ fn split(
         train.retain(|i| !validation.contains(i));
         (validation, "held out of the training trajectories (seeded)")
     };
-    (train, validation, test, source, rng)
+    Selection {
+        train,
+        validation,
+        test,
+        source,
+        rng,
+    }
 }
 
 /// Fits the initial and the DaD model on `file` (see the module docs).
@@ -210,7 +229,13 @@ pub fn fit(
     cfg: &FitConfig,
     label: &str,
 ) -> Result<FitOutcome, FitCommandError> {
-    let (train, validation, test, validation_source, mut rng) = split(file, cfg);
+    let Selection {
+        train,
+        validation,
+        test,
+        source: validation_source,
+        mut rng,
+    } = select(file, cfg);
     if train.is_empty() {
         return Err(FitCommandError::NoTraining(label.to_string()));
     }

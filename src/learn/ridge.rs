@@ -226,6 +226,67 @@ impl RidgeModel {
     }
 }
 
+impl RidgeModel {
+    /// [`Model::predict_to`] for n = N: [`RidgeModel::accumulate`] with the sums, the state
+    /// and every weight row of fixed size, so they live in registers without bounds checks.
+    #[inline(always)]
+    fn predict_n<const N: usize>(
+        &self,
+        x: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+        mut out: ColMut<'_, f64>,
+    ) {
+        let d = N + self.n_u;
+        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        let (body, intercept) = self.rows[..(d + 1) * N].split_at(d * N);
+        let mut acc = [0.0; N];
+        acc.copy_from_slice(intercept);
+        let xs: [f64; N] = std::array::from_fn(|i| x[i]);
+        let (wx, wu) = body.split_at(N * N);
+        for (j, w) in wx.chunks_exact(N).enumerate() {
+            let (c, s) = (xs[j] - mean[j], std[j]);
+            for i in 0..N {
+                acc[i] += w[i] * c / s;
+            }
+        }
+        for (j, w) in wu.chunks_exact(N).enumerate() {
+            let (c, s) = (u[j] - mean[N + j], std[N + j]);
+            for i in 0..N {
+                acc[i] += w[i] * c / s;
+            }
+        }
+        for i in 0..N {
+            out[i] = xs[i] + acc[i];
+        }
+    }
+
+    /// out_i = x_i + (W_di + Σ_j W_ji (z_j − μ_j) / σ_j), the sum over j = 0..d in order
+    /// after the intercept. The n sums advance together, one weight row at a time:
+    /// elementwise, so the compiler vectorises it without reordering any sum.
+    fn accumulate(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+        let n = self.n_x;
+        let d = n + self.n_u;
+        let mut acc = vec![0.0; n];
+        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        let rows = &self.rows[..(d + 1) * n];
+        acc.copy_from_slice(&rows[d * n..]);
+        for j in 0..d {
+            let c = if j < n {
+                x[j] - mean[j]
+            } else {
+                u[j - n] - mean[j]
+            };
+            let s = std[j];
+            for (a, w) in acc.iter_mut().zip(&rows[j * n..(j + 1) * n]) {
+                *a += w * c / s;
+            }
+        }
+        for (i, a) in acc.iter().enumerate() {
+            out[i] = x[i] + a;
+        }
+    }
+}
+
 impl Model for RidgeModel {
     fn state_dim(&self) -> usize {
         self.n_x
@@ -238,34 +299,18 @@ impl Model for RidgeModel {
         self.predict_to(x, u, out.as_mut());
         out
     }
-    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
-        let (n, d) = (self.n_x, self.n_x + self.n_u);
-        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
-        // out_i = x_i + (W_di + Σ_j W_ji (z_j − μ_j) / σ_j), summed over j = 0..d in order.
-        // The n sums advance together, one weight row at a time (elementwise, so the
-        // compiler vectorises it without reordering any sum).
-        let mut buf = [0.0f64; 16];
-        let mut heap = Vec::new();
-        let acc: &mut [f64] = if n <= buf.len() {
-            &mut buf[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
-        acc.copy_from_slice(&self.rows[d * n..(d + 1) * n]);
-        for j in 0..d {
-            let c = if j < n {
-                x[j] - mean[j]
-            } else {
-                u[j - n] - mean[j]
-            };
-            let s = std[j];
-            for (a, w) in acc.iter_mut().zip(&self.rows[j * n..(j + 1) * n]) {
-                *a += w * c / s;
-            }
-        }
-        for (i, a) in acc.iter().enumerate() {
-            out[i] = x[i] + a;
+    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, out: ColMut<'_, f64>) {
+        // The common state sizes get sums held in registers; the rest, a heap buffer.
+        match self.n_x {
+            1 => self.predict_n::<1>(x, u, out),
+            2 => self.predict_n::<2>(x, u, out),
+            3 => self.predict_n::<3>(x, u, out),
+            4 => self.predict_n::<4>(x, u, out),
+            5 => self.predict_n::<5>(x, u, out),
+            6 => self.predict_n::<6>(x, u, out),
+            7 => self.predict_n::<7>(x, u, out),
+            8 => self.predict_n::<8>(x, u, out),
+            _ => self.accumulate(x, u, out),
         }
     }
     fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
