@@ -10,6 +10,11 @@
 //!                                   → synthesize (control/) → evaluate on the true system
 //! output                            trials.csv, curves.csv, config.toml, summary
 //! ```
+//!
+//! On logged data instead of a simulator (`dad fit`, `eval`, `predict`, `simulate`):
+//! `trajio` (the trajectory CSV) → `commands::fit` (the learner with and without DaD) →
+//! `model_file` (saved models) → `commands::{eval, predict}`; `demo` rebuilds the authors'
+//! DaD demo data set.
 #![warn(missing_docs)]
 
 pub mod cli;
