@@ -11,17 +11,25 @@
 //! output, store                     trials.csv, curves.csv, config.toml, summary; `done` last
 //! sweep                             `dad sweep`/`dad merge`: seeds × grid, shards, resume
 //! ```
+//!
+//! On logged data instead of a simulator (`dad fit`, `eval`, `predict`, `simulate`):
+//! `trajio` (the trajectory CSV) → `commands::fit` (the learner with and without DaD) →
+//! `model_file` (saved models) → `commands::{eval, predict}`; `demo` rebuilds the authors'
+//! DaD demo data set.
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod commands;
 pub mod config;
 pub mod control;
 pub mod dad;
 pub mod dagger;
 pub mod data;
+pub mod demo;
 pub mod interrupt;
 pub mod learn;
 pub mod lock;
+pub mod model_file;
 pub mod output;
 pub mod registry;
 pub mod rng;
@@ -32,4 +40,5 @@ pub mod store;
 pub mod sweep;
 pub mod system;
 pub mod task;
+pub mod trajio;
 pub mod trial;

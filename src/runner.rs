@@ -10,6 +10,7 @@ use rayon::prelude::*;
 
 use crate::config::{ExperimentSpec, Reference};
 use crate::dagger::{self, IterationRecord};
+use crate::trajio::{RUN_INITIAL, RUN_TEST};
 use crate::trial::{Shared, TrialData};
 
 /// Everything a run produces.
@@ -21,7 +22,10 @@ pub struct RunResult {
     pub methods: Vec<String>,
     /// Why the expert is missing, if it is.
     pub expert_error: Option<String>,
-    /// Trajectories collected on the true system: (trial, method, iteration, trajectory).
+    /// Trajectories collected on the true system: (trial, method, iteration, trajectory),
+    /// per trial the shared initial data (method [`RUN_INITIAL`]) and test trajectories
+    /// ([`RUN_TEST`]), both iteration 0, then each method's roll-outs with the iteration
+    /// whose data set first holds them.
     pub trajectories: Vec<(u32, String, usize, crate::data::Trajectory)>,
 }
 
@@ -53,16 +57,37 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
         .flat_map(|t| (0..e.methods.len()).map(move |m| (t, m)))
         .collect();
     let tick = || bar.inc(1);
-    let records: Vec<IterationRecord> = jobs
+    let runs: Vec<_> = jobs
         .par_iter()
-        .flat_map_iter(|&(t, m)| dagger::run(spec, &shared, &trials[t], e.methods[m], &tick))
+        .map(|&(t, m)| dagger::run_collecting(spec, &shared, &trials[t], e.methods[m], &tick))
         .collect();
+    // What was collected on the true system (`dad run --save-trajectories`): per trial,
+    // the shared initial and test data, then each method's roll-outs.
+    let mut trajectories = Vec::new();
+    for (ti, data) in trials.iter().enumerate() {
+        for (name, set) in [(RUN_INITIAL, &data.initial), (RUN_TEST, &data.test)] {
+            let rows = set
+                .iter()
+                .map(|tr| (data.trial, name.to_string(), 0, tr.clone()));
+            trajectories.extend(rows);
+        }
+        for (&(_, m), (_, got)) in jobs.iter().zip(&runs).filter(|(j, _)| j.0 == ti) {
+            let method = e.methods[m].as_str();
+            let rows = got
+                .iter()
+                .map(|(k, tr)| (data.trial, method.to_string(), *k, tr.clone()));
+            trajectories.extend(rows);
+        }
+    }
+    let records: Vec<IterationRecord> = runs.into_iter().flat_map(|(r, _)| r).collect();
     bar.finish_and_clear();
     let references: Vec<TrialReferences> = trials
         .iter()
         .map(|d| (d.trial, d.references.clone()))
         .collect();
-    assemble(spec, records, &references, shared.expert.err())
+    let mut result = assemble(spec, records, &references, shared.expert.err());
+    result.trajectories = trajectories;
+    result
 }
 
 /// One trial's reference results: (trial, [(reference, mean cost, failed roll-outs)]).

@@ -6,7 +6,7 @@
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
-use faer::{Accum, Col, ColRef, Mat, Side};
+use faer::{Accum, Col, ColMut, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
 use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
@@ -201,6 +201,9 @@ pub struct RidgeModel {
     n_u: usize,
     /// ∂Δ/∂z in raw input units, n × d (W[..d]ᵀ scaled by 1/σ).
     raw_jacobian: Mat<f64>,
+    /// W row-major ((d + 1) × n): row j, the weights of input j for every output, is
+    /// contiguous, so `predict` updates the n sums together.
+    rows: Vec<f64>,
 }
 
 impl RidgeModel {
@@ -208,12 +211,78 @@ impl RidgeModel {
     pub fn new(weights: Mat<f64>, scaler: Standardizer, n_x: usize, n_u: usize) -> Self {
         let d = n_x + n_u;
         let raw_jacobian = Mat::from_fn(n_x, d, |i, j| weights[(j, i)] / scaler.std[j]);
+        let rows = (0..weights.nrows())
+            .flat_map(|j| (0..n_x).map(move |i| (j, i)))
+            .map(|(j, i)| weights[(j, i)])
+            .collect();
         Self {
             weights,
             scaler,
             n_x,
             n_u,
             raw_jacobian,
+            rows,
+        }
+    }
+}
+
+impl RidgeModel {
+    /// [`Model::predict_to`] for n = N: [`RidgeModel::accumulate`] with the sums, the state
+    /// and every weight row of fixed size, so they live in registers without bounds checks.
+    #[inline(always)]
+    fn predict_n<const N: usize>(
+        &self,
+        x: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+        mut out: ColMut<'_, f64>,
+    ) {
+        let d = N + self.n_u;
+        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        let (body, intercept) = self.rows[..(d + 1) * N].split_at(d * N);
+        let mut acc = [0.0; N];
+        acc.copy_from_slice(intercept);
+        let xs: [f64; N] = std::array::from_fn(|i| x[i]);
+        let (wx, wu) = body.split_at(N * N);
+        for (j, w) in wx.chunks_exact(N).enumerate() {
+            let (c, s) = (xs[j] - mean[j], std[j]);
+            for i in 0..N {
+                acc[i] += w[i] * c / s;
+            }
+        }
+        for (j, w) in wu.chunks_exact(N).enumerate() {
+            let (c, s) = (u[j] - mean[N + j], std[N + j]);
+            for i in 0..N {
+                acc[i] += w[i] * c / s;
+            }
+        }
+        for i in 0..N {
+            out[i] = xs[i] + acc[i];
+        }
+    }
+
+    /// out_i = x_i + (W_di + Σ_j W_ji (z_j − μ_j) / σ_j), the sum over j = 0..d in order
+    /// after the intercept. The n sums advance together, one weight row at a time:
+    /// elementwise, so the compiler vectorises it without reordering any sum.
+    fn accumulate(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+        let n = self.n_x;
+        let d = n + self.n_u;
+        let mut acc = vec![0.0; n];
+        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        let rows = &self.rows[..(d + 1) * n];
+        acc.copy_from_slice(&rows[d * n..]);
+        for j in 0..d {
+            let c = if j < n {
+                x[j] - mean[j]
+            } else {
+                u[j - n] - mean[j]
+            };
+            let s = std[j];
+            for (a, w) in acc.iter_mut().zip(&rows[j * n..(j + 1) * n]) {
+                *a += w * c / s;
+            }
+        }
+        for (i, a) in acc.iter().enumerate() {
+            out[i] = x[i] + a;
         }
     }
 }
@@ -226,16 +295,23 @@ impl Model for RidgeModel {
         self.n_u
     }
     fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        let d = self.n_x + self.n_u;
-        let w = &self.weights;
-        Col::from_fn(self.n_x, |i| {
-            let mut acc = w[(d, i)];
-            for j in 0..d {
-                let v = if j < self.n_x { x[j] } else { u[j - self.n_x] };
-                acc += w[(j, i)] * (v - self.scaler.mean[j]) / self.scaler.std[j];
-            }
-            x[i] + acc
-        })
+        let mut out = Col::zeros(self.n_x);
+        self.predict_to(x, u, out.as_mut());
+        out
+    }
+    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, out: ColMut<'_, f64>) {
+        // The common state sizes get sums held in registers; the rest, a heap buffer.
+        match self.n_x {
+            1 => self.predict_n::<1>(x, u, out),
+            2 => self.predict_n::<2>(x, u, out),
+            3 => self.predict_n::<3>(x, u, out),
+            4 => self.predict_n::<4>(x, u, out),
+            5 => self.predict_n::<5>(x, u, out),
+            6 => self.predict_n::<6>(x, u, out),
+            7 => self.predict_n::<7>(x, u, out),
+            8 => self.predict_n::<8>(x, u, out),
+            _ => self.accumulate(x, u, out),
+        }
     }
     fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         let n = self.n_x;
@@ -244,6 +320,9 @@ impl Model for RidgeModel {
         });
         let b = Mat::from_fn(n, self.n_u, |i, j| self.raw_jacobian[(i, n + j)]);
         (a, b)
+    }
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
     }
 }
 
