@@ -64,7 +64,7 @@ pub fn run_collecting(
     let mut collected = Vec::new();
     let e = &spec.config.experiment;
     let (sys, task, seed, trial) = (spec.system.as_ref(), &spec.task, e.seed, data.trial);
-    let project = |x: &mut faer::Col<f64>| sys.project(x);
+    let project = |x: &mut [f64]| sys.project(x);
     let mut trajectories: Vec<Trajectory> = data.initial.clone();
     let mut best = f64::INFINITY;
     let mut records = Vec::with_capacity(e.iterations);

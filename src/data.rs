@@ -2,6 +2,23 @@
 
 use faer::Col;
 
+/// The entries of an owned column as a slice (an owned `Col` is always contiguous), for the
+/// inner loops where faer's generic iterators cost more than the arithmetic.
+#[inline]
+pub fn values(c: &Col<f64>) -> &[f64] {
+    c.try_as_col_major()
+        .expect("an owned column is contiguous")
+        .as_slice()
+}
+
+/// [`values`], mutable.
+#[inline]
+pub fn values_mut(c: &mut Col<f64>) -> &mut [f64] {
+    c.try_as_col_major_mut()
+        .expect("an owned column is contiguous")
+        .as_slice_mut()
+}
+
 /// One roll-out: T+1 states x_0..x_T (each n, the system's observations) and the T controls
 /// u_0..u_{T-1} (each m) applied between them.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,10 +106,14 @@ impl PairSet {
     }
     /// Adds the pair ([x, u], x_next − x).
     pub fn push(&mut self, x: &Col<f64>, u: &Col<f64>, x_next: &Col<f64>) {
-        self.inputs.extend(x.iter());
-        self.inputs.extend(u.iter());
+        self.push_values(values(x), values(u), values(x_next));
+    }
+    /// [`PairSet::push`] on the entries (n, m, n).
+    pub fn push_values(&mut self, x: &[f64], u: &[f64], x_next: &[f64]) {
+        self.inputs.extend_from_slice(x);
+        self.inputs.extend_from_slice(u);
         self.targets
-            .extend(x_next.iter().zip(x.iter()).map(|(a, b)| a - b));
+            .extend(x_next.iter().zip(x).map(|(a, b)| a - b));
     }
     /// Input row i.
     pub fn input(&self, i: usize) -> &[f64] {

@@ -192,7 +192,7 @@ impl Ilqr {
             let (u, _) = squash.apply(&v);
             cost += self.stage_cost(sys, task, t, &xs[t], &v, &u);
             let mut next = model.predict(xs[t].as_ref(), u.as_ref());
-            sys.project(&mut next);
+            sys.project(crate::data::values_mut(&mut next));
             if !next.iter().all(|x| x.is_finite()) || !cost.is_finite() {
                 return None;
             }

@@ -125,7 +125,7 @@ pub fn linearize(
     }
     let out = |z: ColRef<'_, f64>| {
         let mut z = z.to_owned();
-        system.project(&mut z);
+        system.project(crate::data::values_mut(&mut z));
         system.state_error(z.as_ref(), x_ref)
     };
     let e_next = out(y.as_ref());

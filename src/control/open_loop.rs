@@ -126,7 +126,7 @@ impl OpenLoop {
             x0,
             |x, u| {
                 let mut next = model.predict(x, u);
-                system.project(&mut next);
+                system.project(crate::data::values_mut(&mut next));
                 next
             },
             |x| x.to_owned(),

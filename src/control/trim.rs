@@ -42,7 +42,7 @@ pub fn least_squares_trim(
         .collect();
     let out = |z: ColRef<'_, f64>| {
         let mut z = z.to_owned();
-        system.project(&mut z);
+        system.project(crate::data::values_mut(&mut z));
         system.state_error(z.as_ref(), x_ref)
     };
     let mut u = system.zero_control(x_ref);

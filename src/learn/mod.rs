@@ -67,6 +67,24 @@ pub trait Model: Send + Sync {
     fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         out.copy_from(self.predict(x, u));
     }
+    /// [`Model::predict_to`] for a batch of B pairs stored back to back: `x` and `out` hold
+    /// B states of n, `u` B controls of m. The same bits as B calls of `predict_to`; models
+    /// override it to avoid a call and its checks per pair (DaD's roll-outs advance every
+    /// trajectory by one step as one batch).
+    fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        let (n, m) = (self.state_dim(), self.control_dim());
+        if n == 0 {
+            return;
+        }
+        let us = (0..).map(|k: usize| &u[k * m..(k + 1) * m]);
+        for ((xk, uk), ok) in x.chunks_exact(n).zip(us).zip(out.chunks_exact_mut(n)) {
+            self.predict_to(
+                ColRef::from_slice(xk),
+                ColRef::from_slice(uk),
+                ColMut::from_slice_mut(ok),
+            );
+        }
+    }
     /// The concrete model, for saving it to a file (`model_file`); `None` for models that
     /// cannot be saved (the true dynamics, test doubles).
     fn as_any(&self) -> Option<&dyn std::any::Any> {

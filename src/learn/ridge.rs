@@ -201,8 +201,9 @@ pub struct RidgeModel {
     n_u: usize,
     /// ∂Δ/∂z in raw input units, n × d (W[..d]ᵀ scaled by 1/σ).
     raw_jacobian: Mat<f64>,
-    /// W row-major ((d + 1) × n): row j, the weights of input j for every output, is
-    /// contiguous, so `predict` updates the n sums together.
+    /// The weights in raw input units, row-major ((d + 1) × n): row j < d is W_j / σ_j, the
+    /// weights of centred input j for every output, contiguous so `predict` updates the n
+    /// sums together; row d is the intercept.
     rows: Vec<f64>,
 }
 
@@ -213,7 +214,13 @@ impl RidgeModel {
         let raw_jacobian = Mat::from_fn(n_x, d, |i, j| weights[(j, i)] / scaler.std[j]);
         let rows = (0..weights.nrows())
             .flat_map(|j| (0..n_x).map(move |i| (j, i)))
-            .map(|(j, i)| weights[(j, i)])
+            .map(|(j, i)| {
+                if j < d {
+                    raw_jacobian[(i, j)]
+                } else {
+                    weights[(j, i)]
+                }
+            })
             .collect();
         Self {
             weights,
@@ -227,47 +234,83 @@ impl RidgeModel {
 }
 
 impl RidgeModel {
-    /// [`Model::predict_to`] for n = N: [`RidgeModel::accumulate`] with the sums, the state
-    /// and every weight row of fixed size, so they live in registers without bounds checks.
+    /// [`RidgeModel::accumulate`] for n = N on contiguous slices: the sums, the state and
+    /// every weight row of fixed size, so they live in registers without bounds checks.
     #[inline(always)]
-    fn predict_n<const N: usize>(
-        &self,
-        x: ColRef<'_, f64>,
-        u: ColRef<'_, f64>,
-        mut out: ColMut<'_, f64>,
-    ) {
+    fn predict_n<const N: usize>(&self, x: &[f64; N], u: &[f64], out: &mut [f64; N]) {
         let d = N + self.n_u;
-        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        let mean = &self.scaler.mean[..d];
         let (body, intercept) = self.rows[..(d + 1) * N].split_at(d * N);
         let mut acc = [0.0; N];
         acc.copy_from_slice(intercept);
-        let xs: [f64; N] = std::array::from_fn(|i| x[i]);
         let (wx, wu) = body.split_at(N * N);
-        for (j, w) in wx.chunks_exact(N).enumerate() {
-            let (c, s) = (xs[j] - mean[j], std[j]);
+        for ((w, xj), mj) in wx.chunks_exact(N).zip(x).zip(mean) {
+            let c = xj - mj;
             for i in 0..N {
-                acc[i] += w[i] * c / s;
+                acc[i] += w[i] * c;
             }
         }
-        for (j, w) in wu.chunks_exact(N).enumerate() {
-            let (c, s) = (u[j] - mean[N + j], std[N + j]);
+        for ((w, uj), mj) in wu.chunks_exact(N).zip(u).zip(&mean[N..]) {
+            let c = uj - mj;
             for i in 0..N {
-                acc[i] += w[i] * c / s;
+                acc[i] += w[i] * c;
             }
         }
         for i in 0..N {
-            out[i] = xs[i] + acc[i];
+            out[i] = x[i] + acc[i];
         }
     }
 
-    /// out_i = x_i + (W_di + Σ_j W_ji (z_j − μ_j) / σ_j), the sum over j = 0..d in order
-    /// after the intercept. The n sums advance together, one weight row at a time:
-    /// elementwise, so the compiler vectorises it without reordering any sum.
+    /// [`Model::predict_batch`] for n = N: [`RidgeModel::predict_n`] pair by pair.
+    fn predict_batch_n<const N: usize>(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        let m = self.n_u;
+        let (xs, _) = x.as_chunks::<N>();
+        let (outs, _) = out.as_chunks_mut::<N>();
+        for (k, (xk, ok)) in xs.iter().zip(outs).enumerate() {
+            self.predict_n(xk, &u[k * m..(k + 1) * m], ok);
+        }
+    }
+
+    /// [`RidgeModel::predict_n`] when `x`, `u` and `out` are contiguous with the model's
+    /// sizes; false (nothing written) otherwise.
+    fn predict_fixed<const N: usize>(
+        &self,
+        x: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+        out: &mut ColMut<'_, f64>,
+    ) -> bool {
+        let (Some(x), Some(u), Some(o)) = (
+            x.try_as_col_major(),
+            u.try_as_col_major(),
+            out.rb_mut().try_as_col_major_mut(),
+        ) else {
+            return false;
+        };
+        let (Ok(x), Ok(o)) = (
+            <&[f64; N]>::try_from(x.as_slice()),
+            <&mut [f64; N]>::try_from(o.as_slice_mut()),
+        ) else {
+            return false;
+        };
+        let u = u.as_slice();
+        if u.len() != self.n_u {
+            return false;
+        }
+        self.predict_n(x, u, o);
+        true
+    }
+
+    /// out_i = x_i + (W_di + Σ_j (W_ji / σ_j)(z_j − μ_j)), the sum over j = 0..d in order
+    /// after the intercept: centred inputs times the weights in raw units, no division per
+    /// prediction (division bounded DaD's roll-outs), and as free of cancellation as the
+    /// standardised form when the inputs sit far from zero. The n sums advance together, one
+    /// weight row at a time: elementwise, so the compiler vectorises it without reordering
+    /// any sum.
     fn accumulate(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         let n = self.n_x;
         let d = n + self.n_u;
         let mut acc = vec![0.0; n];
-        let (mean, std) = (&self.scaler.mean[..d], &self.scaler.std[..d]);
+        let mean = &self.scaler.mean[..d];
         let rows = &self.rows[..(d + 1) * n];
         acc.copy_from_slice(&rows[d * n..]);
         for j in 0..d {
@@ -276,9 +319,8 @@ impl RidgeModel {
             } else {
                 u[j - n] - mean[j]
             };
-            let s = std[j];
             for (a, w) in acc.iter_mut().zip(&rows[j * n..(j + 1) * n]) {
-                *a += w * c / s;
+                *a += w * c;
             }
         }
         for (i, a) in acc.iter().enumerate() {
@@ -299,18 +341,45 @@ impl Model for RidgeModel {
         self.predict_to(x, u, out.as_mut());
         out
     }
-    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, out: ColMut<'_, f64>) {
-        // The common state sizes get sums held in registers; the rest, a heap buffer.
+    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+        // The common state sizes get sums held in registers; the rest, and strided views, a
+        // heap buffer. Both do the same arithmetic in the same order (the same bits).
+        let done = match self.n_x {
+            1 => self.predict_fixed::<1>(x, u, &mut out),
+            2 => self.predict_fixed::<2>(x, u, &mut out),
+            3 => self.predict_fixed::<3>(x, u, &mut out),
+            4 => self.predict_fixed::<4>(x, u, &mut out),
+            5 => self.predict_fixed::<5>(x, u, &mut out),
+            6 => self.predict_fixed::<6>(x, u, &mut out),
+            7 => self.predict_fixed::<7>(x, u, &mut out),
+            8 => self.predict_fixed::<8>(x, u, &mut out),
+            _ => false,
+        };
+        if !done {
+            self.accumulate(x, u, out);
+        }
+    }
+    fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         match self.n_x {
-            1 => self.predict_n::<1>(x, u, out),
-            2 => self.predict_n::<2>(x, u, out),
-            3 => self.predict_n::<3>(x, u, out),
-            4 => self.predict_n::<4>(x, u, out),
-            5 => self.predict_n::<5>(x, u, out),
-            6 => self.predict_n::<6>(x, u, out),
-            7 => self.predict_n::<7>(x, u, out),
-            8 => self.predict_n::<8>(x, u, out),
-            _ => self.accumulate(x, u, out),
+            1 => self.predict_batch_n::<1>(x, u, out),
+            2 => self.predict_batch_n::<2>(x, u, out),
+            3 => self.predict_batch_n::<3>(x, u, out),
+            4 => self.predict_batch_n::<4>(x, u, out),
+            5 => self.predict_batch_n::<5>(x, u, out),
+            6 => self.predict_batch_n::<6>(x, u, out),
+            7 => self.predict_batch_n::<7>(x, u, out),
+            8 => self.predict_batch_n::<8>(x, u, out),
+            n => {
+                let m = self.n_u;
+                let us = (0..).map(|k: usize| &u[k * m..(k + 1) * m]);
+                for ((xk, uk), ok) in x.chunks_exact(n).zip(us).zip(out.chunks_exact_mut(n)) {
+                    self.accumulate(
+                        ColRef::from_slice(xk),
+                        ColRef::from_slice(uk),
+                        ColMut::from_slice_mut(ok),
+                    );
+                }
+            }
         }
     }
     fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {

@@ -108,6 +108,6 @@ pub trait System: Send + Sync {
         !x.iter().all(|v| v.is_finite())
     }
     /// Maps a predicted observation back onto the state manifold (e.g. renormalises a
-    /// quaternion). Identity by default.
-    fn project(&self, _x: &mut Col<f64>) {}
+    /// quaternion); `x` holds its n entries. Identity by default.
+    fn project(&self, _x: &mut [f64]) {}
 }

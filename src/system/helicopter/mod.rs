@@ -312,7 +312,7 @@ impl System for Helicopter {
         !x.iter().all(|v| v.is_finite()) || p2 > self.crash_radius * self.crash_radius
     }
     /// Renormalises the quaternion (left as is when its norm is 0 or not finite).
-    fn project(&self, x: &mut Col<f64>) {
+    fn project(&self, x: &mut [f64]) {
         let n = (0..4).map(|i| x[Q0 + i] * x[Q0 + i]).sum::<f64>().sqrt();
         if n.is_finite() && n > 0.0 {
             (0..4).for_each(|i| x[Q0 + i] /= n);
@@ -376,7 +376,7 @@ mod tests {
                 let z: f64 = StandardNormal.sample(&mut rng);
                 xb[i] + 0.3 * z
             });
-            h.project(&mut y);
+            h.project(crate::data::values_mut(&mut y));
             let d = h.state_error(y.as_ref(), xb.as_ref());
             let back = h.compose(xb.as_ref(), d.as_ref());
             // q and −q are the same attitude; the error-state picks the sign with w ≥ 0.
@@ -483,7 +483,7 @@ mod tests {
         assert!(h.is_failed(x.as_ref()));
         let mut x = h.trim_state();
         (0..4).for_each(|i| x[Q0 + i] *= 3.0);
-        h.project(&mut x);
+        h.project(crate::data::values_mut(&mut x));
         assert!((&x - &h.trim_state()).norm_max() < 1e-15);
         assert_eq!(h.zero_control(x.as_ref()), zero4());
     }

@@ -333,7 +333,7 @@ fn constant_coordinate_absorbs_a_model_drift_at_the_goal() {
     for t in 0..600 {
         let u = pi.act(t, x.as_ref(), &mut stream(0, 0, Purpose::Control, 0));
         x = model.predict(x.as_ref(), u.as_ref());
-        h.project(&mut x);
+        h.project(crate::data::values_mut(&mut x));
     }
     let e = h.state_error(x.as_ref(), xs.as_ref());
     assert!((4..20).all(|i| e[i].abs() < 1e-3), "settled error {:?}", e);

@@ -8,15 +8,18 @@
 //! the model (the initial one included) with the lowest multi-step error on the validation
 //! trajectories.
 
+mod rollouts;
+
 use std::sync::Arc;
 
-use faer::Col;
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
-use crate::data::{PairSet, Trajectory};
+use crate::data::{values, PairSet, Trajectory};
 use crate::learn::{FitError, Learner, Model};
 use crate::rng::TrialRng;
+use rollouts::Rollouts;
+pub use rollouts::{multistep_error, no_projection, rollout, trajectory_error, Projection};
 
 /// Which trajectories pick the returned model (Alg. 1, line 11).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
@@ -131,131 +134,6 @@ pub struct DadResult {
     pub iterations: Vec<DadIteration>,
 }
 
-/// Maps a predicted state back onto the state manifold (e.g. quaternion renormalisation).
-pub type Projection<'a> = &'a (dyn Fn(&mut Col<f64>) + Sync);
-
-/// Eq. 3 with projection: x̂_0 = x_0, x̂_{t+1} = project(f̂(x̂_t, u_t)). Stops after the
-/// first non-finite prediction.
-pub fn rollout(
-    model: &dyn Model,
-    x0: &Col<f64>,
-    us: &[Col<f64>],
-    project: Projection<'_>,
-) -> Vec<Col<f64>> {
-    let mut buf = RolloutBuffer::default();
-    buf.run(model, x0, us, project);
-    buf.states.truncate(buf.len);
-    buf.states
-}
-
-/// Roll-out states reused from one roll-out to the next, so DaD's repeated roll-outs and
-/// error evaluations allocate nothing once warm (allocation dominated its run time).
-#[derive(Default)]
-struct RolloutBuffer {
-    /// x̂_0, x̂_1, …; the first `len` belong to the last roll-out.
-    states: Vec<Col<f64>>,
-    /// Length of the last roll-out.
-    len: usize,
-}
-
-impl RolloutBuffer {
-    /// [`rollout`] into the buffer: afterwards `states[..len]` is the roll-out.
-    fn run(&mut self, model: &dyn Model, x0: &Col<f64>, us: &[Col<f64>], project: Projection<'_>) {
-        let n = x0.nrows();
-        if self.states.first().is_some_and(|x| x.nrows() != n) {
-            self.states.clear();
-        }
-        if self.states.len() < us.len() + 1 {
-            self.states.resize(us.len() + 1, Col::zeros(n));
-        }
-        self.states[0].copy_from(x0);
-        self.len = 1;
-        for (t, u) in us.iter().enumerate() {
-            let (done, rest) = self.states.split_at_mut(t + 1);
-            let next = &mut rest[0];
-            model.predict_to(done[t].as_ref(), u.as_ref(), next.as_mut());
-            project(next);
-            self.len += 1;
-            if !next.iter().all(|v| v.is_finite()) {
-                break;
-            }
-        }
-    }
-
-    /// ‖a − b‖², summed in coordinate order (a plain loop: for the few coordinates of a
-    /// state, faer's SIMD reductions cost more in dispatch than in arithmetic).
-    fn squared_distance(a: &Col<f64>, b: &Col<f64>) -> f64 {
-        a.iter().zip(b.iter()).map(|(p, q)| (p - q) * (p - q)).sum()
-    }
-
-    /// The aligned error of the last roll-out against `tr` (see [`trajectory_error`]).
-    fn aligned_error(&mut self, tr: &Trajectory) -> f64 {
-        if self.len < tr.states.len() {
-            return f64::INFINITY;
-        }
-        let states = &self.states;
-        let s: f64 = (1..tr.states.len())
-            .map(|t| Self::squared_distance(&tr.states[t], &states[t]))
-            .sum();
-        let e = (s / tr.len().max(1) as f64).sqrt();
-        if e.is_finite() {
-            e
-        } else {
-            f64::INFINITY
-        }
-    }
-
-    /// [`trajectory_error`] with this buffer.
-    fn trajectory_error(
-        &mut self,
-        model: &dyn Model,
-        tr: &Trajectory,
-        project: Projection<'_>,
-    ) -> f64 {
-        if tr.is_empty() {
-            return 0.0;
-        }
-        self.run(model, &tr.states[0], &tr.controls, project);
-        self.aligned_error(tr)
-    }
-
-    /// [`multistep_error`] with this buffer.
-    fn multistep_error(
-        &mut self,
-        model: &dyn Model,
-        trajectories: &[Trajectory],
-        project: Projection<'_>,
-    ) -> f64 {
-        if trajectories.is_empty() {
-            return f64::NAN;
-        }
-        trajectories
-            .iter()
-            .map(|t| self.trajectory_error(model, t, project))
-            .sum::<f64>()
-            / trajectories.len() as f64
-    }
-}
-
-/// Multi-step error of one trajectory: sqrt(mean over t = 1..T of ‖x_t − x̂_t‖²), x̂ rolled
-/// out from the true x_0 with the recorded controls (the aligned form of REFERENCES.md).
-/// Infinite when the roll-out diverges.
-pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
-    RolloutBuffer::default().trajectory_error(model, tr, project)
-}
-
-/// Mean of [`trajectory_error`] over `trajectories`.
-pub fn multistep_error(
-    model: &dyn Model,
-    trajectories: &[Trajectory],
-    project: Projection<'_>,
-) -> f64 {
-    RolloutBuffer::default().multistep_error(model, trajectories, project)
-}
-
-/// The identity projection.
-pub fn no_projection(_x: &mut Col<f64>) {}
-
 impl Dad {
     /// Runs Alg. 1 with `learner` on `train`, selecting on `validation` (which may be the
     /// same trajectories). `rng` drives the seeded sub-sampling; `seed` goes to the learner.
@@ -290,7 +168,7 @@ impl Dad {
             None => learner.start(&data, seed)?,
         };
         let mut model: Arc<dyn Model> = fit.solve()?.into();
-        let mut val_buf = RolloutBuffer::default();
+        let mut val_buf = Rollouts::default();
         let err0 = val_buf.multistep_error(model.as_ref(), validation, project);
         let mut iterations = vec![DadIteration {
             iteration: 0,
@@ -312,8 +190,7 @@ impl Dad {
         let power = train.iter().map(Trajectory::rms_power).sum::<f64>() / train.len() as f64;
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
-        let mut rollouts: Vec<RolloutBuffer> =
-            segments.iter().map(|_| RolloutBuffer::default()).collect();
+        let mut rollouts = Rollouts::default();
         // At most one synthetic pair per training step and iteration: reserve it once rather
         // than growing (and copying) the aggregated set every iteration.
         let per_iteration: usize = segments.iter().map(Trajectory::len).sum();
@@ -322,13 +199,11 @@ impl Dad {
         );
         for n in 1..=self.iterations {
             // Alg. 1 lines 4–8: roll f̂ out along every training segment.
+            rollouts.run(model.as_ref(), segments, project);
             let errors: Vec<f64> = segments
                 .iter()
-                .zip(rollouts.iter_mut())
-                .map(|(s, buf)| {
-                    buf.run(model.as_ref(), &s.states[0], &s.controls, project);
-                    buf.aligned_error(s)
-                })
+                .enumerate()
+                .map(|(k, s)| rollouts.aligned_error(k, s))
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
             let rollout_err = if finite.is_empty() {
@@ -339,16 +214,16 @@ impl Dad {
             let mut new = PairSet::new(n_x, n_u);
             new.reserve(per_iteration);
             let mut generated = 0;
-            for (s, buf) in segments.iter().zip(rollouts.iter_mut()) {
-                let pred = &buf.states[..buf.len];
-                for (t, xh) in pred.iter().enumerate().take(s.len()).skip(1) {
+            for (k, s) in segments.iter().enumerate() {
+                for t in 1..rollouts.len(k).min(s.len()) {
                     generated += 1;
-                    let dev = RolloutBuffer::squared_distance(&s.states[t + 1], xh).sqrt();
+                    let (xh, next) = (rollouts.state(k, t), values(&s.states[t + 1]));
+                    let dev = rollouts::squared_distance(next, xh).sqrt();
                     if dev.is_finite()
                         && dev < self.power_filter * power
                         && dev < self.error_filter * rollout_err
                     {
-                        new.push(xh, &s.controls[t], &s.states[t + 1]);
+                        new.push_values(xh, values(&s.controls[t]), next);
                     }
                 }
             }

@@ -1,0 +1,297 @@
+//! Multi-step roll-outs of a learned model (Eq. 3) and their aligned error (REFERENCES.md):
+//! what DaD does twice per iteration (along the training trajectories, then on the
+//! validation ones), and what `dad eval` reports.
+
+use faer::Col;
+
+use crate::data::{values, values_mut, Trajectory};
+use crate::learn::Model;
+
+/// Maps a predicted state (its n entries) back onto the state manifold (e.g. quaternion
+/// renormalisation).
+pub type Projection<'a> = &'a (dyn Fn(&mut [f64]) + Sync);
+
+/// The identity projection.
+pub fn no_projection(_x: &mut [f64]) {}
+
+/// Eq. 3 with projection: x̂_0 = x_0, x̂_{t+1} = project(f̂(x̂_t, u_t)). Stops after the
+/// first non-finite prediction (which it returns).
+pub fn rollout(
+    model: &dyn Model,
+    x0: &Col<f64>,
+    us: &[Col<f64>],
+    project: Projection<'_>,
+) -> Vec<Col<f64>> {
+    let mut states = Vec::with_capacity(us.len() + 1);
+    states.push(x0.clone());
+    for u in us {
+        let mut next = Col::zeros(x0.nrows());
+        if let Some(x) = states.last() {
+            model.predict_to(x.as_ref(), u.as_ref(), next.as_mut());
+        }
+        project(values_mut(&mut next));
+        let finite = values(&next).iter().all(|v| v.is_finite());
+        states.push(next);
+        if !finite {
+            break;
+        }
+    }
+    states
+}
+
+/// Multi-step error of one trajectory: sqrt(mean over t = 1..T of ‖x_t − x̂_t‖²), x̂ rolled
+/// out from the true x_0 with the recorded controls (the aligned form of REFERENCES.md).
+/// Infinite when the roll-out diverges; 0 for a trajectory without transitions.
+pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
+    let mut r = Rollouts::default();
+    r.run(model, std::slice::from_ref(tr), project);
+    r.aligned_error(0, tr)
+}
+
+/// Mean of [`trajectory_error`] over `trajectories` (NaN when there are none).
+pub fn multistep_error(
+    model: &dyn Model,
+    trajectories: &[Trajectory],
+    project: Projection<'_>,
+) -> f64 {
+    Rollouts::default().multistep_error(model, trajectories, project)
+}
+
+/// ‖a − b‖², summed in coordinate order.
+pub(super) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum()
+}
+
+/// Roll-outs of a set of B trajectories advanced in lockstep: step t of every trajectory is
+/// one [`Model::predict_batch`], then step t + 1. A roll-out is a chain of dependent
+/// predictions; a batch of independent ones costs one call instead of B and lets the
+/// processor overlap them. Each roll-out gets the same bits as alone (`predict_batch` is
+/// `predict_to` pair by pair). The buffers are kept, so repeated roll-outs of the same
+/// trajectories (DaD's iterations) allocate nothing.
+#[derive(Default)]
+pub(super) struct Rollouts {
+    /// State dimension n of the last run.
+    n: usize,
+    /// Trajectories B of the last run.
+    count: usize,
+    /// Time-major states: x̂_t of trajectory k at `((t · B) + k) · n`, t = 0..=max T.
+    states: Vec<f64>,
+    /// States filled per trajectory (x̂_0 included).
+    len: Vec<usize>,
+    /// False once a trajectory's prediction was not finite (its roll-out stops there).
+    alive: Vec<bool>,
+    /// Per step: the trajectories still rolling, and their states, controls and
+    /// predictions back to back (states and predictions are gathered only when some
+    /// trajectory has stopped).
+    active: Vec<usize>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    out: Vec<f64>,
+}
+
+impl Rollouts {
+    /// Rolls `model` out along every trajectory from its x_0 with its recorded controls.
+    pub(super) fn run(
+        &mut self,
+        model: &dyn Model,
+        trajectories: &[Trajectory],
+        project: Projection<'_>,
+    ) {
+        let (n, b) = (model.state_dim(), trajectories.len());
+        let steps = trajectories.iter().map(Trajectory::len).max().unwrap_or(0);
+        (self.n, self.count) = (n, b);
+        self.states.resize((steps + 1) * b * n, 0.0);
+        self.len.clear();
+        self.alive.clear();
+        for (k, tr) in trajectories.iter().enumerate() {
+            let x0 = tr.states.first().map(values).filter(|x| x.len() == n);
+            if let Some(x0) = x0 {
+                self.states[k * n..(k + 1) * n].copy_from_slice(x0);
+            }
+            self.len.push(usize::from(x0.is_some()));
+            self.alive.push(x0.is_some());
+        }
+        for t in 0..steps {
+            self.active.clear();
+            self.u.clear();
+            for (k, tr) in trajectories.iter().enumerate() {
+                if self.alive[k] && t < tr.len() {
+                    self.active.push(k);
+                    self.u.extend_from_slice(values(&tr.controls[t]));
+                }
+            }
+            if self.active.is_empty() {
+                break;
+            }
+            let (done, rest) = self.states.split_at_mut((t + 1) * b * n);
+            let (x, next) = (&done[t * b * n..], &mut rest[..b * n]);
+            if self.active.len() == b {
+                model.predict_batch(x, &self.u, next);
+            } else {
+                self.x.clear();
+                for &k in &self.active {
+                    self.x.extend_from_slice(&x[k * n..(k + 1) * n]);
+                }
+                self.out.resize(self.x.len(), 0.0);
+                model.predict_batch(&self.x, &self.u, &mut self.out);
+                for (&k, pred) in self.active.iter().zip(self.out.chunks_exact(n.max(1))) {
+                    next[k * n..(k + 1) * n].copy_from_slice(pred);
+                }
+            }
+            for &k in &self.active {
+                let xk = &mut next[k * n..(k + 1) * n];
+                project(xk);
+                self.len[k] += 1;
+                self.alive[k] = xk.iter().all(|v| v.is_finite());
+            }
+        }
+    }
+
+    /// States x̂_0..x̂_{len−1} filled for trajectory k by the last run.
+    pub(super) fn len(&self, k: usize) -> usize {
+        self.len[k]
+    }
+
+    /// x̂_t of trajectory k (t < [`Rollouts::len`]).
+    pub(super) fn state(&self, k: usize, t: usize) -> &[f64] {
+        let i = (t * self.count + k) * self.n;
+        &self.states[i..i + self.n]
+    }
+
+    /// The aligned error of trajectory k's last roll-out against `tr` (see
+    /// [`trajectory_error`]).
+    pub(super) fn aligned_error(&self, k: usize, tr: &Trajectory) -> f64 {
+        if tr.is_empty() {
+            return 0.0;
+        }
+        if self.len[k] < tr.states.len() || !self.alive[k] {
+            return f64::INFINITY;
+        }
+        let s: f64 = (1..tr.states.len())
+            .map(|t| squared_distance(values(&tr.states[t]), self.state(k, t)))
+            .sum();
+        let e = (s / tr.len() as f64).sqrt();
+        if e.is_finite() {
+            e
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// [`multistep_error`] with these buffers.
+    pub(super) fn multistep_error(
+        &mut self,
+        model: &dyn Model,
+        trajectories: &[Trajectory],
+        project: Projection<'_>,
+    ) -> f64 {
+        if trajectories.is_empty() {
+            return f64::NAN;
+        }
+        self.run(model, trajectories, project);
+        (0..trajectories.len())
+            .map(|k| self.aligned_error(k, &trajectories[k]))
+            .sum::<f64>()
+            / trajectories.len() as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::PairSet;
+    use crate::learn::ridge::Ridge;
+    use crate::learn::Learner;
+    use faer::ColRef;
+
+    /// A model that is not ridge: predict_batch is the trait's default.
+    struct Halving;
+    impl Model for Halving {
+        fn state_dim(&self) -> usize {
+            2
+        }
+        fn control_dim(&self) -> usize {
+            1
+        }
+        fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+            Col::from_fn(2, |i| {
+                0.5 * x[i] + u[0] + if x[0] > 10.0 { f64::NAN } else { 0.0 }
+            })
+        }
+        fn jacobians(
+            &self,
+            _: ColRef<'_, f64>,
+            _: ColRef<'_, f64>,
+        ) -> (faer::Mat<f64>, faer::Mat<f64>) {
+            unimplemented!("not used")
+        }
+    }
+
+    fn trajectory(len: usize, shift: f64) -> Trajectory {
+        Trajectory {
+            states: (0..=len)
+                .map(|t| Col::from_fn(2, |i| (t as f64 + shift) * (i as f64 + 1.0)))
+                .collect(),
+            controls: (0..len)
+                .map(|t| Col::from_fn(1, |_| 0.3 * t as f64 + shift))
+                .collect(),
+        }
+    }
+
+    fn one_by_one(model: &dyn Model, trs: &[Trajectory], project: Projection<'_>) -> Vec<f64> {
+        trs.iter()
+            .map(|tr| {
+                if tr.is_empty() {
+                    return 0.0;
+                }
+                let xs = rollout(model, &tr.states[0], &tr.controls, project);
+                if xs.len() < tr.states.len()
+                    || !values(&xs[xs.len() - 1]).iter().all(|v| v.is_finite())
+                {
+                    return f64::INFINITY;
+                }
+                let s: f64 = (1..tr.states.len())
+                    .map(|t| squared_distance(values(&tr.states[t]), values(&xs[t])))
+                    .sum();
+                (s / tr.len() as f64).sqrt()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn lockstep_batches_give_the_bits_of_single_rollouts() {
+        // Unequal lengths, an empty trajectory and one that diverges (x0 > 10 → NaN), so the
+        // gathered path runs, with a ridge model (its own predict_batch) and the default.
+        let trs = vec![
+            trajectory(7, 0.1),
+            trajectory(3, -0.4),
+            trajectory(0, 0.2),
+            trajectory(9, 4.0),
+            trajectory(5, 11.0),
+        ];
+        let pairs = PairSet::from_trajectories(2, 1, &trs[..2]);
+        let ridge = Ridge::default().fit(&pairs, 0).expect("fit");
+        let scale = |x: &mut [f64]| x.iter_mut().for_each(|v| *v *= 0.999);
+        for model in [ridge.as_ref(), &Halving as &dyn Model] {
+            for project in [&no_projection as Projection<'_>, &scale] {
+                let mut r = Rollouts::default();
+                r.run(model, &trs, project);
+                let want = one_by_one(model, &trs, project);
+                for (k, tr) in trs.iter().enumerate() {
+                    let got = r.aligned_error(k, tr);
+                    assert_eq!(got.to_bits(), want[k].to_bits(), "trajectory {k}");
+                    assert_eq!(
+                        got.to_bits(),
+                        trajectory_error(model, tr, project).to_bits()
+                    );
+                }
+            }
+        }
+        // The diverging trajectory really diverged under the default-batch model, and the
+        // empty one costs nothing.
+        let mut r = Rollouts::default();
+        r.run(&Halving, &trs, &no_projection);
+        assert!(r.aligned_error(4, &trs[4]).is_infinite());
+        assert_eq!(r.aligned_error(2, &trs[2]), 0.0);
+    }
+}
