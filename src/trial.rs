@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use crate::config::{ExperimentSpec, Reference};
+use crate::config::{ExperimentSpec, Reference, TestPolicy};
 use crate::control::explore::random_policy;
 use crate::control::{Policy, ZeroPolicy};
 use crate::data::Trajectory;
@@ -51,7 +51,8 @@ pub struct TrialData {
     pub trial: u32,
     /// The initial data set (DAgger line 1).
     pub initial: Vec<Trajectory>,
-    /// Fresh exploration trajectories, used only to report multi-step prediction error.
+    /// Fresh trajectories (`experiment.test_policy`), used only to report multi-step
+    /// prediction error.
     pub test: Vec<Trajectory>,
     /// (reference, mean evaluation cost, failed roll-outs); NaN cost when unavailable.
     pub references: Vec<(Reference, f64, usize)>,
@@ -98,9 +99,13 @@ impl TrialData {
                 2000,
             ));
         }
+        let test_policy = match (e.test_policy, &shared.expert) {
+            (TestPolicy::Expert, Ok(expert)) => expert,
+            _ => explore,
+        };
         let test = collect(
             sys,
-            explore.as_ref(),
+            test_policy.as_ref(),
             task,
             TEST_ROLLOUTS,
             seed,
@@ -177,6 +182,39 @@ mod tests {
         };
         assert!(shared.expert.is_ok());
         assert!(cost(Reference::Expert) < 0.5 * cost(Reference::Zero));
+    }
+
+    #[test]
+    fn expert_test_policy_gives_goal_directed_test_trajectories() {
+        // The Erratic's goal is (1.5, 1) m from a start at the origin: the expert's test
+        // drives end near it, the random-command ones do not; the initial data is the same.
+        let text = |policy: &str| {
+            format!(
+                "[experiment]\ntrials = 1\ninitial_rollouts = 2\neval_rollouts = 1\n\
+                 test_policy = \"{policy}\"\n[system.erratic]\n[controller.open_loop]\n"
+            )
+        };
+        let final_distance = |policy: &str| {
+            let spec = spec(&text(policy));
+            let shared = Shared::build(&spec);
+            let data = TrialData::build(&spec, &shared, 0);
+            let goal = &spec.task.reference[0];
+            let d: Vec<f64> = data
+                .test
+                .iter()
+                .map(|tr| {
+                    let x = &tr.states[tr.states.len() - 1];
+                    (x[0] - goal[0]).hypot(x[1] - goal[1])
+                })
+                .collect();
+            (d, data.initial)
+        };
+        let (expert, initial_e) = final_distance("expert");
+        let (explore, initial_x) = final_distance("explore");
+        assert_eq!(initial_e, initial_x);
+        assert!(expert.iter().all(|d| *d < 0.3), "{expert:?}");
+        // Measured: expert 0.013–0.11 m, explore 1.57–1.97 m.
+        assert!(explore.iter().all(|d| *d > 1.0), "{explore:?}");
     }
 
     #[test]

@@ -101,6 +101,7 @@ impl Reference {
 /// | `explore_rollouts` | 1 | exploration roll-outs added per iteration (the constant fraction) | ≥ 0 |
 /// | `initial_random_rollouts` | 0 | extra random-policy roll-outs in the initial data | ≥ 0 |
 /// | `initial_expert_rollouts` | 0 | extra expert roll-outs in the initial data (helicopter: 1) | ≥ 0 |
+/// | `test_policy` | "explore" | what drives the 5 held-out test trajectories per trial (multi-step error only): `explore` = the exploration policy, `expert` = the expert on the true system (goal-directed; the exploration policy if the expert cannot be built) | `explore`, `expert` |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Experiment {
@@ -128,6 +129,18 @@ pub struct Experiment {
     pub initial_random_rollouts: usize,
     /// Extra expert roll-outs in the initial data.
     pub initial_expert_rollouts: usize,
+    /// Policy of the held-out test trajectories.
+    pub test_policy: TestPolicy,
+}
+
+/// What drives the held-out test trajectories (`experiment.test_policy`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum TestPolicy {
+    /// The exploration policy: the data distribution the models are trained on.
+    Explore,
+    /// The expert on the true system: the trajectories a good controller drives.
+    Expert,
 }
 
 impl Default for Experiment {
@@ -145,6 +158,7 @@ impl Default for Experiment {
             explore_rollouts: 1,
             initial_random_rollouts: 0,
             initial_expert_rollouts: 0,
+            test_policy: TestPolicy::Explore,
         }
     }
 }

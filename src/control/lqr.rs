@@ -34,6 +34,7 @@ use crate::task::Task;
 /// | `error_map_step` | 1e-6 | relative central-difference step for the error-state maps' Jacobians | (0, 1e-2] |
 /// | `stability_margin` | 1e-9 | reject a solution with ρ(A − BK) ≥ 1 − margin | [0, 0.5] |
 /// | `trim` | "zero" | the nominal command ū: `zero` = `System::zero_control(x̄)` (the helicopter's hold), `least_squares` = the command that holds x̄ on the model ([`super::trim`]; the arm's trim torque) | `zero`, `least_squares` |
+/// | `drift` | "affine" | what the policy does with the model's drift c at (x̄, ū): `affine` = the feed-forward k of the augmented Riccati recursion (HELICOPTER.md §6's constant column), `ignore` = k = 0, the plain u = ū − K ẽ about the trim | `affine`, `ignore` |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lqr {
@@ -45,6 +46,19 @@ pub struct Lqr {
     pub stability_margin: f64,
     /// How the nominal command ū is chosen.
     pub trim: Trim,
+    /// Whether the model's drift at the goal becomes a feed-forward term.
+    pub drift: Drift,
+}
+
+/// What the policy does with the drift c the trim leaves at the goal.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Drift {
+    /// k = −(R + BᵀPB)⁻¹ Bᵀ (I − A_clᵀ)⁻¹ P c: optimal for the model, so a drift that only
+    /// the model has (where the data never went) becomes a command the true system gets.
+    Affine,
+    /// k = 0: the policy trusts the trim to hold the goal and feeds back on the error only.
+    Ignore,
 }
 
 /// The nominal command ū the LQR linearises about.
@@ -64,6 +78,7 @@ impl Default for Lqr {
             error_map_step: 1e-6,
             stability_margin: 1e-9,
             trim: Trim::Zero,
+            drift: Drift::Affine,
         }
     }
 }
@@ -294,10 +309,13 @@ impl Lqr {
             .partial_piv_lu()
             .solve(&P * &lin.c);
         let M = &R + B.transpose() * &P * B;
-        let k = -M
-            .llt(Side::Lower)
-            .map_err(|_| ControlError::Riccati("r + b'pb is not positive definite".into()))?
-            .solve(B.transpose() * &w);
+        let k = match self.drift {
+            Drift::Affine => -M
+                .llt(Side::Lower)
+                .map_err(|_| ControlError::Riccati("r + b'pb is not positive definite".into()))?
+                .solve(B.transpose() * &w),
+            Drift::Ignore => Col::zeros(m),
+        };
         if !w.is_all_finite() || !k.is_all_finite() {
             return Err(ControlError::Riccati("affine term is not finite".into()));
         }
@@ -606,5 +624,27 @@ mod tests {
         // With the default trim the same plant needs a non-zero affine term.
         let zero = exact().solve(&TrueModel::new(&sys), &sys, &t).unwrap();
         assert!(zero.feedforward.norm_max() > 1e-3);
+    }
+
+    #[test]
+    fn ignoring_the_drift_drops_the_feed_forward_and_keeps_the_gain() {
+        // A drift no input cancels exactly (d not in the range of B): the affine policy
+        // feeds forward against it, the `ignore` policy does not; K is the same.
+        let mut sys = plant([0.0; 4]);
+        sys.d = Col::from_fn(sys.a.nrows(), |i| 0.05 * (i as f64 + 1.0));
+        let t = task([0.0; 4]);
+        let affine = exact().solve(&TrueModel::new(&sys), &sys, &t).unwrap();
+        let ignore = Lqr {
+            drift: Drift::Ignore,
+            ..exact()
+        }
+        .solve(&TrueModel::new(&sys), &sys, &t)
+        .unwrap();
+        assert!(affine.feedforward.norm_max() > 1e-3);
+        assert_eq!(ignore.feedforward.norm_max(), 0.0);
+        assert!((&affine.feedback - &ignore.feedback).norm_max() < 1e-12);
+        let l: Lqr = toml::from_str("drift = \"ignore\"").unwrap();
+        assert_eq!(l.drift, Drift::Ignore);
+        assert!(toml::from_str::<Lqr>("drift = \"cancel\"").is_err());
     }
 }
