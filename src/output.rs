@@ -156,8 +156,8 @@ fn finals(
 }
 
 /// The human-readable summary: final costs (mean ± stderr), DaD's relative change, and the
-/// paired statistics of `dagger+dad` against `dagger` and of each method against the
-/// references.
+/// paired statistics of `dagger+dad` against `dagger` (costs and held-out multi-step error)
+/// and of each method against the references.
 pub fn summary(result: &RunResult, name: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{name}: final iteration, over trials (mean ± stderr)");
@@ -219,6 +219,13 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         "dagger",
         "dagger+dad",
         |r| r.cost,
+    );
+    pair(
+        &mut s,
+        "dagger+dad vs dagger (test error)",
+        "dagger",
+        "dagger+dad",
+        |r| r.test_error,
     );
     for m in ["dagger", "dagger+dad"] {
         pair(&mut s, &format!("{m} vs expert (best)"), "expert", m, |r| {

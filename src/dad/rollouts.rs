@@ -117,7 +117,10 @@ impl Rollouts {
             for (k, tr) in trajectories.iter().enumerate() {
                 if self.alive[k] && t < tr.len() {
                     self.active.push(k);
-                    self.u.extend_from_slice(values(&tr.controls[t]));
+                    // Pushed one by one: a copy call per control costs more than its entries.
+                    for &v in values(&tr.controls[t]) {
+                        self.u.push(v);
+                    }
                 }
             }
             if self.active.is_empty() {

@@ -96,19 +96,28 @@ impl Fit for RidgeFit {
         let d = pairs.input_dim();
         let p = d + 1;
         let mut phi = Mat::<f64>::zeros(BLOCK_ROWS, p);
+        phi.col_as_slice_mut(d).fill(1.0);
         let mut y = Mat::<f64>::zeros(BLOCK_ROWS, self.n_x);
-        let mut z = vec![0.0; d];
+        let (mean, std) = (&self.scaler.mean, &self.scaler.std);
         let mut start = 0;
         while start < pairs.len() {
             let rows = (pairs.len() - start).min(BLOCK_ROWS);
-            for r in 0..rows {
-                self.scaler.apply(pairs.input(start + r), &mut z);
-                for (c, v) in z.iter().enumerate() {
-                    phi[(r, c)] = *v;
+            // Column by column (faer stores columns contiguously): z = (v − μ) / σ as in
+            // `Standardizer::apply`, then the targets.
+            let inputs = &pairs.inputs[start * d..(start + rows) * d];
+            for c in 0..d {
+                let (m, sd) = (mean[c], std[c]);
+                let col = &mut phi.col_as_slice_mut(c)[..rows];
+                for (z, row) in col.iter_mut().zip(inputs.chunks_exact(d)) {
+                    *z = (row[c] - m) / sd;
                 }
-                phi[(r, d)] = 1.0;
-                for (c, v) in pairs.target(start + r).iter().enumerate() {
-                    y[(r, c)] = *v;
+            }
+            let n = self.n_x;
+            let targets = &pairs.targets[start * n..(start + rows) * n];
+            for c in 0..n {
+                let col = &mut y.col_as_slice_mut(c)[..rows];
+                for (v, row) in col.iter_mut().zip(targets.chunks_exact(n)) {
+                    *v = row[c];
                 }
             }
             let pb = phi.as_ref().subrows(0, rows);
@@ -261,8 +270,33 @@ impl RidgeModel {
         }
     }
 
-    /// [`Model::predict_batch`] for n = N: [`RidgeModel::predict_n`] pair by pair.
+    /// [`Model::predict_batch`] for n = N: [`RidgeModel::predict_n`] pair by pair, compiled
+    /// for AVX when the processor has it (4-wide instead of 2-wide multiplies and adds).
+    /// The same operations in the same order either way, so the same bits: Rust never fuses
+    /// a multiply and an add, and FMA is not enabled.
     fn predict_batch_n<const N: usize>(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the processor supports AVX (checked on the line above).
+            unsafe { self.predict_batch_n_avx::<N>(x, u, out) };
+            return;
+        }
+        self.predict_batch_n_plain::<N>(x, u, out);
+    }
+
+    /// [`RidgeModel::predict_batch_n`] with AVX enabled for the inlined loop.
+    ///
+    /// # Safety
+    /// The processor must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn predict_batch_n_avx<const N: usize>(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        self.predict_batch_n_plain::<N>(x, u, out);
+    }
+
+    /// [`RidgeModel::predict_batch_n`] for any instruction set.
+    #[inline(always)]
+    fn predict_batch_n_plain<const N: usize>(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         let m = self.n_u;
         let (xs, _) = x.as_chunks::<N>();
         let (outs, _) = out.as_chunks_mut::<N>();
