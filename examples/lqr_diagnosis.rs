@@ -53,6 +53,9 @@ fn main() -> anyhow::Result<()> {
     let ControllerConfig::Lqr(lqr) = spec.config.controller.clone() else {
         bail!("{path}: the controller is not lqr");
     };
+    if spec.config.dad.validation != dad::dad::Validation::Train {
+        bail!("{path}: lqr_diagnosis refits DaD with validation = \"train\" only");
+    }
     let (sys, task) = (spec.system.as_ref(), &spec.task);
     let truth = TrueModel::new(sys);
     let x_ref = task.reference_at(task.horizon).clone();
