@@ -184,7 +184,7 @@ fn run(args: RunArgs) -> Result<(), CliError> {
         (e.trials * e.methods.len() * e.iterations) as u64,
         args.quiet,
     );
-    let result = pool.install(|| runner::run(&spec, &bar));
+    let result = pool.install(|| runner::run(&spec, &bar, args.save_trajectories));
     write_results(&out, &spec, &result).map_err(CliError::Run)?;
     if args.save_trajectories {
         let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());

@@ -61,7 +61,9 @@ pub fn run_collecting(
     method: Method,
     tick: &(dyn Fn() + Sync),
 ) -> (Vec<IterationRecord>, Vec<(usize, Trajectory)>) {
-    let mut collected = Vec::new();
+    // The iteration whose data set first holds each roll-out appended after the initial
+    // data; the roll-outs themselves are moved out of the data set at the end, not copied.
+    let mut labels: Vec<usize> = Vec::new();
     let e = &spec.config.experiment;
     let (sys, task, seed, trial) = (spec.system.as_ref(), &spec.task, e.seed, data.trial);
     let project = |x: &mut [f64]| sys.project(x);
@@ -207,10 +209,15 @@ pub fn run_collecting(
                 Purpose::Explore,
                 base,
             ));
-            collected.extend(trajectories[before..].iter().map(|t| (k + 1, t.clone())));
+            labels.extend(std::iter::repeat_n(k + 1, trajectories.len() - before));
         }
         tick();
     }
+    let initial = trajectories.len() - labels.len();
+    let collected = labels
+        .into_iter()
+        .zip(trajectories.into_iter().skip(initial))
+        .collect();
     (records, collected)
 }
 

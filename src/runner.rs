@@ -25,7 +25,7 @@ pub struct RunResult {
     /// Trajectories collected on the true system: (trial, method, iteration, trajectory),
     /// per trial the shared initial data (method [`RUN_INITIAL`]) and test trajectories
     /// ([`RUN_TEST`]), both iteration 0, then each method's roll-outs with the iteration
-    /// whose data set first holds them.
+    /// whose data set first holds them. Empty unless asked for ([`run`]).
     pub trajectories: Vec<(u32, String, usize, crate::data::Trajectory)>,
 }
 
@@ -44,8 +44,10 @@ pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
     bar
 }
 
-/// Runs `spec` on the current rayon pool, ticking `bar` once per DAgger iteration.
-pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
+/// Runs `spec` on the current rayon pool, ticking `bar` once per DAgger iteration; with
+/// `keep_trajectories` the result holds every trajectory collected on the true system
+/// (`dad run --save-trajectories`), otherwise none.
+pub fn run(spec: &ExperimentSpec, bar: &ProgressBar, keep_trajectories: bool) -> RunResult {
     faer::set_global_parallelism(faer::Par::Seq);
     let e = &spec.config.experiment;
     let shared = Shared::build(spec);
@@ -63,23 +65,33 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
         .collect();
     // What was collected on the true system (`dad run --save-trajectories`): per trial,
     // the shared initial and test data, then each method's roll-outs.
+    // Moved, not copied: only `--save-trajectories` keeps them.
     let mut trajectories = Vec::new();
-    for (ti, data) in trials.iter().enumerate() {
-        for (name, set) in [(RUN_INITIAL, &data.initial), (RUN_TEST, &data.test)] {
-            let rows = set
-                .iter()
-                .map(|tr| (data.trial, name.to_string(), 0, tr.clone()));
-            trajectories.extend(rows);
-        }
-        for (&(_, m), (_, got)) in jobs.iter().zip(&runs).filter(|(j, _)| j.0 == ti) {
-            let method = e.methods[m].as_str();
-            let rows = got
-                .iter()
-                .map(|(k, tr)| (data.trial, method.to_string(), *k, tr.clone()));
-            trajectories.extend(rows);
+    let mut records: Vec<IterationRecord> = Vec::new();
+    let mut per_trial: Vec<Vec<(usize, Collected)>> = trials.iter().map(|_| Vec::new()).collect();
+    for (&(t, m), (rows, got)) in jobs.iter().zip(runs) {
+        records.extend(rows);
+        if keep_trajectories {
+            per_trial[t].push((m, got));
         }
     }
-    let records: Vec<IterationRecord> = runs.into_iter().flat_map(|(r, _)| r).collect();
+    if keep_trajectories {
+        for (data, runs) in trials.iter().zip(per_trial) {
+            for (name, set) in [(RUN_INITIAL, &data.initial), (RUN_TEST, &data.test)] {
+                let rows = set
+                    .iter()
+                    .map(|tr| (data.trial, name.to_string(), 0, tr.clone()));
+                trajectories.extend(rows);
+            }
+            for (m, got) in runs {
+                let method = e.methods[m].as_str();
+                let rows = got
+                    .into_iter()
+                    .map(|(k, tr)| (data.trial, method.to_string(), k, tr));
+                trajectories.extend(rows);
+            }
+        }
+    }
     bar.finish_and_clear();
     let references: Vec<TrialReferences> = trials
         .iter()
@@ -89,6 +101,9 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar) -> RunResult {
     result.trajectories = trajectories;
     result
 }
+
+/// One method's roll-outs of one trial, each with the iteration whose data set first holds it.
+type Collected = Vec<(usize, crate::data::Trajectory)>;
 
 /// One trial's reference results: (trial, [(reference, mean cost, failed roll-outs)]).
 pub type TrialReferences = (u32, Vec<(Reference, f64, usize)>);
