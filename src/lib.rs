@@ -6,8 +6,9 @@
 //! ```text
 //! config::load + config::validate   TOML → ExperimentSpec (system, task, learner, controller)
 //! runner::run                       trials × methods in parallel (rayon)
-//!   trial::run_method               DAgger (dagger.rs): collect → learn (dad.rs: Alg. 1)
-//!                                   → synthesize (control/) → evaluate on the true system
+//!   trial::TrialData                the data both methods of a trial share
+//!   dagger::run                     DAgger: collect → learn (dad/mod.rs: Alg. 1, roll-outs in
+//!                                   dad/rollouts.rs) → synthesize (control/) → evaluate
 //! output, store                     trials.csv, curves.csv, config.toml, summary; `done` last
 //! sweep                             `dad sweep`/`dad merge`: seeds × grid, shards, resume
 //! ```
