@@ -36,6 +36,11 @@ fn main() -> anyhow::Result<()> {
     let Some(path) = args.first() else {
         bail!("usage: lqr_diagnosis CONFIG [--set KEY=VALUE]...");
     };
+    for pair in args[1..].chunks(2) {
+        if !matches!(pair, [f, _] if f == "--set" || f == "--iteration") {
+            bail!("unexpected argument {:?}: usage: lqr_diagnosis CONFIG [--iteration K] [--set KEY=VALUE]...", pair[0]);
+        }
+    }
     let flag = |name: &str| -> Vec<String> {
         args[1..]
             .chunks(2)
