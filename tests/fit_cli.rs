@@ -325,6 +325,72 @@ fn predict_writes_the_roll_out_next_to_the_truth() {
     assert_ne!(t0.states[5], p0.states[5]);
 }
 
+#[test]
+fn fit_projection_is_saved_with_the_model_and_applied_by_predict() {
+    // Helicopter trajectories (21-D, quaternion in x17..x20) under small random commands
+    // about its hold, from the noise-free simulator.
+    let heli = dad::commands::simulate::build_system("helicopter", &[]).unwrap();
+    let mut rng = stream(5, 0, Purpose::Test, 0);
+    let trajs: Vec<Trajectory> = (0..8)
+        .map(|_| {
+            let mut x = heli.nominal_initial_state();
+            let mut states = vec![x.clone()];
+            let mut controls = vec![];
+            for _ in 0..40 {
+                let hold = heli.zero_control(x.as_ref());
+                let u = Col::from_fn(4, |i| hold[i] + rng.random_range(-0.02..0.02));
+                x = heli.step(x.as_ref(), u.as_ref(), None);
+                states.push(x.clone());
+                controls.push(u);
+            }
+            Trajectory { states, controls }
+        })
+        .collect();
+    let dir = scratch("projection");
+    let data = write(
+        &dir,
+        "heli.csv",
+        &TrajectoryFile::from_trajectories(21, 4, trajs),
+    );
+    // The largest |‖q̂‖ − 1| over the predicted states of `dad predict` after a fit with `set`.
+    let quaternion_drift = |name: &str, set: &[&str]| -> f64 {
+        let fit = dir.join(name);
+        dad()
+            .args(["fit", "--quiet", "--set", "dad.iterations=3"])
+            .args(set)
+            .arg("--data")
+            .arg(&data)
+            .arg("--out")
+            .arg(&fit)
+            .assert()
+            .success();
+        let out = dir.join(format!("{name}.csv"));
+        dad()
+            .arg("predict")
+            .arg("--model")
+            .arg(fit.join("dad.model.json"))
+            .arg("--data")
+            .arg(&data)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        let cols: Vec<String> = (0..21).map(|i| format!("pred_x{i}")).collect();
+        let cols = dad::trajio::Columns::from_lists(Some(&cols.join(",")), None);
+        let pred = TrajectoryFile::read(&out, &cols).unwrap();
+        pred.trajectories
+            .iter()
+            .flat_map(|l| l.trajectory.states.iter())
+            .map(|x| ((17..21).map(|i| x[i] * x[i]).sum::<f64>().sqrt() - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    let projected = quaternion_drift("projected", &["--set", "fit.projection=\"helicopter\""]);
+    let free = quaternion_drift("free", &[]);
+    // Measured: 2.2e-16 with the projection, 0.077 without.
+    assert!(projected < 1e-12, "with the projection: {projected:e}");
+    assert!(free > 1e-9, "without it: {free:e}");
+}
+
 /// Runs `args`, expecting exit 2, one line on stderr containing `want`, and no `out`.
 fn rejects(args: &[&str], data: &Path, out: &Path, want: &str) {
     let o = dad()
@@ -476,6 +542,18 @@ fn bad_settings_and_an_occupied_folder_exit_2() {
         "learner.ridge.alpha: must be >= 0",
     );
     rejects(&["fit", "--set", "fit.sed=3"], data, &out, "fit.sed");
+    rejects(
+        &["fit", "--set", "fit.projection=\"glider\""],
+        data,
+        &out,
+        "fit.projection: unknown system \"glider\"",
+    );
+    rejects(
+        &["fit", "--set", "fit.projection=\"helicopter\""],
+        data,
+        &out,
+        "projects states of 21 entries, but the data has 4",
+    );
     rejects(
         &["simulate", "--system", "glider"],
         data,

@@ -5,10 +5,10 @@
 
 use std::path::PathBuf;
 
-use super::fit::model_columns;
+use super::fit::{model_columns, FitConfig, StateProjection};
 use super::{num, write_folder, DataArgs};
 use crate::cli::CliError;
-use crate::dad::{multistep_error, no_projection, rollout, trajectory_error};
+use crate::dad::{multistep_error, rollout, trajectory_error, Projection};
 use crate::data::Trajectory;
 use crate::learn::Model;
 use crate::model_file::ModelFile;
@@ -31,8 +31,8 @@ pub struct HorizonPoint {
 }
 
 /// ‖x_t − x̂_t‖₂ for t = 1..T along `tr` (infinite after the roll-out stopped).
-pub fn step_errors(model: &dyn Model, tr: &Trajectory) -> Vec<f64> {
-    let pred = rollout(model, &tr.states[0], &tr.controls, &no_projection);
+pub fn step_errors(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> Vec<f64> {
+    let pred = rollout(model, &tr.states[0], &tr.controls, project);
     (1..tr.states.len())
         .map(|t| match pred.get(t) {
             Some(p) => {
@@ -49,8 +49,15 @@ pub fn step_errors(model: &dyn Model, tr: &Trajectory) -> Vec<f64> {
 }
 
 /// The horizon curve of `model` on `trajectories`, k = 1 … the longest T.
-pub fn horizon_curve(model: &dyn Model, trajectories: &[Trajectory]) -> Vec<HorizonPoint> {
-    let errors: Vec<Vec<f64>> = trajectories.iter().map(|t| step_errors(model, t)).collect();
+pub fn horizon_curve(
+    model: &dyn Model,
+    trajectories: &[Trajectory],
+    project: Projection<'_>,
+) -> Vec<HorizonPoint> {
+    let errors: Vec<Vec<f64>> = trajectories
+        .iter()
+        .map(|t| step_errors(model, t, project))
+        .collect();
     let longest = errors.iter().map(Vec::len).max().unwrap_or(0);
     let mut cumulative: Vec<f64> = vec![0.0; errors.len()];
     (1..=longest)
@@ -109,8 +116,9 @@ pub struct EvalArgs {
     pub force: bool,
 }
 
-/// Reads the model and the data (its columns default to the model's), keeps `split`, and
-/// checks that the dimensions agree.
+/// Reads the model and the data (its columns default to the model's), keeps `split`,
+/// checks that the dimensions agree, and returns the state projection the model was fitted
+/// with (`fit.projection` in its config).
 ///
 /// # Errors
 /// [`CliError::Usage`] (exit 2) for a bad model file, bad data, an unknown split or a
@@ -119,7 +127,7 @@ pub fn load(
     model: &std::path::Path,
     data: &DataArgs,
     split: Option<&str>,
-) -> Result<(ModelFile, Box<dyn Model>, TrajectoryFile), CliError> {
+) -> Result<(ModelFile, Box<dyn Model>, TrajectoryFile, StateProjection), CliError> {
     let mf = ModelFile::read(model).map_err(|e| CliError::Usage(e.to_string()))?;
     let m = mf.build().map_err(|e| CliError::Usage(e.to_string()))?;
     let mut file = data.read(Some(&model_columns(&mf)))?;
@@ -134,6 +142,11 @@ pub fn load(
             m.control_dim()
         )));
     }
+    let projection = toml::from_str::<FitConfig>(&mf.config)
+        .map_err(|e| format!("its config does not parse: {e}"))
+        .and_then(|cfg| StateProjection::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}")))
+        .and_then(|p| p.check(m.state_dim()).map(|()| p))
+        .map_err(|e| CliError::Usage(format!("{}: {e}", model.display())))?;
     if let Some(s) = split {
         let s = Split::parse(s).ok_or_else(|| {
             CliError::Usage(format!("--split {s}: expected train, validation or test"))
@@ -147,7 +160,7 @@ pub fn load(
             )));
         }
     }
-    Ok((mf, m, file))
+    Ok((mf, m, file, projection))
 }
 
 /// Runs `dad eval`.
@@ -155,8 +168,9 @@ pub fn load(
 /// # Errors
 /// Exit 2 for bad input (nothing written), 1 when files cannot be written.
 pub fn run(args: EvalArgs) -> Result<(), CliError> {
-    let (mf, model, file) = load(&args.model, &args.data, args.split.as_deref())?;
+    let (mf, model, file, projection) = load(&args.model, &args.data, args.split.as_deref())?;
     let m = model.as_ref();
+    let project = |x: &mut [f64]| projection.apply(x);
     let all: Vec<Trajectory> = file
         .trajectories
         .iter()
@@ -176,11 +190,11 @@ pub fn run(args: EvalArgs) -> Result<(), CliError> {
             mf.method,
             name,
             trajs.len(),
-            num(multistep_error(m, trajs, &no_projection))
+            num(multistep_error(m, trajs, &project))
         ));
     }
-    let per = per_trajectory_csv(m, &file.trajectories);
-    let curve = horizon_curve(m, &all);
+    let per = per_trajectory_csv(m, &file.trajectories, &project);
+    let curve = horizon_curve(m, &all, &project);
     if let Some(out) = &args.out {
         write_folder(
             out,
@@ -205,7 +219,7 @@ pub fn run(args: EvalArgs) -> Result<(), CliError> {
         println!(
             "  {name:<12} {:>5} trajectories  {}",
             trajs.len(),
-            num(multistep_error(m, trajs, &no_projection))
+            num(multistep_error(m, trajs, &project))
         );
     }
     let marks: Vec<String> = curve
@@ -223,11 +237,15 @@ pub fn run(args: EvalArgs) -> Result<(), CliError> {
 }
 
 /// `trajectories.csv`: `traj,split,steps,error`, one row per trajectory.
-fn per_trajectory_csv(model: &dyn Model, trajectories: &[Logged]) -> String {
+fn per_trajectory_csv(
+    model: &dyn Model,
+    trajectories: &[Logged],
+    project: Projection<'_>,
+) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
     let _ = w.write_record(["traj", "split", "steps", "error"]);
     for l in trajectories {
-        let e = trajectory_error(model, &l.trajectory, &no_projection);
+        let e = trajectory_error(model, &l.trajectory, project);
         let _ = w.write_record([
             l.id.clone(),
             l.split.as_str().to_string(),
@@ -241,6 +259,7 @@ fn per_trajectory_csv(model: &dyn Model, trajectories: &[Logged]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dad::no_projection;
     use crate::learn::ridge::RidgeModel;
     use crate::learn::Standardizer;
     use faer::{Col, Mat};
@@ -272,7 +291,7 @@ mod tests {
             controls: vec![Col::zeros(1); 2],
         };
         let m = drift();
-        let curve = horizon_curve(&m, &[tr.clone(), short]);
+        let curve = horizon_curve(&m, &[tr.clone(), short], &no_projection);
         assert_eq!(curve.len(), 4);
         for p in &curve {
             assert!((p.error - 0.1 * p.horizon as f64).abs() < 1e-12, "{p:?}");

@@ -16,12 +16,13 @@ use serde::{Deserialize, Serialize};
 use super::{num, write_folder, DataArgs};
 use crate::cli::CliError;
 use crate::config::load::{load_str_as, ConfigError};
-use crate::dad::{multistep_error, no_projection, Dad, DadResult, Validation};
+use crate::dad::{multistep_error, Dad, DadResult, Validation};
 use crate::data::{PairSet, Trajectory};
 use crate::learn::{FitError, Model};
 use crate::model_file::{ModelFile, SavedModel, FORMAT, VERSION};
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
+use crate::system::System;
 use crate::trajio::{Columns, Split, TrajectoryFile};
 
 /// The `dad fit` defaults (the authors' DaD demo: ridge α = 1e-4 with an unpenalised
@@ -51,11 +52,74 @@ max_pairs = 900000
 /// | name | default | meaning | valid range |
 /// |---|---|---|---|
 /// | `seed` | 0 | seeds the validation hold-out, DaD's sub-sampling and the learner (RFF features) | any |
+/// | `projection` | none | a registered system (`dad list`) whose state projection is applied to every predicted state, in DaD's roll-outs and in every reported error (the helicopter's quaternion renormalisation); saved with the model, so `dad eval` and `dad predict` apply it too | a system whose observed state has the data's n entries |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct FitSection {
     /// Seed of every random draw of the fit.
     pub seed: u64,
+    /// The system whose `project` maps predictions back onto the state manifold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub projection: Option<String>,
+}
+
+/// The state projection of `fit.projection`: the named system's, or the identity.
+#[derive(Clone, Default)]
+pub struct StateProjection {
+    system: Option<Arc<dyn System>>,
+}
+
+impl StateProjection {
+    /// The projection `section` names.
+    ///
+    /// # Errors
+    /// `(key, reason)` when the name is not a registered system.
+    pub fn of(section: &FitSection) -> Result<Self, (String, String)> {
+        let Some(name) = &section.projection else {
+            return Ok(Self::default());
+        };
+        match crate::commands::simulate::build_system(name, &[]) {
+            Ok(system) => Ok(Self {
+                system: Some(system),
+            }),
+            Err(_) => {
+                let systems: Vec<&str> = crate::registry::entries()
+                    .iter()
+                    .filter(|e| e.kind == "system")
+                    .map(|e| e.name)
+                    .collect();
+                Err((
+                    "projection".into(),
+                    format!(
+                        "unknown system {name:?}; expected one of {}",
+                        systems.join(", ")
+                    ),
+                ))
+            }
+        }
+    }
+
+    /// Checks that the projection applies to states of `n` entries.
+    ///
+    /// # Errors
+    /// A message naming the system and both sizes.
+    pub fn check(&self, n: usize) -> Result<(), String> {
+        match &self.system {
+            Some(s) if s.observed_dim() != n => Err(format!(
+                "fit.projection = {:?} projects states of {} entries, but the data has {n}",
+                s.name(),
+                s.observed_dim()
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// Projects one predicted state (n entries) in place.
+    pub fn apply(&self, x: &mut [f64]) {
+        if let Some(s) = &self.system {
+            s.project(x);
+        }
+    }
 }
 
 /// The `dad fit` settings: `[fit]`, `[learner.<name>]` (as in experiment configs) and
@@ -120,6 +184,7 @@ impl FitConfig {
             .validate()
             .map_err(at(format!("learner.{}", cfg.learner.name())))?;
         cfg.dad.validate().map_err(at("dad".into()))?;
+        StateProjection::of(&cfg.fit).map_err(at("fit".into()))?;
         let resolved = toml::to_string(&cfg)
             .map_err(|e| source.invalid("", format!("cannot serialise: {e}")))?;
         Ok((cfg, resolved))
@@ -138,6 +203,9 @@ pub enum FitCommandError {
     /// A fitted model has no file format.
     #[error("cannot save the model: {0}")]
     Save(String),
+    /// `fit.projection` does not fit the data.
+    #[error("{0}")]
+    Projection(String),
 }
 
 /// One summary row: a model's multi-step error on one set of trajectories.
@@ -248,12 +316,18 @@ pub fn fit(
     let learner = cfg.learner.build();
     let seed = cfg.fit.seed;
     let (n_x, n_u) = (file.state_dim(), file.control_dim());
+    let projection = StateProjection::of(&cfg.fit)
+        .map_err(|(k, m)| FitCommandError::Projection(format!("fit.{k}: {m}")))?;
+    projection
+        .check(n_x)
+        .map_err(|m| FitCommandError::Projection(format!("{label}: {m}")))?;
+    let project = |x: &mut [f64]| projection.apply(x);
     let initial: Arc<dyn Model> = learner
         .fit(&PairSet::from_trajectories(n_x, n_u, &tr), seed)?
         .into();
     let dad = cfg
         .dad
-        .run(learner.as_ref(), &tr, &va, &no_projection, seed, &mut rng)?;
+        .run(learner.as_ref(), &tr, &va, &project, seed, &mut rng)?;
     let mut summary = Vec::new();
     for (name, model) in [("initial", &initial), ("dad", &dad.model)] {
         for (set, trajs) in [("train", &tr), ("validation", &va), ("test", &te)] {
@@ -261,7 +335,7 @@ pub fn fit(
                 model: name,
                 set,
                 trajectories: trajs.len(),
-                error: multistep_error(model.as_ref(), trajs, &no_projection),
+                error: multistep_error(model.as_ref(), trajs, &project),
             });
         }
     }
@@ -388,7 +462,9 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
     let file = args.data.read(None)?;
     let label = args.data.data.display().to_string();
     let outcome = fit(&file, &cfg, &label).map_err(|e| match e {
-        FitCommandError::NoTraining(_) => CliError::Usage(e.to_string()),
+        FitCommandError::NoTraining(_) | FitCommandError::Projection(_) => {
+            CliError::Usage(e.to_string())
+        }
         _ => CliError::Run(anyhow::anyhow!("{label}: {e}")),
     })?;
     let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {

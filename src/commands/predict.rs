@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use super::eval::load;
 use super::{emit, DataArgs};
 use crate::cli::CliError;
-use crate::dad::{no_projection, rollout};
+use crate::dad::rollout;
 
 /// `dad predict` arguments.
 #[derive(Debug, clap::Args)]
@@ -33,7 +33,7 @@ pub struct PredictArgs {
 /// Exit 2 for bad input or a name clash of the added columns (nothing written), 1 when the
 /// file cannot be written.
 pub fn run(args: PredictArgs) -> Result<(), CliError> {
-    let (_, model, file) = load(&args.model, &args.data, args.split.as_deref())?;
+    let (_, model, file, projection) = load(&args.model, &args.data, args.split.as_deref())?;
     let mut more: Vec<String> = file
         .state_columns
         .iter()
@@ -57,7 +57,12 @@ pub fn run(args: PredictArgs) -> Result<(), CliError> {
         .iter()
         .map(|l| {
             let tr = &l.trajectory;
-            rollout(model.as_ref(), &tr.states[0], &tr.controls, &no_projection)
+            rollout(
+                model.as_ref(),
+                &tr.states[0],
+                &tr.controls,
+                &|x: &mut [f64]| projection.apply(x),
+            )
         })
         .collect();
     let n = file.state_dim();
