@@ -8,38 +8,31 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dad::commands::fit::{fit, fit_csv, select, summary_csv, FitConfig};
+use dad::commands::fit::{fit, fit_csv, summary_csv, FitConfig};
 use dad::dad::no_projection;
-use dad::data::{PairSet, Trajectory};
+use dad::data::PairSet;
 use dad::learn::ridge::Ridge;
 use dad::learn::Learner;
 use dad::model_file::SavedModel;
 use dad::trajio::{Columns, TrajectoryFile};
 
 fn demo(c: &mut Criterion) {
-    let file = dad::demo::file(0);
-    let (cfg, _) = FitConfig::load(None, &[]).expect("defaults");
-    let sel = select(&file, &cfg);
-    let pick = |idx: &[usize]| -> Vec<Trajectory> {
-        idx.iter()
-            .map(|&i| file.trajectories[i].trajectory.clone())
-            .collect()
-    };
-    let (train, validation) = (pick(&sel.train), pick(&sel.validation));
+    let job = dad::demo::dad_job(0).expect("defaults");
+    let (train, validation) = (&job.train, &job.validation);
     assert_eq!((train.len(), validation.len()), (25, 25));
     let ridge = Ridge::default();
-    let alg = cfg.dad.clone();
+    let alg = job.dad.clone();
     assert_eq!((ridge.alpha, alg.iterations), (1e-4, 25));
     let mut g = c.benchmark_group("dad_demo");
     g.measurement_time(Duration::from_secs(4));
     g.bench_function("dad_run/ridge/trajs=25+25/steps=50/iters=25", |b| {
         b.iter(|| {
-            let mut rng = sel.rng.clone();
+            let mut rng = job.rng.clone();
             let r = alg
                 .run(
                     &ridge,
-                    black_box(&train),
-                    &validation,
+                    black_box(train),
+                    validation,
                     &no_projection,
                     0,
                     &mut rng,
@@ -48,12 +41,13 @@ fn demo(c: &mut Criterion) {
             black_box(r.validation_error)
         })
     });
-    let pairs = PairSet::from_trajectories(4, 1, &train);
+    let pairs = PairSet::from_trajectories(4, 1, train);
     g.bench_function("initial_fit/ridge/pairs=1250", |b| {
         b.iter(|| black_box(ridge.fit(black_box(&pairs), 0).expect("fit").state_dim()))
     });
     // `dad fit` without process start and file I/O: parse the CSV, both fits, the outputs.
-    let text = file.to_csv();
+    let (cfg, _) = FitConfig::load(None, &[]).expect("defaults");
+    let text = dad::demo::file(0).to_csv();
     g.bench_function("fit_in_process/trajs=50/steps=50", |b| {
         b.iter(|| {
             let f = TrajectoryFile::parse("demo.csv", black_box(&text), &Columns::default())

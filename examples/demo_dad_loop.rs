@@ -6,9 +6,7 @@
 
 use std::time::Instant;
 
-use dad::commands::fit::{select, FitConfig};
 use dad::dad::no_projection;
-use dad::data::Trajectory;
 use dad::learn::ridge::Ridge;
 
 fn main() -> anyhow::Result<()> {
@@ -16,24 +14,21 @@ fn main() -> anyhow::Result<()> {
         Some(s) => s.parse()?,
         None => 200,
     };
-    let file = dad::demo::file(0);
-    let (cfg, _) = FitConfig::load(None, &[])?;
-    let sel = select(&file, &cfg);
-    let pick = |idx: &[usize]| -> Vec<Trajectory> {
-        idx.iter()
-            .map(|&i| file.trajectories[i].trajectory.clone())
-            .collect()
-    };
-    let (train, validation) = (pick(&sel.train), pick(&sel.validation));
+    let job = dad::demo::dad_job(0)?;
     let ridge = Ridge::default();
     let mut times = Vec::with_capacity(runs);
     let mut last = None;
     for _ in 0..runs.max(1) {
-        let mut rng = sel.rng.clone();
+        let mut rng = job.rng.clone();
         let start = Instant::now();
-        let r = cfg
-            .dad
-            .run(&ridge, &train, &validation, &no_projection, 0, &mut rng)?;
+        let r = job.dad.run(
+            &ridge,
+            &job.train,
+            &job.validation,
+            &no_projection,
+            0,
+            &mut rng,
+        )?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
         last = Some((r.best_iteration, r.validation_error));
     }

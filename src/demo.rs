@@ -13,8 +13,11 @@
 use faer::Col;
 use rand_distr::{Distribution, StandardNormal};
 
+use crate::commands::fit::{select, FitConfig};
+use crate::config::load::ConfigError;
+use crate::dad::Dad;
 use crate::data::Trajectory;
-use crate::rng::{stream, Purpose};
+use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::cartpole::Cartpole;
 use crate::system::System;
 use crate::trajio::TrajectoryFile;
@@ -93,4 +96,37 @@ pub fn file_with_test(seed: u64, test: usize) -> TrajectoryFile {
         f.trajectories.push(l);
     }
     f
+}
+
+/// The DaD part of the demo job as `dad fit` runs it on [`file`] with its default settings.
+pub struct DadJob {
+    /// The training trajectories (the half `dad fit` keeps).
+    pub train: Vec<Trajectory>,
+    /// The validation trajectories (the seeded half it holds out).
+    pub validation: Vec<Trajectory>,
+    /// `dad fit`'s default `[dad]` settings (the authors' 25 iterations).
+    pub dad: Dad,
+    /// The generator DaD continues with after the hold-out draw.
+    pub rng: TrialRng,
+}
+
+/// The [`DadJob`] of `file(seed)` (the benchmark's and `examples/demo_dad_loop.rs`'s job).
+///
+/// # Errors
+/// [`ConfigError`] if `dad fit`'s built-in defaults did not parse (a bug).
+pub fn dad_job(seed: u64) -> Result<DadJob, ConfigError> {
+    let file = file(seed);
+    let (cfg, _) = FitConfig::load(None, &[])?;
+    let sel = select(&file, &cfg);
+    let pick = |idx: &[usize]| -> Vec<Trajectory> {
+        idx.iter()
+            .map(|&i| file.trajectories[i].trajectory.clone())
+            .collect()
+    };
+    Ok(DadJob {
+        train: pick(&sel.train),
+        validation: pick(&sel.validation),
+        dad: cfg.dad,
+        rng: sel.rng,
+    })
 }

@@ -180,25 +180,44 @@ fn write(dir: &Path, name: &str, file: &TrajectoryFile) -> PathBuf {
     p
 }
 
+/// `count` trajectories of `steps` steps: x_0 = `start(rng)`, then `step(x_t, rng)` gives
+/// (x_{t+1}, u_t).
+fn roll_out(
+    rng: &mut dad::rng::TrialRng,
+    count: usize,
+    steps: usize,
+    start: impl Fn(&mut dad::rng::TrialRng) -> Col<f64>,
+    step: impl Fn(&Col<f64>, &mut dad::rng::TrialRng) -> (Col<f64>, Col<f64>),
+) -> Vec<Trajectory> {
+    (0..count)
+        .map(|_| {
+            let mut states = vec![start(rng)];
+            let mut controls = vec![];
+            for _ in 0..steps {
+                let (next, u) = step(&states[states.len() - 1], rng);
+                states.push(next);
+                controls.push(u);
+            }
+            Trajectory { states, controls }
+        })
+        .collect()
+}
+
 #[test]
 fn both_models_recover_a_known_linear_system() {
     let a = faer::mat![[0.98, 0.05, 0.0], [-0.05, 0.97, 0.02], [0.0, 0.0, 0.9]];
     let b = faer::mat![[0.0], [0.1], [0.05]];
     let mut rng = stream(3, 0, Purpose::Test, 0);
-    let trajs: Vec<Trajectory> = (0..12)
-        .map(|_| {
-            let mut x = Col::from_fn(3, |_| rng.random_range(-1.0..1.0));
-            let mut states = vec![x.clone()];
-            let mut controls = vec![];
-            for _ in 0..30 {
-                let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
-                x = &a * &x + &b * &u;
-                states.push(x.clone());
-                controls.push(u);
-            }
-            Trajectory { states, controls }
-        })
-        .collect();
+    let trajs = roll_out(
+        &mut rng,
+        12,
+        30,
+        |rng| Col::from_fn(3, |_| rng.random_range(-1.0..1.0)),
+        |x, rng| {
+            let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
+            (&a * x + &b * &u, u)
+        },
+    );
     let dir = scratch("linear");
     let data = write(
         &dir,
@@ -331,21 +350,17 @@ fn fit_projection_is_saved_with_the_model_and_applied_by_predict() {
     // about its hold, from the noise-free simulator.
     let heli = dad::commands::simulate::build_system("helicopter", &[]).unwrap();
     let mut rng = stream(5, 0, Purpose::Test, 0);
-    let trajs: Vec<Trajectory> = (0..8)
-        .map(|_| {
-            let mut x = heli.nominal_initial_state();
-            let mut states = vec![x.clone()];
-            let mut controls = vec![];
-            for _ in 0..40 {
-                let hold = heli.zero_control(x.as_ref());
-                let u = Col::from_fn(4, |i| hold[i] + rng.random_range(-0.02..0.02));
-                x = heli.step(x.as_ref(), u.as_ref(), None);
-                states.push(x.clone());
-                controls.push(u);
-            }
-            Trajectory { states, controls }
-        })
-        .collect();
+    let trajs = roll_out(
+        &mut rng,
+        8,
+        40,
+        |_| heli.nominal_initial_state(),
+        |x, rng| {
+            let hold = heli.zero_control(x.as_ref());
+            let u = Col::from_fn(4, |i| hold[i] + rng.random_range(-0.02..0.02));
+            (heli.step(x.as_ref(), u.as_ref(), None), u)
+        },
+    );
     let dir = scratch("projection");
     let data = write(
         &dir,
