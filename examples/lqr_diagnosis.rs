@@ -88,8 +88,7 @@ fn main() -> anyhow::Result<()> {
         let data = TrialData::build(&spec, &shared, trial);
         let (n, m) = (sys.observed_dim(), sys.control_dim());
         let project = |x: &mut [f64]| sys.project(x);
-        let learner_seed =
-            seed ^ ((trial as u64) << 32) ^ (iteration as u64).wrapping_mul(0x9e37_79b9);
+        let learner_seed = dad::dagger::learner_seed(seed, trial, iteration);
         for method in [Method::Dagger, Method::DaggerDad] {
             // The data set of `method` at DAgger iteration `iteration`.
             let mut set = data.initial.clone();

@@ -41,6 +41,12 @@ pub struct IterationRecord {
     pub seconds: f64,
 }
 
+/// The learner's seed (RFF features) at DAgger iteration `k` of `trial`: the same for both
+/// methods, so they draw the same features from the same data.
+pub fn learner_seed(seed: u64, trial: u32, k: usize) -> u64 {
+    seed ^ ((trial as u64) << 32) ^ (k as u64).wrapping_mul(0x9e37_79b9)
+}
+
 /// Runs DAgger for `method` on the trial's shared data; `tick` is called after each iteration.
 pub fn run(
     spec: &ExperimentSpec,
@@ -74,7 +80,7 @@ pub fn run_collecting(
     for k in 0..e.iterations {
         let started = Instant::now();
         let transitions: usize = trajectories.iter().map(Trajectory::len).sum();
-        let learner_seed = seed ^ ((trial as u64) << 32) ^ (k as u64).wrapping_mul(0x9e37_79b9);
+        let learner_seed = learner_seed(seed, trial, k);
         let fitted: Result<(Arc<dyn Model>, f64), String> = match method {
             Method::Dagger => spec
                 .learner
