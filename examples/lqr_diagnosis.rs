@@ -17,19 +17,16 @@
 use anyhow::{bail, Context};
 use dad::config::load::load;
 use dad::config::validate::validate;
-use dad::config::Method;
 use dad::control::dare::spectral_radius;
 use dad::control::lqr::{linearize, Lqr};
-use dad::dad::multistep_error;
+use dad::dad::{learner_seed, multistep_error, Fitter};
 use dad::dagger::run_collecting;
-use dad::data::PairSet;
 use dad::learn::oracle::TrueModel;
 use dad::learn::Model;
 use dad::registry::ControllerConfig;
 use dad::rng::{stream, Purpose};
 use dad::trial::{Shared, TrialData};
 use faer::Mat;
-use std::sync::Arc;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -58,9 +55,6 @@ fn main() -> anyhow::Result<()> {
     let ControllerConfig::Lqr(lqr) = spec.config.controller.clone() else {
         bail!("{path}: the controller is not lqr");
     };
-    if spec.config.dad.validation != dad::dad::Validation::Train {
-        bail!("{path}: lqr_diagnosis refits DaD with validation = \"train\" only");
-    }
     let (sys, task) = (spec.system.as_ref(), &spec.task);
     let truth = TrueModel::new(sys);
     let x_ref = task.reference_at(task.horizon).clone();
@@ -86,10 +80,14 @@ fn main() -> anyhow::Result<()> {
     let seed = spec.config.experiment.seed;
     for trial in 0..spec.config.experiment.trials as u32 {
         let data = TrialData::build(&spec, &shared, trial);
-        let (n, m) = (sys.observed_dim(), sys.control_dim());
         let project = |x: &mut [f64]| sys.project(x);
-        let learner_seed = dad::dagger::learner_seed(seed, trial, iteration);
-        for method in [Method::Dagger, Method::DaggerDad] {
+        let learner_seed = learner_seed(seed, trial, iteration);
+        let fitter = Fitter {
+            learner: spec.learner.as_ref(),
+            dad: &spec.config.dad,
+            project: &project,
+        };
+        for method in spec.config.experiment.methods.clone() {
             // The data set of `method` at DAgger iteration `iteration`.
             let mut set = data.initial.clone();
             if iteration > 0 {
@@ -101,24 +99,11 @@ fn main() -> anyhow::Result<()> {
                         .map(|(_, t)| t),
                 );
             }
-            let model: Arc<dyn Model> = match method {
-                Method::Dagger => spec
-                    .learner
-                    .fit(&PairSet::from_trajectories(n, m, &set), learner_seed)?
-                    .into(),
-                Method::DaggerDad => {
-                    let mut rng = stream(seed, trial, Purpose::Dad, iteration as u32);
-                    let r = spec.config.dad.run(
-                        spec.learner.as_ref(),
-                        &set,
-                        &set,
-                        &project,
-                        learner_seed,
-                        &mut rng,
-                    )?;
-                    r.model
-                }
-            };
+            // Fitted as `dad run` fits it at that iteration: the same split and seeds.
+            let mut rng = stream(seed, trial, Purpose::Dad, iteration as u32);
+            let model = fitter
+                .fit(method.fit_kind(), &set, learner_seed, &mut rng)?
+                .model;
             report(
                 trial,
                 method.as_str(),

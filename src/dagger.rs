@@ -1,17 +1,19 @@
 //! DAgger system identification (§2.2, Fig. 1 left) for one trial of one method:
 //! (1) execute the latest policy, (2) aggregate its trajectories plus a constant number of
-//! exploration roll-outs, (3) learn a model — plain (`dagger`) or with DaD (`dagger+dad`),
-//! (4) optimise a new policy on it, (5) evaluate it on the true system and track the best.
+//! exploration roll-outs, (3) learn a model through the one [`Fitter`] — plain (`dagger`),
+//! plain on DaD's training share (`dagger_half`, the split's null control) or with DaD
+//! (`dagger+dad`), (4) optimise a new policy on it, (5) evaluate it on the true system and
+//! track the best; the best-so-far policy is also scored on fresh roll-outs that no
+//! selection has seen.
 
 use std::sync::Arc;
 use std::time::Instant;
 
 use crate::config::{ExperimentSpec, Method};
-use crate::dad::{multistep_error, Validation};
-use crate::data::{PairSet, Trajectory};
-use crate::learn::Model;
+use crate::dad::{learner_seed, multistep_error, ErrorMetric, Fitter, Validation};
+use crate::data::Trajectory;
 use crate::rng::{stream, Purpose};
-use crate::rollout::{collect, evaluate};
+use crate::rollout::{collect, evaluate, evaluate_on};
 use crate::trial::{Shared, TrialData};
 
 /// One row of trials.csv.
@@ -19,14 +21,22 @@ use crate::trial::{Shared, TrialData};
 pub struct IterationRecord {
     /// Trial index.
     pub trial: u32,
-    /// `dagger`, `dagger+dad`, `expert` or `zero`.
+    /// `dagger`, `dagger_half`, `dagger+dad`, `expert` or `zero`.
     pub method: String,
     /// DAgger iteration (0 = the policy learned from the initial data).
     pub iteration: usize,
     /// Mean evaluation cost of this iteration's policy.
     pub cost: f64,
-    /// Best cost so far (what the algorithm returns).
+    /// Best cost so far (what the algorithm returns), on the evaluation roll-outs that
+    /// chose it (optimistic).
     pub best_cost: f64,
+    /// The best-so-far policy's mean cost on fresh roll-outs (stream `FreshEval`, the same
+    /// for every method and iteration of a trial) that no selection has seen; the cap when
+    /// no policy was returned yet.
+    pub fresh_cost: f64,
+    /// Share of this iteration's evaluation roll-outs that neither crashed nor diverged
+    /// (0 when no policy could be built).
+    pub stable_fraction: f64,
     /// Multi-step error of this iteration's model on its training trajectories (DaD's
     /// selection criterion; the same trajectories for both methods).
     pub validation_error: f64,
@@ -39,12 +49,6 @@ pub struct IterationRecord {
     pub status: String,
     /// Wall-clock seconds of this iteration.
     pub seconds: f64,
-}
-
-/// The learner's seed (RFF features) at DAgger iteration `k` of `trial`: the same for both
-/// methods, so they draw the same features from the same data.
-pub fn learner_seed(seed: u64, trial: u32, k: usize) -> u64 {
-    seed ^ ((trial as u64) << 32) ^ (k as u64).wrapping_mul(0x9e37_79b9)
 }
 
 /// Runs DAgger for `method` on the trial's shared data; `tick` is called after each iteration.
@@ -75,73 +79,50 @@ pub fn run_collecting(
     let project = |x: &mut [f64]| sys.project(x);
     let mut trajectories: Vec<Trajectory> = data.initial.clone();
     let mut best = f64::INFINITY;
+    // The fresh-roll-out cost of the best-so-far policy, once there is one.
+    let mut returned: Option<f64> = None;
     let mut records = Vec::with_capacity(e.iterations);
     let mut current: Option<Arc<dyn crate::control::Policy>> = None;
     for k in 0..e.iterations {
         let started = Instant::now();
         let transitions: usize = trajectories.iter().map(Trajectory::len).sum();
-        let learner_seed = learner_seed(seed, trial, k);
-        let fitted: Result<(Arc<dyn Model>, f64), String> = match method {
-            Method::Dagger => spec
-                .learner
-                .fit(
-                    &PairSet::from_trajectories(
-                        sys.observed_dim(),
-                        sys.control_dim(),
-                        &trajectories,
-                    ),
-                    learner_seed,
-                )
-                .map_err(|e| e.to_string())
-                .map(|m| {
-                    let m: Arc<dyn Model> = m.into();
-                    let err = multistep_error(m.as_ref(), &trajectories, &project);
-                    (m, err)
-                }),
-            Method::DaggerDad => {
-                let mut rng = stream(seed, trial, Purpose::Dad, k as u32);
-                let held;
-                let (train, val): (&[Trajectory], &[Trajectory]) = match spec.config.dad.validation
-                {
-                    Validation::Train => (&trajectories, &trajectories),
-                    Validation::Holdout => {
-                        held = holdout_split(
-                            &trajectories,
-                            spec.config.dad.validation_fraction,
-                            &mut rng,
-                        );
-                        (&held.0, &held.1)
-                    }
-                };
-                spec.config
-                    .dad
-                    .run(
-                        spec.learner.as_ref(),
-                        train,
-                        val,
-                        &project,
-                        learner_seed,
-                        &mut rng,
-                    )
-                    .map_err(|e| e.to_string())
-                    .map(|r| {
-                        // With `train` validation DaD already measured this very error.
-                        let err = match spec.config.dad.validation {
-                            Validation::Train => r.validation_error,
-                            Validation::Holdout => {
-                                multistep_error(r.model.as_ref(), &trajectories, &project)
-                            }
-                        };
-                        (r.model, err)
-                    })
-            }
+        let mut rng = stream(seed, trial, Purpose::Dad, k as u32);
+        let fitter = Fitter {
+            learner: spec.learner.as_ref(),
+            dad: &spec.config.dad,
+            project: &project,
         };
-        let (cost, status, validation_error, test_error) = match fitted {
+        let fitted = fitter
+            .fit(
+                method.fit_kind(),
+                &trajectories,
+                learner_seed(seed, trial, k),
+                &mut rng,
+            )
+            .map_err(|e| e.to_string())
+            .map(|f| {
+                // The multi-step error on every trajectory collected so far (the same set for
+                // every method); DaD measured it already when it selected on all of them.
+                let dad = &spec.config.dad;
+                let err = match &f.dad {
+                    Some(r)
+                        if dad.validation() == Validation::Train
+                            && dad.selection_error() == ErrorMetric::Aligned =>
+                    {
+                        r.validation_error
+                    }
+                    _ => multistep_error(f.model.as_ref(), &trajectories, &project),
+                };
+                (f.model, err)
+            });
+        let n_eval = e.eval_rollouts;
+        let (cost, status, validation_error, test_error, stable) = match fitted {
             Err(msg) => (
                 task.cost_cap,
                 format!("fit_failed: {msg}"),
                 f64::NAN,
                 f64::NAN,
+                0.0,
             ),
             Ok((model, val_err)) => {
                 let test_err = multistep_error(model.as_ref(), &data.test, &project);
@@ -151,15 +132,30 @@ pub fn run_collecting(
                             crate::control::ControlError::Diverged(_) => "diverged".to_string(),
                             other => other.to_string(),
                         };
-                        (task.cost_cap, status, val_err, test_err)
+                        (task.cost_cap, status, val_err, test_err, 0.0)
                     }
                     Ok(policy) => {
                         let policy: Arc<dyn crate::control::Policy> = Arc::from(policy);
                         let (cost, failures) =
-                            evaluate(sys, policy.as_ref(), task, e.eval_rollouts, seed, trial);
+                            evaluate(sys, policy.as_ref(), task, n_eval, seed, trial);
+                        // A new best-so-far policy (ties keep the earlier one; any policy
+                        // beats none): score it on the fresh roll-outs.
+                        if cost < best || (returned.is_none() && cost <= best) {
+                            let fresh = evaluate_on(
+                                sys,
+                                policy.as_ref(),
+                                task,
+                                n_eval,
+                                seed,
+                                trial,
+                                Purpose::FreshEval,
+                            );
+                            returned = Some(fresh.0);
+                        }
                         current = Some(policy);
                         let status = if failures > 0 { "crashed" } else { "ok" };
-                        (cost, status.to_string(), val_err, test_err)
+                        let stable = (n_eval - failures) as f64 / n_eval as f64;
+                        (cost, status.to_string(), val_err, test_err, stable)
                     }
                 }
             }
@@ -171,6 +167,8 @@ pub fn run_collecting(
             iteration: k,
             cost,
             best_cost: best,
+            fresh_cost: returned.unwrap_or(task.cost_cap),
+            stable_fraction: stable,
             validation_error,
             test_error,
             dataset_size: transitions,
@@ -225,26 +223,4 @@ pub fn run_collecting(
         .zip(trajectories.into_iter().skip(initial))
         .collect();
     (records, collected)
-}
-
-/// `validation = "holdout"`: a seeded share `fraction` of the trajectories (at least one, and
-/// at least one left to train on) is held out of DaD's fit to select its model.
-fn holdout_split(
-    trajectories: &[Trajectory],
-    fraction: f64,
-    rng: &mut crate::rng::TrialRng,
-) -> (Vec<Trajectory>, Vec<Trajectory>) {
-    let n = trajectories.len();
-    if n < 2 {
-        return (trajectories.to_vec(), trajectories.to_vec());
-    }
-    let k = ((n as f64 * fraction).round() as usize).clamp(1, n - 1);
-    let held: std::collections::BTreeSet<usize> =
-        rand::seq::index::sample(rng, n, k).into_iter().collect();
-    let (val, train): (Vec<_>, Vec<_>) = trajectories
-        .iter()
-        .enumerate()
-        .partition(|(i, _)| held.contains(i));
-    let strip = |v: Vec<(usize, &Trajectory)>| v.into_iter().map(|(_, t)| t.clone()).collect();
-    (strip(train), strip(val))
 }

@@ -46,7 +46,7 @@ pub fn num(v: f64) -> String {
 
 /// trials.csv.
 pub fn trials_csv(records: &[IterationRecord]) -> String {
-    let mut out = String::from("trial,method,iteration,cost,best_cost,validation_error,test_error,dataset_size,status,seconds\n");
+    let mut out = String::from("trial,method,iteration,cost,best_cost,fresh_cost,stable_fraction,validation_error,test_error,dataset_size,status,seconds\n");
     for r in records {
         let status = if r.status.contains(',') || r.status.contains('"') {
             format!("\"{}\"", r.status.replace('"', "'"))
@@ -55,12 +55,14 @@ pub fn trials_csv(records: &[IterationRecord]) -> String {
         };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{:.3}",
+            "{},{},{},{},{},{},{},{},{},{},{},{:.3}",
             r.trial,
             r.method,
             r.iteration,
             num(r.cost),
             num(r.best_cost),
+            num(r.fresh_cost),
+            num(r.stable_fraction),
             num(r.validation_error),
             num(r.test_error),
             r.dataset_size,
@@ -81,6 +83,10 @@ struct CurveRow {
     stderr: f64,
     iter_mean: f64,
     iter_stderr: f64,
+    fresh_mean: f64,
+    fresh_stderr: f64,
+    stable_mean: f64,
+    stable_policies: f64,
 }
 
 /// curves.csv: per (method, iteration) statistics over trials of the best-so-far cost and
@@ -98,6 +104,10 @@ pub fn curves_csv(result: &RunResult) -> String {
             let at: Vec<&&IterationRecord> = mine.iter().filter(|r| r.iteration == k).collect();
             let best: Vec<f64> = at.iter().map(|r| r.best_cost).collect();
             let own: Vec<f64> = at.iter().map(|r| r.cost).collect();
+            let fresh: Vec<f64> = at.iter().map(|r| r.fresh_cost).collect();
+            let stable: Vec<f64> = at.iter().map(|r| r.stable_fraction).collect();
+            // A stable policy: every evaluation roll-out survived.
+            let whole: Vec<f64> = stable.iter().map(|&v| f64::from(v >= 1.0)).collect();
             rows.push(CurveRow {
                 method: method.clone(),
                 iteration: k,
@@ -107,6 +117,14 @@ pub fn curves_csv(result: &RunResult) -> String {
                 stderr: stderr(&best),
                 iter_mean: mean(&own),
                 iter_stderr: stderr(&own),
+                fresh_mean: mean(&fresh),
+                fresh_stderr: stderr(&fresh),
+                stable_mean: mean(&stable),
+                stable_policies: if stable.iter().any(|v| v.is_nan()) {
+                    f64::NAN
+                } else {
+                    mean(&whole)
+                },
             });
         }
     }
@@ -116,12 +134,12 @@ pub fn curves_csv(result: &RunResult) -> String {
         .filter(|v| v.is_finite())
         .fold(f64::NAN, f64::max);
     let mut out = String::from(
-        "method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr\n",
+        "method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr,fresh_cost_mean,fresh_cost_stderr,stable_fraction_mean,stable_policies\n",
     );
     for r in rows {
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.method,
             r.iteration,
             r.trials,
@@ -131,7 +149,11 @@ pub fn curves_csv(result: &RunResult) -> String {
             num(r.mean / top),
             num(r.stderr / top),
             num(r.iter_mean),
-            num(r.iter_stderr)
+            num(r.iter_stderr),
+            num(r.fresh_mean),
+            num(r.fresh_stderr),
+            num(r.stable_mean),
+            num(r.stable_policies)
         );
     }
     out
@@ -155,27 +177,36 @@ fn finals(
         .collect()
 }
 
-/// The human-readable summary: final costs (mean ± stderr), DaD's relative change, and the
-/// paired statistics of `dagger+dad` against `dagger` (costs and held-out multi-step error)
-/// and of each method against the references.
+/// A per-trial value of a record.
+type Field = fn(&IterationRecord) -> f64;
+
+/// The human-readable summary: final costs (mean ± stderr) — best-so-far on the evaluation
+/// roll-outs that chose it, the last iteration's own, and the returned policy's on fresh
+/// roll-outs — the stable share, the cost cap, DaD's relative change, and the paired
+/// statistics of `dagger+dad` against `dagger` and against the null control `dagger_half`
+/// (costs and held-out multi-step error) and of each method against the references.
 pub fn summary(result: &RunResult, name: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{name}: final iteration, over trials (mean ± stderr)");
     let _ = writeln!(
         s,
-        "{:<12} {:>24} {:>24} {:>14}",
-        "method", "best-so-far cost", "iteration cost", "test error"
+        "{:<12} {:>24} {:>24} {:>24} {:>8} {:>14}",
+        "method", "best-so-far cost", "iteration cost", "fresh cost", "stable", "test error"
     );
     for m in &result.methods {
         let best = finals(&result.records, m, |r| r.best_cost);
         let own = finals(&result.records, m, |r| r.cost);
+        let fresh = finals(&result.records, m, |r| r.fresh_cost);
+        let stable = finals(&result.records, m, |r| r.stable_fraction);
         let test = finals(&result.records, m, |r| r.test_error);
         let _ = writeln!(
             s,
-            "{:<12} {:>24} {:>24} {:>14}",
+            "{:<12} {:>24} {:>24} {:>24} {:>8} {:>14}",
             m,
             format!("{:.4} ± {:.4}", mean(&best), stderr(&best)),
             format!("{:.4} ± {:.4}", mean(&own), stderr(&own)),
+            format!("{:.4} ± {:.4}", mean(&fresh), stderr(&fresh)),
+            format!("{:.3}", mean(&stable)),
             if test.iter().all(|v| v.is_nan()) {
                 "-".to_string()
             } else {
@@ -183,6 +214,11 @@ pub fn summary(result: &RunResult, name: &str) -> String {
             }
         );
     }
+    let _ = writeln!(
+        s,
+        "cost cap {}: the cost of a roll-out that crashed or diverged (stable = share of the last iteration's evaluation roll-outs that did not); fresh cost = the returned policy on roll-outs no selection saw",
+        crate::config::check::show(result.cost_cap)
+    );
     if let Some(e) = &result.expert_error {
         let _ = writeln!(s, "expert unavailable: {e}");
     }
@@ -201,38 +237,40 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         );
         let _ = writeln!(
             s,
-            "{label:<34} n={} ratio of means {:.3}, geometric mean ratio {:.3} (per trial {:.3}..{:.3}, median {:.3}), wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
+            "{label:<38} n={} ratio of means {:.3}, geometric mean ratio {:.3} (per trial {:.3}..{:.3}, median {:.3}), wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
             p.n, p.ratio_of_means, p.geometric_mean_ratio, p.ratio_min, p.ratio_max, p.ratio_median, p.wins, p.losses, p.sign_p, p.wilcoxon_p
         );
     };
     let _ = writeln!(s, "paired (B vs A, lower is better):");
+    let fields: [(&str, Field); 4] = [
+        ("best", |r| r.best_cost),
+        ("iteration", |r| r.cost),
+        ("fresh", |r| r.fresh_cost),
+        ("test error", |r| r.test_error),
+    ];
+    for base in ["dagger", "dagger_half"] {
+        for (what, field) in fields {
+            let label = format!("dagger+dad vs {base} ({what})");
+            pair(&mut s, &label, base, "dagger+dad", field);
+        }
+    }
     pair(
         &mut s,
-        "dagger+dad vs dagger (best)",
+        "dagger_half vs dagger (fresh)",
         "dagger",
-        "dagger+dad",
-        |r| r.best_cost,
+        "dagger_half",
+        |r| r.fresh_cost,
     );
-    pair(
-        &mut s,
-        "dagger+dad vs dagger (iteration)",
-        "dagger",
-        "dagger+dad",
-        |r| r.cost,
-    );
-    pair(
-        &mut s,
-        "dagger+dad vs dagger (test error)",
-        "dagger",
-        "dagger+dad",
-        |r| r.test_error,
-    );
-    for m in ["dagger", "dagger+dad"] {
-        pair(&mut s, &format!("{m} vs expert (best)"), "expert", m, |r| {
-            r.best_cost
-        });
-        pair(&mut s, &format!("{m} vs zero (best)"), "zero", m, |r| {
-            r.best_cost
+    for m in ["dagger", "dagger_half", "dagger+dad"] {
+        pair(
+            &mut s,
+            &format!("{m} vs expert (fresh)"),
+            "expert",
+            m,
+            |r| r.fresh_cost,
+        );
+        pair(&mut s, &format!("{m} vs zero (fresh)"), "zero", m, |r| {
+            r.fresh_cost
         });
     }
     if has("dagger") && has("dagger+dad") {

@@ -121,6 +121,13 @@ impl LearnerConfig {
             LearnerConfig::Rff(r) => r.validate(),
         }
     }
+    /// Fills in the learner's choices that follow `dad.preset` when not set explicitly
+    /// (ridge: what α penalises).
+    pub fn resolve_preset(&mut self, preset: crate::dad::Preset) {
+        if let LearnerConfig::Ridge(r) = self {
+            r.penalty.get_or_insert(preset.ridge_penalty());
+        }
+    }
     /// Builds the learner.
     pub fn build(&self) -> Arc<dyn Learner> {
         match self {

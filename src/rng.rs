@@ -29,6 +29,8 @@ pub enum Purpose {
     Control = 7,
     /// Held-out trajectories used only to report multi-step prediction error.
     Test = 8,
+    /// Evaluation roll-outs of the returned (best-so-far) policy that no selection saw.
+    FreshEval = 9,
 }
 
 /// The stream for (seed, trial, purpose, index): `ChaCha8Rng::seed_from_u64(seed)` with

@@ -100,7 +100,22 @@ pub fn evaluate(
     seed: u64,
     trial: u32,
 ) -> (f64, usize) {
-    let (total, failures) = seeded_rollouts(system, policy, task, n, seed, trial, Purpose::Eval, 0)
+    evaluate_on(system, policy, task, n, seed, trial, Purpose::Eval)
+}
+
+/// [`evaluate`] on the roll-outs of `purpose`: [`Purpose::Eval`] (the roll-outs every
+/// iteration is scored on, so best-so-far selects on them) or [`Purpose::FreshEval`]
+/// (roll-outs no selection has seen, for the returned policy).
+pub fn evaluate_on(
+    system: &dyn System,
+    policy: &dyn Policy,
+    task: &Task,
+    n: usize,
+    seed: u64,
+    trial: u32,
+    purpose: Purpose,
+) -> (f64, usize) {
+    let (total, failures) = seeded_rollouts(system, policy, task, n, seed, trial, purpose, 0)
         .fold((0.0, 0), |(c, f), ro| (c + ro.cost, f + ro.failed as usize));
     (total / n as f64, failures)
 }

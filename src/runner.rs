@@ -8,10 +8,10 @@ use std::io::IsTerminal;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::config::{ExperimentSpec, Reference};
+use crate::config::ExperimentSpec;
 use crate::dagger::{self, IterationRecord};
 use crate::trajio::{RUN_INITIAL, RUN_TEST};
-use crate::trial::{Shared, TrialData};
+use crate::trial::{ReferenceResult, Shared, TrialData};
 
 /// Everything a run produces.
 pub struct RunResult {
@@ -22,6 +22,8 @@ pub struct RunResult {
     pub methods: Vec<String>,
     /// Why the expert is missing, if it is.
     pub expert_error: Option<String>,
+    /// The task's cost cap: the cost of a failed roll-out and the cap on any roll-out.
+    pub cost_cap: f64,
     /// Trajectories collected on the true system: (trial, method, iteration, trajectory),
     /// per trial the shared initial data (method [`RUN_INITIAL`]) and test trajectories
     /// ([`RUN_TEST`]), both iteration 0, then each method's roll-outs with the iteration
@@ -105,8 +107,8 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar, keep_trajectories: bool) ->
 /// One method's roll-outs of one trial, each with the iteration whose data set first holds it.
 type Collected = Vec<(usize, crate::data::Trajectory)>;
 
-/// One trial's reference results: (trial, [(reference, mean cost, failed roll-outs)]).
-pub type TrialReferences = (u32, Vec<(Reference, f64, usize)>);
+/// One trial's reference results.
+pub type TrialReferences = (u32, Vec<ReferenceResult>);
 
 /// Builds a [`RunResult`] from the DAgger rows of every (trial, method) of `spec`: adds the
 /// reference rows (constant across iterations) and sorts by method order, trial,
@@ -123,20 +125,27 @@ pub fn assemble(
         methods.push(r.as_str().to_string());
     }
     for (trial, refs) in references {
-        for (r, cost, failed) in refs {
+        for r in refs {
+            let (cost, failed, n) = (r.cost, r.failed, e.eval_rollouts);
             for k in 0..e.iterations {
                 records.push(IterationRecord {
                     trial: *trial,
-                    method: r.as_str().to_string(),
+                    method: r.reference.as_str().to_string(),
                     iteration: k,
-                    cost: *cost,
-                    best_cost: *cost,
+                    cost,
+                    best_cost: cost,
+                    fresh_cost: r.fresh_cost,
+                    stable_fraction: if cost.is_nan() {
+                        f64::NAN
+                    } else {
+                        (n - failed.min(n)) as f64 / n as f64
+                    },
                     validation_error: f64::NAN,
                     test_error: f64::NAN,
                     dataset_size: 0,
                     status: if cost.is_nan() {
                         "unavailable".into()
-                    } else if *failed > 0 {
+                    } else if failed > 0 {
                         "crashed".into()
                     } else {
                         "ok".into()
@@ -154,6 +163,7 @@ pub fn assemble(
         records,
         methods,
         expert_error,
+        cost_cap: spec.task.cost_cap,
         trajectories: Vec::new(),
     }
 }

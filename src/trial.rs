@@ -11,7 +11,7 @@ use crate::control::explore::random_policy;
 use crate::control::{Policy, ZeroPolicy};
 use crate::data::Trajectory;
 use crate::rng::Purpose;
-use crate::rollout::{collect, evaluate};
+use crate::rollout::{collect, evaluate, evaluate_on};
 
 /// Policies fixed for the whole experiment: the expert and the exploration policy.
 pub struct Shared {
@@ -54,8 +54,21 @@ pub struct TrialData {
     /// Fresh trajectories (`experiment.test_policy`), used only to report multi-step
     /// prediction error.
     pub test: Vec<Trajectory>,
-    /// (reference, mean evaluation cost, failed roll-outs); NaN cost when unavailable.
-    pub references: Vec<(Reference, f64, usize)>,
+    /// The reference policies' results.
+    pub references: Vec<ReferenceResult>,
+}
+
+/// A reference policy's results on one trial's evaluation and fresh roll-outs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceResult {
+    /// Which reference.
+    pub reference: Reference,
+    /// Mean cost on the evaluation roll-outs; NaN when unavailable.
+    pub cost: f64,
+    /// Failed evaluation roll-outs.
+    pub failed: usize,
+    /// Mean cost on the fresh roll-outs; NaN when unavailable.
+    pub fresh_cost: f64,
 }
 
 /// Number of held-out test trajectories per trial.
@@ -116,22 +129,27 @@ impl TrialData {
         let references = e
             .references
             .iter()
-            .map(|r| {
-                let (cost, failed) = match r {
-                    Reference::Expert => match &shared.expert {
-                        Ok(p) => evaluate(sys, p.as_ref(), task, e.eval_rollouts, seed, trial),
-                        Err(_) => (f64::NAN, 0),
-                    },
-                    Reference::Zero => evaluate(
-                        sys,
-                        &ZeroPolicy { system: sys },
-                        task,
-                        e.eval_rollouts,
-                        seed,
-                        trial,
-                    ),
+            .map(|&reference| {
+                let zero = ZeroPolicy { system: sys };
+                let policy: Option<&dyn Policy> = match reference {
+                    Reference::Expert => shared.expert.as_ref().ok().map(|p| p.as_ref()),
+                    Reference::Zero => Some(&zero),
                 };
-                (*r, cost, failed)
+                let n = e.eval_rollouts;
+                let (cost, failed, fresh_cost) = match policy {
+                    Some(p) => {
+                        let (cost, failed) = evaluate(sys, p, task, n, seed, trial);
+                        let fresh = evaluate_on(sys, p, task, n, seed, trial, Purpose::FreshEval);
+                        (cost, failed, fresh.0)
+                    }
+                    None => (f64::NAN, 0, f64::NAN),
+                };
+                ReferenceResult {
+                    reference,
+                    cost,
+                    failed,
+                    fresh_cost,
+                }
             })
             .collect();
         TrialData {
@@ -176,8 +194,8 @@ mod tests {
         let cost = |r: Reference| {
             data.references
                 .iter()
-                .find(|(k, _, _)| *k == r)
-                .map(|(_, c, _)| *c)
+                .find(|x| x.reference == r)
+                .map(|x| x.cost)
                 .unwrap()
         };
         assert!(shared.expert.is_ok());

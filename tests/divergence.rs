@@ -67,7 +67,7 @@ fn diverging_learned_model_ends_with_a_status_not_a_panic() {
     let shared = Shared::build(&spec);
     spec.learner = Arc::new(ExplodingLearner);
     let data = TrialData::build(&spec, &shared, 0);
-    for method in [Method::Dagger, Method::DaggerDad] {
+    for method in [Method::Dagger, Method::DaggerHalf, Method::DaggerDad] {
         let records = dad::dagger::run(&spec, &shared, &data, method, &|| ());
         assert_eq!(records.len(), 2);
         for r in &records {
@@ -131,5 +131,6 @@ fn in_a_sweep_a_diverging_point_is_recorded_and_a_panicking_one_fails_alone() {
     for r in written[0].1.records.iter().filter(learned) {
         assert_eq!(r.status, "diverged", "{r:?}");
     }
-    assert!(written[1].1.records.iter().filter(learned).count() == 2 * 2 * 2);
+    // 2 trials × 3 methods (dagger, dagger_half, dagger+dad) × 2 iterations.
+    assert!(written[1].1.records.iter().filter(learned).count() == 2 * 3 * 2);
 }

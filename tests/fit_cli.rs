@@ -249,10 +249,12 @@ fn both_models_recover_a_known_linear_system() {
 }
 
 #[test]
-fn dad_lowers_the_cartpole_test_error_with_transition_noise_off() {
+fn with_transition_noise_off_aligned_dad_lowers_the_cartpole_test_error_and_the_authors_raises_it()
+{
     // The authors' demo setting (`dad::demo`): the state evolves without transition noise.
-    // With the default noise, tests/dad_learning.rs and the README find DaD keeps the initial
-    // model. Measured here: initial 0.0691, DaD 0.0626 on 50 test trajectories.
+    // Measured here: initial 0.0691; the aligned variant's DaD 0.0626; the authors' DaD
+    // (the default) selects a model that runs a step ahead, 5× worse on the aligned error
+    // (tests/dad_learning.rs has the same on other data).
     let sys = dad::demo::system();
     let mut file = TrajectoryFile::from_trajectories(4, 1, Vec::new());
     file.has_split = true;
@@ -274,32 +276,48 @@ fn dad_lowers_the_cartpole_test_error_with_transition_noise_off() {
     }
     let dir = scratch("cartpole");
     let data = write(&dir, "cartpole.csv", &file);
-    let out = dir.join("fit");
-    let printed = dad()
-        .arg("fit")
-        .arg("--data")
-        .arg(&data)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(printed.status.success());
-    let text = String::from_utf8_lossy(&printed.stdout);
-    assert!(text.contains("25 train, 25 validation, 50 test"), "{text}");
-    let rows = summary(&out.join("summary.csv"));
-    let (initial, with_dad) = (
-        error_of(&rows, "initial", "test"),
-        error_of(&rows, "dad", "test"),
-    );
-    assert!(
-        with_dad < 0.95 * initial,
-        "initial {initial}, dad {with_dad}"
-    );
-    let fit_csv = std::fs::read_to_string(out.join("fit.csv")).unwrap();
-    assert!(
-        fit_csv.starts_with("iteration,generated,kept,dataset_size,validation_error\n0,0,0,1250,")
-    );
-    assert_eq!(fit_csv.lines().count(), 1 + 26);
+    for preset in ["aligned", "authors"] {
+        let out = dir.join(format!("fit-{preset}"));
+        let printed = dad()
+            .arg("fit")
+            .arg("--data")
+            .arg(&data)
+            .arg("--out")
+            .arg(&out)
+            .args(["--set", &format!("dad.preset=\"{preset}\"")])
+            .output()
+            .unwrap();
+        assert!(printed.status.success());
+        let text = String::from_utf8_lossy(&printed.stdout);
+        assert!(text.contains("25 train, 25 validation, 50 test"), "{text}");
+        let rows = summary(&out.join("summary.csv"));
+        let (initial, with_dad) = (
+            error_of(&rows, "initial", "test"),
+            error_of(&rows, "dad", "test"),
+        );
+        if preset == "aligned" {
+            assert!(
+                with_dad < 0.95 * initial,
+                "initial {initial}, dad {with_dad}"
+            );
+        } else {
+            assert!(
+                with_dad > 2.0 * initial,
+                "initial {initial}, dad {with_dad}"
+            );
+        }
+        let fit_csv = std::fs::read_to_string(out.join("fit.csv")).unwrap();
+        assert!(
+            fit_csv.starts_with(
+                "iteration,generated,kept,dataset_size,validation_error,validation_aligned_error\n0,0,0,1250,"
+            ),
+            "{fit_csv}"
+        );
+        assert_eq!(fit_csv.lines().count(), 1 + 26);
+        // The authors' last refit is never evaluated.
+        let last = fit_csv.lines().last().unwrap_or_default();
+        assert_eq!(last.ends_with(",NaN,NaN"), preset == "authors", "{last}");
+    }
 }
 
 #[test]

@@ -37,25 +37,28 @@ fn sweep_writes_point_folders_sweep_csv_and_summary_csv() {
     let mut lines = sweep.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "seed,dad.iterations,method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr"
+        "seed,dad.iterations,method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr,fresh_cost_mean,fresh_cost_stderr,stable_fraction_mean,stable_policies"
     );
-    // 8 points × 4 methods × 2 iterations, grid value slowest, seed fastest.
+    // 8 points × 5 methods (dagger, dagger_half, dagger+dad, expert, zero) × 2 iterations,
+    // grid value slowest, seed fastest.
     let rows: Vec<&str> = lines.collect();
-    assert_eq!(rows.len(), 64);
+    assert_eq!(rows.len(), 80);
     assert!(rows[0].starts_with("0,2,dagger,0,"), "{}", rows[0]);
-    assert!(rows[8].starts_with("1,2,dagger,0,"), "{}", rows[8]);
-    assert!(rows[63].starts_with("3,3,zero,1,"), "{}", rows[63]);
+    assert!(rows[2].starts_with("0,2,dagger_half,0,"), "{}", rows[2]);
+    assert!(rows[10].starts_with("1,2,dagger,0,"), "{}", rows[10]);
+    assert!(rows[79].starts_with("3,3,zero,1,"), "{}", rows[79]);
     let summary = String::from_utf8(read(out.join("summary.csv"))).unwrap();
     let rows: Vec<&str> = summary.lines().collect();
     assert_eq!(
         rows[0],
-        "dad.iterations,method,seeds,n,final_cost_mean,final_cost_stderr,final_iter_cost_mean,final_iter_cost_stderr,test_error_mean,dad_relative_change"
+        "dad.iterations,method,seeds,n,final_cost_mean,final_cost_stderr,final_iter_cost_mean,final_iter_cost_stderr,final_fresh_cost_mean,final_fresh_cost_stderr,test_error_mean,dad_relative_change"
     );
-    assert_eq!(rows.len(), 1 + 2 * 4);
+    assert_eq!(rows.len(), 1 + 2 * 5);
     // 4 seeds × 2 trials per grid point and method; DaD's change only on its own row.
     assert!(rows[1].starts_with("2,dagger,4,8,") && rows[1].ends_with(",NaN"));
-    assert!(rows[2].starts_with("2,dagger+dad,4,8,") && !rows[2].ends_with(",NaN"));
-    assert!(rows[5].starts_with("3,dagger,4,8,"));
+    assert!(rows[2].starts_with("2,dagger_half,4,8,") && rows[2].ends_with(",NaN"));
+    assert!(rows[3].starts_with("2,dagger+dad,4,8,") && !rows[3].ends_with(",NaN"));
+    assert!(rows[6].starts_with("3,dagger,4,8,"));
 }
 
 #[test]

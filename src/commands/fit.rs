@@ -10,14 +10,13 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
 use super::{num, write_folder, DataArgs};
 use crate::cli::CliError;
 use crate::config::load::{load_str_as, ConfigError};
-use crate::dad::{multistep_error, Dad, DadResult, Validation};
-use crate::data::{PairSet, Trajectory};
+use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
+use crate::data::Trajectory;
 use crate::learn::{FitError, Model};
 use crate::model_file::{ModelFile, SavedModel, FORMAT, VERSION};
 use crate::registry::LearnerConfig;
@@ -25,9 +24,10 @@ use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::System;
 use crate::trajio::{Columns, Split, TrajectoryFile};
 
-/// The `dad fit` defaults (the authors' DaD demo: ridge α = 1e-4 with an unpenalised
-/// intercept, 25 DaD iterations, half of the training trajectories held out for validation
-/// when the data marks none). `[learner.ridge]` is replaced by `--learner NAME`.
+/// The `dad fit` defaults: the authors' DaD demo (`dad.preset = "authors"`: scikit-learn's
+/// ridge, α = 1e-4 on the raw weights with an unpenalised intercept, 25 DaD iterations, half
+/// of the training trajectories held out for validation when the data marks none, their
+/// offset error). `[learner.ridge]` is replaced by `--learner NAME`.
 pub const DEFAULT_CONFIG: &str = r#"# dad fit defaults; change with --learner NAME and --set KEY=VALUE.
 [fit]
 seed = 0
@@ -37,11 +37,11 @@ alpha = 1e-4
 standardize = true
 
 [dad]
+preset = "authors"
 iterations = 25
 power_filter = 1.0
 error_filter = 1.5
 segment_length = 0
-validation = "holdout"
 validation_fraction = 0.5
 max_train_pairs = 200000
 max_pairs = 900000
@@ -175,7 +175,7 @@ impl FitConfig {
             let end = text.find("[dad]").unwrap_or(text.len());
             text.replace_range(start..end, &format!("{}\n", entry.defaults));
         }
-        let (cfg, source): (FitConfig, _) = load_str_as(label, &text, overrides)?;
+        let (mut cfg, source): (FitConfig, _) = load_str_as(label, &text, overrides)?;
         let src = &source;
         let at = |section: String| {
             move |(k, m): (String, String)| src.invalid(&format!("{section}.{k}"), m)
@@ -185,6 +185,8 @@ impl FitConfig {
             .map_err(at(format!("learner.{}", cfg.learner.name())))?;
         cfg.dad.validate().map_err(at("dad".into()))?;
         StateProjection::of(&cfg.fit).map_err(at("fit".into()))?;
+        cfg.learner.resolve_preset(cfg.dad.preset);
+        cfg.dad.resolve();
         let resolved = toml::to_string(&cfg)
             .map_err(|e| source.invalid("", format!("cannot serialise: {e}")))?;
         Ok((cfg, resolved))
@@ -250,34 +252,34 @@ pub struct Selection {
     pub test: Vec<usize>,
     /// Where the validation set came from.
     pub source: &'static str,
-    /// Stream (seed, 0, Dad, 0) after the hold-out draw.
+    /// Stream (seed, 0, Dad, 0) after the split's draw.
     pub rng: TrialRng,
 }
 
-/// The trajectories of each role: `split` marks, and without `validation` marks the
-/// hold-out rule of [`FitConfig`].
+/// The trajectories of each role: `split` marks, and without `validation` marks DaD's split
+/// rule ([`Dad::split`]: `dad.validation`, `dad.validation_fraction`).
 pub fn select(file: &TrajectoryFile, cfg: &FitConfig) -> Selection {
     let of = |s: Split| -> Vec<usize> {
         (0..file.trajectories.len())
             .filter(|&i| file.trajectories[i].split == s)
             .collect()
     };
-    let (mut train, marked, test) = (of(Split::Train), of(Split::Validation), of(Split::Test));
+    let (train, marked, test) = (of(Split::Train), of(Split::Validation), of(Split::Test));
     let mut rng = stream(cfg.fit.seed, 0, Purpose::Dad, 0);
-    let (validation, source) = if !marked.is_empty() {
-        (marked, "marked validation in the data")
-    } else if cfg.dad.validation == Validation::Train || train.len() < 2 {
-        (train.clone(), "the training trajectories")
+    let (train, validation, source) = if !marked.is_empty() {
+        (train, marked, "marked validation in the data")
     } else {
-        // The rule of `dad.validation = "holdout"` in experiments: round(n·fraction),
-        // at least one, and at least one left to train on.
-        let n = train.len();
-        let k = ((n as f64 * cfg.dad.validation_fraction).round() as usize).clamp(1, n - 1);
-        let mut held = sample(&mut rng, n, k).into_vec();
-        held.sort_unstable();
-        let validation: Vec<usize> = held.iter().map(|&i| train[i]).collect();
-        train.retain(|i| !validation.contains(i));
-        (validation, "held out of the training trajectories (seeded)")
+        let (tr, va) = cfg.dad.split(train.len(), &mut rng);
+        if tr.len() == train.len() {
+            (train.clone(), train, "the training trajectories")
+        } else {
+            let to_file = |idx: Vec<usize>| idx.into_iter().map(|i| train[i]).collect();
+            (
+                to_file(tr),
+                to_file(va),
+                "held out of the training trajectories (seeded)",
+            )
+        }
     };
     Selection {
         train,
@@ -297,6 +299,19 @@ pub fn fit(
     cfg: &FitConfig,
     label: &str,
 ) -> Result<FitOutcome, FitCommandError> {
+    let learner = cfg.learner.build();
+    let n_x = file.state_dim();
+    let projection = StateProjection::of(&cfg.fit)
+        .map_err(|(k, m)| FitCommandError::Projection(format!("fit.{k}: {m}")))?;
+    projection
+        .check(n_x)
+        .map_err(|m| FitCommandError::Projection(format!("{label}: {m}")))?;
+    let project = |x: &mut [f64]| projection.apply(x);
+    let fitter = Fitter {
+        learner: learner.as_ref(),
+        dad: &cfg.dad,
+        project: &project,
+    };
     let Selection {
         train,
         validation,
@@ -313,21 +328,15 @@ pub fn fit(
             .collect()
     };
     let (tr, va, te) = (pick(&train), pick(&validation), pick(&test));
-    let learner = cfg.learner.build();
     let seed = cfg.fit.seed;
-    let (n_x, n_u) = (file.state_dim(), file.control_dim());
-    let projection = StateProjection::of(&cfg.fit)
-        .map_err(|(k, m)| FitCommandError::Projection(format!("fit.{k}: {m}")))?;
-    projection
-        .check(n_x)
-        .map_err(|m| FitCommandError::Projection(format!("{label}: {m}")))?;
-    let project = |x: &mut [f64]| projection.apply(x);
-    let initial: Arc<dyn Model> = learner
-        .fit(&PairSet::from_trajectories(n_x, n_u, &tr), seed)?
-        .into();
-    let dad = cfg
+    // The initial model is the learner on DaD's training share, the DaD model Alg. 1 on it.
+    let initial = fitter
+        .fit_split(FitKind::PlainSplit, &tr, &va, seed, &mut rng)?
+        .model;
+    let dad = fitter
+        .fit_split(FitKind::Dad, &tr, &va, seed, &mut rng)?
         .dad
-        .run(learner.as_ref(), &tr, &va, &project, seed, &mut rng)?;
+        .ok_or(FitCommandError::Fit(FitError::Empty))?;
     let mut summary = Vec::new();
     for (name, model) in [("initial", &initial), ("dad", &dad.model)] {
         for (set, trajs) in [("train", &tr), ("validation", &va), ("test", &te)] {
@@ -352,15 +361,18 @@ pub fn fit(
 
 /// `fit.csv`: one row per DaD iteration (0 = the initial model).
 pub fn fit_csv(r: &DadResult) -> String {
-    let mut out = String::from("iteration,generated,kept,dataset_size,validation_error\n");
+    let mut out = String::from(
+        "iteration,generated,kept,dataset_size,validation_error,validation_aligned_error\n",
+    );
     for it in &r.iterations {
         out.push_str(&format!(
-            "{},{},{},{},{}\n",
+            "{},{},{},{},{},{}\n",
             it.iteration,
             it.generated,
             it.kept,
             it.dataset_size,
-            num(it.validation_error)
+            num(it.validation_error),
+            num(it.validation_aligned_error)
         ));
     }
     out

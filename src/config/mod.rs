@@ -50,6 +50,11 @@ pub enum Method {
     /// DAgger system identification with the plain learner.
     #[serde(rename = "dagger")]
     Dagger,
+    /// The null control of DaD's split: DAgger with the plain learner fitted on DaD's
+    /// training share only (the same split, zero DaD iterations). Equals `dagger` with
+    /// `dad.validation = "train"`.
+    #[serde(rename = "dagger_half")]
+    DaggerHalf,
     /// DAgger with DaD (Alg. 1) wrapped around the learner.
     #[serde(rename = "dagger+dad")]
     DaggerDad,
@@ -60,7 +65,17 @@ impl Method {
     pub fn as_str(self) -> &'static str {
         match self {
             Method::Dagger => "dagger",
+            Method::DaggerHalf => "dagger_half",
             Method::DaggerDad => "dagger+dad",
+        }
+    }
+
+    /// What the method fits at each DAgger iteration.
+    pub fn fit_kind(self) -> crate::dad::FitKind {
+        match self {
+            Method::Dagger => crate::dad::FitKind::Plain,
+            Method::DaggerHalf => crate::dad::FitKind::PlainSplit,
+            Method::DaggerDad => crate::dad::FitKind::Dad,
         }
     }
 }
@@ -93,7 +108,7 @@ impl Reference {
 /// | `trials` | 5 | independent trials (the paper: 5, Erratic 3) | ≥ 1 |
 /// | `seed` | 0 | experiment seed; every stream derives from (seed, trial, purpose) | any |
 /// | `iterations` | 10 | DAgger iterations after the initial data | ≥ 1 |
-/// | `methods` | ["dagger", "dagger+dad"] | methods compared | non-empty |
+/// | `methods` | ["dagger", "dagger_half", "dagger+dad"] | methods compared (`dagger_half`: the null control of DaD's split) | non-empty |
 /// | `references` | ["expert", "zero"] | reference rows | |
 /// | `eval_rollouts` | 10 | roll-outs per evaluation (same noise for all methods/iterations) | ≥ 1 |
 /// | `initial_rollouts` | 10 | exploration roll-outs in the initial data | ≥ 1 |
@@ -150,7 +165,7 @@ impl Default for Experiment {
             trials: 5,
             seed: 0,
             iterations: 10,
-            methods: vec![Method::Dagger, Method::DaggerDad],
+            methods: vec![Method::Dagger, Method::DaggerHalf, Method::DaggerDad],
             references: vec![Reference::Expert, Reference::Zero],
             eval_rollouts: 10,
             initial_rollouts: 10,

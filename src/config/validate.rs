@@ -201,6 +201,9 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         &format!("exploration.{}", config.exploration.name()),
     ))?;
     config.dad.validate().map_err(at(source, "dad"))?;
+    // The resolved config names every choice of the DaD preset.
+    config.learner.resolve_preset(config.dad.preset);
+    config.dad.resolve();
 
     let resolved_toml = toml::to_string(&config)
         .map_err(|e| source.invalid("", format!("cannot serialise: {e}")))?;

@@ -7,7 +7,15 @@
 //! x_{t+1} − x̂_t — that pass the two error filters of the authors' code. Line 11: return
 //! the model (the initial one included) with the lowest multi-step error on the validation
 //! trajectories.
+//!
+//! Where the authors' code and the paper's text leave room, every choice is a key, and two
+//! presets name the two algorithms this project runs ([`Preset`]): `authors`, the authors'
+//! public implementation step by step (REFERENCES.md), and `aligned`, this project's
+//! variant (honest aligned errors, no duplicated t = 0 pairs, every refit a candidate).
+//! [`Fitter`] is the one place that turns a data set into a plain or a DaD model, with the
+//! one train/validation split rule; `dad run`, `dad fit` and the diagnosis all call it.
 
+mod fitter;
 mod rollouts;
 
 use std::sync::Arc;
@@ -18,8 +26,12 @@ use serde::{Deserialize, Serialize};
 use crate::data::{values, PairSet, Trajectory};
 use crate::learn::{FitError, Learner, Model};
 use crate::rng::TrialRng;
+pub use fitter::{holdout_split, learner_seed, FitKind, Fitted, Fitter};
 use rollouts::Rollouts;
-pub use rollouts::{multistep_error, no_projection, rollout, trajectory_error, Projection};
+pub use rollouts::{
+    multistep_error, multistep_offset_error, no_projection, rollout, trajectory_error,
+    trajectory_offset_error, Projection,
+};
 
 /// Which trajectories pick the returned model (Alg. 1, line 11).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
@@ -27,35 +39,128 @@ pub use rollouts::{multistep_error, no_projection, rollout, trajectory_error, Pr
 pub enum Validation {
     /// The training trajectories themselves (all collected data is used to fit).
     Train,
-    /// A seeded fraction of the trajectories is held out of DaD's fit and used to select.
+    /// A seeded share `validation_fraction` of the trajectories is held out of DaD's fit
+    /// and used to select (the authors: half, scikit-learn's `ShuffleSplit`); the returned
+    /// model is not refitted on all.
     Holdout,
 }
 
-/// DaD parameters.
+/// How a model's multi-step error along a trajectory is measured (REFERENCES.md).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorMetric {
+    /// The authors': sqrt(mean over k = 0…T−1 of ‖x̂_k − x_{k+1}‖²), prediction and truth
+    /// one step apart (x̂_0 = x_0).
+    Offset,
+    /// sqrt(mean over t = 1…T of ‖x_t − x̂_t‖²): the error of the predicted state itself.
+    Aligned,
+}
+
+/// A named set of DaD's choices (`dad.preset`); explicit keys change single choices.
 ///
-/// | name | default (the authors') | meaning | valid range |
+/// | key | `authors` | `aligned` |
+/// |---|---|---|
+/// | `filter_error` | `offset` | `aligned` |
+/// | `selection_error` | `offset` | `aligned` |
+/// | `synthetic_from` | 0 (the t = 0 pair duplicates the real one) | 1 |
+/// | `evaluate_last` | false (the N-th refit is never a candidate) | true |
+/// | `validation` | `holdout` (half) | `train` |
+/// | `learner.ridge.penalty` | `raw` (scikit-learn) | `standardized` |
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// The authors' public implementation, exactly.
+    #[default]
+    Authors,
+    /// This project's variant (the algorithm of `dad` before the presets).
+    Aligned,
+}
+
+impl Preset {
+    /// The metric of the second filter's threshold.
+    pub fn filter_error(self) -> ErrorMetric {
+        match self {
+            Preset::Authors => ErrorMetric::Offset,
+            Preset::Aligned => ErrorMetric::Aligned,
+        }
+    }
+    /// The metric of model selection.
+    pub fn selection_error(self) -> ErrorMetric {
+        self.filter_error()
+    }
+    /// The first time step t of the synthetic pairs.
+    pub fn synthetic_from(self) -> usize {
+        match self {
+            Preset::Authors => 0,
+            Preset::Aligned => 1,
+        }
+    }
+    /// Whether the N-th refit is evaluated (and so a candidate).
+    pub fn evaluate_last(self) -> bool {
+        self == Preset::Aligned
+    }
+    /// The selection set.
+    pub fn validation(self) -> Validation {
+        match self {
+            Preset::Authors => Validation::Holdout,
+            Preset::Aligned => Validation::Train,
+        }
+    }
+    /// What the ridge learner's α penalises.
+    pub fn ridge_penalty(self) -> crate::learn::ridge::Penalty {
+        match self {
+            Preset::Authors => crate::learn::ridge::Penalty::Raw,
+            Preset::Aligned => crate::learn::ridge::Penalty::Standardized,
+        }
+    }
+}
+
+/// DaD parameters. Keys left out take the preset's value; [`Dad::resolve`] writes them in
+/// (the resolved config printed by `dad validate` and saved with every result).
+///
+/// | name | default | meaning | valid range |
 /// |---|---|---|---|
+/// | `preset` | "authors" | the choices below not set explicitly ([`Preset`]) | `authors`, `aligned` |
 /// | `iterations` | 25 | N, DaD iterations | ≥ 0 |
 /// | `power_filter` | 1.0 | keep a pair only if ‖x_{t+1} − x̂_t‖ < this × mean RMS power of the training trajectories | > 0 |
-/// | `error_filter` | 1.5 | … and < this × mean RMS roll-out error of the current model on them | > 0 |
+/// | `error_filter` | 1.5 | … and < this × the current model's mean roll-out error on them | > 0 |
+/// | `filter_error` | preset | the metric of that roll-out error ([`ErrorMetric`]) | `offset`, `aligned` |
+/// | `selection_error` | preset | the metric that selects the returned model | `offset`, `aligned` |
+/// | `synthetic_from` | preset | first step t of the synthetic pairs ([x̂_t, u_t] → x_{t+1}) | 0, 1 |
+/// | `evaluate_last` | preset | evaluate the N-th refit too (else refits 0…N−1 are the candidates) | bool |
 /// | `segment_length` | 0 | roll out along segments of this many steps (footnote 1); 0 = whole trajectories | ≥ 0 |
-/// | `validation` | "train" | `train` or `holdout` (see [`Validation`]) | |
+/// | `validation` | preset | `train` or `holdout` (see [`Validation`]) | |
 /// | `validation_fraction` | 0.5 | share of trajectories held out with `holdout` | (0, 1) |
 /// | `max_train_pairs` | 200000 | fit on a seeded uniform subsample of at most this many pairs | ≥ 1 |
 /// | `max_pairs` | 900000 | cap on the aggregated set (seeded uniform subsample) | ≥ max_train_pairs |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Dad {
+    /// The named choices.
+    pub preset: Preset,
     /// N.
     pub iterations: usize,
     /// First filter multiplier.
     pub power_filter: f64,
     /// Second filter multiplier.
     pub error_filter: f64,
+    /// Metric of the second filter's roll-out error; `None` = the preset's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filter_error: Option<ErrorMetric>,
+    /// Metric of model selection; `None` = the preset's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub selection_error: Option<ErrorMetric>,
+    /// First step of the synthetic pairs (0 or 1); `None` = the preset's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub synthetic_from: Option<usize>,
+    /// Evaluate the N-th refit; `None` = the preset's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evaluate_last: Option<bool>,
     /// Segment length for the roll-outs; 0 = whole trajectories.
     pub segment_length: usize,
-    /// Model selection set.
-    pub validation: Validation,
+    /// Model selection set; `None` = the preset's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validation: Option<Validation>,
     /// Held-out share with `holdout`.
     pub validation_fraction: f64,
     /// Training-set cap.
@@ -67,11 +172,16 @@ pub struct Dad {
 impl Default for Dad {
     fn default() -> Self {
         Self {
+            preset: Preset::Authors,
             iterations: 25,
             power_filter: 1.0,
             error_filter: 1.5,
+            filter_error: None,
+            selection_error: None,
+            synthetic_from: None,
+            evaluate_last: None,
             segment_length: 0,
-            validation: Validation::Train,
+            validation: None,
             validation_fraction: 0.5,
             max_train_pairs: 200_000,
             max_pairs: 900_000,
@@ -80,6 +190,37 @@ impl Default for Dad {
 }
 
 impl Dad {
+    /// The metric of the second filter's threshold.
+    pub fn filter_error(&self) -> ErrorMetric {
+        self.filter_error.unwrap_or(self.preset.filter_error())
+    }
+    /// The metric of model selection.
+    pub fn selection_error(&self) -> ErrorMetric {
+        self.selection_error
+            .unwrap_or(self.preset.selection_error())
+    }
+    /// The first step t of the synthetic pairs.
+    pub fn synthetic_from(&self) -> usize {
+        self.synthetic_from.unwrap_or(self.preset.synthetic_from())
+    }
+    /// Whether the N-th refit is a candidate.
+    pub fn evaluate_last(&self) -> bool {
+        self.evaluate_last.unwrap_or(self.preset.evaluate_last())
+    }
+    /// The selection set.
+    pub fn validation(&self) -> Validation {
+        self.validation.unwrap_or(self.preset.validation())
+    }
+    /// Writes the preset's value into every key left out, so the resolved config names each
+    /// choice.
+    pub fn resolve(&mut self) {
+        self.filter_error = Some(self.filter_error());
+        self.selection_error = Some(self.selection_error());
+        self.synthetic_from = Some(self.synthetic_from());
+        self.evaluate_last = Some(self.evaluate_last());
+        self.validation = Some(self.validation());
+    }
+
     /// Checks ranges.
     ///
     /// # Errors
@@ -88,6 +229,12 @@ impl Dad {
         use crate::config::check::*;
         positive("power_filter", self.power_filter)?;
         positive("error_filter", self.error_filter)?;
+        if self.synthetic_from() > 1 {
+            return Err((
+                "synthetic_from".into(),
+                format!("must be 0 or 1 (got {})", self.synthetic_from()),
+            ));
+        }
         if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
             return Err((
                 "validation_fraction".into(),
@@ -118,8 +265,12 @@ pub struct DadIteration {
     pub kept: usize,
     /// Pairs in the aggregated set after this iteration.
     pub dataset_size: usize,
-    /// Multi-step error of this iteration's model on the validation trajectories.
+    /// This iteration's model's multi-step error on the validation trajectories, in the
+    /// selection metric (`dad.selection_error`); NaN when the model is not a candidate
+    /// (the N-th refit with `evaluate_last = false`).
     pub validation_error: f64,
+    /// The same in the aligned metric (NaN when not evaluated).
+    pub validation_aligned_error: f64,
 }
 
 /// The selected model and the per-iteration record.
@@ -138,6 +289,11 @@ impl Dad {
     /// Runs Alg. 1 with `learner` on `train`, selecting on `validation` (which may be the
     /// same trajectories). `rng` drives the seeded sub-sampling; `seed` goes to the learner.
     ///
+    /// In the authors' order: iteration n (1…N) rolls out the model of refit n − 1, adds
+    /// its filtered synthetic pairs and refits; refit n is evaluated on `validation` when
+    /// n < N or `evaluate_last`. The returned model is the first strict minimum of the
+    /// selection error over the evaluated refits (0 = the initial model).
+    ///
     /// # Errors
     /// [`FitError`] when the initial fit fails. A later iteration whose fit fails ends the
     /// loop; the best model so far is returned.
@@ -152,9 +308,11 @@ impl Dad {
     ) -> Result<DadResult, FitError> {
         let first = train.first().ok_or(FitError::Empty)?;
         let (n_x, n_u) = (
-            first.states[0].nrows(),
+            first.states.first().map_or(0, |x| x.nrows()),
             first.controls.first().map_or(0, |u| u.nrows()),
         );
+        let (filter_metric, selection_metric) = (self.filter_error(), self.selection_error());
+        let synthetic_from = self.synthetic_from();
         let mut data = PairSet::from_trajectories(n_x, n_u, train);
         let subsampled = |d: &PairSet, cap: usize, rng: &mut TrialRng| -> Option<PairSet> {
             (d.len() > cap).then(|| {
@@ -169,13 +327,19 @@ impl Dad {
         };
         let mut model: Arc<dyn Model> = fit.solve()?.into();
         let mut val_buf = Rollouts::default();
-        let err0 = val_buf.multistep_error(model.as_ref(), validation, project);
+        let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), validation, project);
+        let chosen = |(aligned, offset): (f64, f64)| match selection_metric {
+            ErrorMetric::Aligned => aligned,
+            ErrorMetric::Offset => offset,
+        };
+        let err0_sel = chosen((aligned0, offset0));
         let mut iterations = vec![DadIteration {
             iteration: 0,
             generated: 0,
             kept: 0,
             dataset_size: data.len(),
-            validation_error: err0,
+            validation_error: err0_sel,
+            validation_aligned_error: aligned0,
         }];
         let split: Vec<Trajectory>;
         let segments: &[Trajectory] = if self.segment_length == 0 {
@@ -188,7 +352,7 @@ impl Dad {
             &split
         };
         let power = train.iter().map(Trajectory::rms_power).sum::<f64>() / train.len() as f64;
-        let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0);
+        let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0_sel);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
         let mut rollouts = Rollouts::default();
         // At most one synthetic pair per training step and iteration: reserve it once rather
@@ -203,7 +367,10 @@ impl Dad {
             let errors: Vec<f64> = segments
                 .iter()
                 .enumerate()
-                .map(|(k, s)| rollouts.aligned_error(k, s))
+                .map(|(k, s)| match filter_metric {
+                    ErrorMetric::Aligned => rollouts.aligned_error(k, s),
+                    ErrorMetric::Offset => rollouts.offset_error(k, s),
+                })
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
             let rollout_err = if finite.is_empty() {
@@ -215,7 +382,7 @@ impl Dad {
             new.reserve(per_iteration);
             let mut generated = 0;
             for (k, s) in segments.iter().enumerate() {
-                for t in 1..rollouts.len(k).min(s.len()) {
+                for t in synthetic_from..rollouts.len(k).min(s.len()) {
                     generated += 1;
                     let (xh, next) = (rollouts.state(k, t), values(&s.states[t + 1]));
                     let dev = rollouts::squared_distance(next, xh).sqrt();
@@ -233,6 +400,18 @@ impl Dad {
                 data = sub;
                 fit_is_full = false;
             }
+            if n == self.iterations && !self.evaluate_last() {
+                // The authors' last refit is never evaluated, so it is not made.
+                iterations.push(DadIteration {
+                    iteration: n,
+                    generated,
+                    kept,
+                    dataset_size: data.len(),
+                    validation_error: f64::NAN,
+                    validation_aligned_error: f64::NAN,
+                });
+                break;
+            }
             // Refit: incremental while everything fits under the cap, else from a subsample.
             if fit_is_full && data.len() <= self.max_train_pairs {
                 fit.add(&new);
@@ -249,13 +428,15 @@ impl Dad {
                 Ok(m) => m.into(),
                 Err(_) => break,
             };
-            let err = val_buf.multistep_error(model.as_ref(), validation, project);
+            let (offset, aligned) = val_buf.mean_errors(model.as_ref(), validation, project);
+            let err = chosen((aligned, offset));
             iterations.push(DadIteration {
                 iteration: n,
                 generated,
                 kept,
                 dataset_size: data.len(),
                 validation_error: err,
+                validation_aligned_error: aligned,
             });
             if err < best.2 {
                 best = (model.clone(), n, err);

@@ -1,6 +1,7 @@
-//! Multi-step roll-outs of a learned model (Eq. 3) and their aligned error (REFERENCES.md):
-//! what DaD does twice per iteration (along the training trajectories, then on the
-//! validation ones), and what `dad eval` reports.
+//! Multi-step roll-outs of a learned model (Eq. 3) and their errors (REFERENCES.md): the
+//! aligned error (the predicted state against the true one) and the authors' offset error
+//! (prediction and truth one step apart). What DaD does twice per iteration (along the
+//! training trajectories, then on the validation ones), and what `dad eval` reports.
 
 use faer::Col;
 
@@ -46,6 +47,26 @@ pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<
     let mut r = Rollouts::default();
     r.run(model, std::slice::from_ref(tr), project);
     r.aligned_error(0, tr)
+}
+
+/// The authors' error of one trajectory: sqrt(mean over k = 0..T−1 of ‖x̂_k − x_{k+1}‖²),
+/// x̂ rolled out from the true x_0 (so the k = 0 term is the true first step). Infinite when
+/// a state x̂_0..x̂_{T−1} is not finite; 0 for a trajectory without transitions.
+pub fn trajectory_offset_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
+    let mut r = Rollouts::default();
+    r.run(model, std::slice::from_ref(tr), project);
+    r.offset_error(0, tr)
+}
+
+/// Mean of [`trajectory_offset_error`] over `trajectories` (NaN when there are none).
+pub fn multistep_offset_error(
+    model: &dyn Model,
+    trajectories: &[Trajectory],
+    project: Projection<'_>,
+) -> f64 {
+    Rollouts::default()
+        .mean_errors(model, trajectories, project)
+        .0
 }
 
 /// Mean of [`trajectory_error`] over `trajectories` (NaN when there are none).
@@ -179,6 +200,47 @@ impl Rollouts {
         } else {
             f64::INFINITY
         }
+    }
+
+    /// The offset error of trajectory k's last roll-out against `tr` (see
+    /// [`trajectory_offset_error`]).
+    pub(super) fn offset_error(&self, k: usize, tr: &Trajectory) -> f64 {
+        if tr.is_empty() {
+            return 0.0;
+        }
+        if self.len[k] < tr.len() {
+            return f64::INFINITY;
+        }
+        let s: f64 = (0..tr.len())
+            .map(|t| squared_distance(values(&tr.states[t + 1]), self.state(k, t)))
+            .sum();
+        let e = (s / tr.len() as f64).sqrt();
+        if e.is_finite() {
+            e
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Both means over `trajectories` from one roll-out each: (offset, aligned), the
+    /// aligned one with the bits of [`multistep_error`]; NaN when there are none.
+    pub(super) fn mean_errors(
+        &mut self,
+        model: &dyn Model,
+        trajectories: &[Trajectory],
+        project: Projection<'_>,
+    ) -> (f64, f64) {
+        if trajectories.is_empty() {
+            return (f64::NAN, f64::NAN);
+        }
+        self.run(model, trajectories, project);
+        let b = trajectories.len() as f64;
+        let (mut offset, mut aligned) = (0.0, 0.0);
+        for (k, tr) in trajectories.iter().enumerate() {
+            offset += self.offset_error(k, tr);
+            aligned += self.aligned_error(k, tr);
+        }
+        (offset / b, aligned / b)
     }
 
     /// [`multistep_error`] with these buffers.

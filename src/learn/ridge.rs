@@ -1,8 +1,16 @@
 //! Ridge regression of the delta model (Eq. 5): Δ = x_{t+1} − x_t ≈ Wᵀ [z; 1] with
-//! z = standardised [x, u], an unpenalised intercept, and penalty α on the other weights.
+//! z = standardised [x, u] and an unpenalised intercept.
+//!
+//! The penalty is α‖β‖² on the weights β of either the raw inputs (`penalty = "raw"`,
+//! scikit-learn's `Ridge(alpha, fit_intercept=True)`, the authors' learner) or the
+//! standardised ones (`"standardized"`). Either way the solve runs on the centred,
+//! standardised inputs, where the normal equations are well conditioned: with z_j =
+//! (v_j − μ_j)/σ_j the raw weight is β_j = W_j/σ_j, so α‖β‖² = Σ_j (α/σ_j²) W_j², a
+//! diagonal penalty α/σ_j² on W. The intercept column of Φ = [z, 1] absorbs any centring
+//! point, so fixing μ from the first batch changes no solution, only round-off.
 //!
 //! Sufficient statistics G = ΦᵀΦ and C = ΦᵀΔ are accumulated in row blocks; solving is one
-//! Cholesky factorisation of G + α·diag(1, …, 1, 0).
+//! Cholesky factorisation of G + diag(penalty, 0).
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
@@ -19,8 +27,9 @@ pub const BLOCK_ROWS: usize = 128;
 ///
 /// | name | default (the authors') | meaning | valid range |
 /// |---|---|---|---|
-/// | `alpha` | 1e-4 | ridge penalty on the standardised weights (intercept unpenalised) | ≥ 0 |
-/// | `standardize` | true | centre and scale inputs from the first batch | bool |
+/// | `alpha` | 1e-4 | ridge penalty α (intercept unpenalised) | ≥ 0 |
+/// | `penalty` | `dad.preset`'s: `raw` (authors), `standardized` (aligned) | what α penalises: the weights of the raw inputs (scikit-learn) or of the standardised inputs | `raw`, `standardized` |
+/// | `standardize` | true | centre and scale inputs from the first batch for the solve | bool |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Ridge {
@@ -28,6 +37,20 @@ pub struct Ridge {
     pub alpha: f64,
     /// Standardise the inputs.
     pub standardize: bool,
+    /// What α penalises; `None` = the DaD preset's choice ([`Penalty::Standardized`] when
+    /// the learner is built outside a config).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub penalty: Option<Penalty>,
+}
+
+/// What the ridge penalty α‖·‖² applies to (`learner.ridge.penalty`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Penalty {
+    /// The weights of the raw inputs: scikit-learn's `Ridge`, the authors' learner.
+    Raw,
+    /// The weights of the standardised inputs (scale-free: every input costs the same).
+    Standardized,
 }
 
 impl Default for Ridge {
@@ -35,6 +58,7 @@ impl Default for Ridge {
         Self {
             alpha: 1e-4,
             standardize: true,
+            penalty: None,
         }
     }
 }
@@ -65,8 +89,15 @@ impl Learner for Ridge {
             }
         };
         let p = first.input_dim() + 1;
+        // The diagonal penalty on W (see the module docs); the intercept is free.
+        let mut penalty: Vec<f64> = match self.penalty.unwrap_or(Penalty::Standardized) {
+            Penalty::Standardized => vec![self.alpha; p - 1],
+            Penalty::Raw => scaler.std.iter().map(|s| self.alpha / (s * s)).collect(),
+        };
+        penalty.push(0.0);
+        debug_assert_eq!(penalty.len(), p);
         let mut fit = RidgeFit {
-            alpha: self.alpha,
+            penalty,
             scaler,
             n_x: first.n_x,
             n_u: first.n_u,
@@ -82,7 +113,8 @@ impl Learner for Ridge {
 /// Accumulated G = ΦᵀΦ ((d+1)²) and C = ΦᵀΔ ((d+1) × n) with Φ = [z, 1].
 #[derive(Debug, Clone)]
 pub struct RidgeFit {
-    alpha: f64,
+    /// Diagonal penalty on W ((d + 1); the intercept's entry 0).
+    penalty: Vec<f64>,
     scaler: Standardizer,
     n_x: usize,
     n_u: usize,
@@ -143,7 +175,7 @@ impl Fit for RidgeFit {
     }
 
     fn solve(&self) -> Result<Box<dyn Model>, FitError> {
-        let w = solve_ridge(&self.gram, &self.cross, self.alpha, true)?;
+        let w = solve_penalized(&self.gram, &self.cross, &self.penalty, true)?;
         Ok(Box::new(RidgeModel::new(
             w,
             self.scaler.clone(),
@@ -162,30 +194,44 @@ impl Fit for RidgeFit {
 }
 
 /// Solves (G + λ·D) W = C for W (p × k), D = I with, when `last_free`, the last diagonal
-/// entry (the intercept) 0. On a failed Cholesky factorisation λ is raised (×10, from at
-/// least 1e-10·tr(G)/p) up to four times.
+/// entry (the intercept) 0: [`solve_penalized`] with λ on every penalised entry.
 ///
 /// # Errors
-/// [`FitError::Singular`] when no λ tried gives a positive-definite system, and
-/// [`FitError::NonFinite`] when the solution is not finite.
+/// As [`solve_penalized`].
 pub fn solve_ridge(
     gram: &Mat<f64>,
     cross: &Mat<f64>,
     lambda: f64,
     last_free: bool,
 ) -> Result<Mat<f64>, FitError> {
+    solve_penalized(gram, cross, &vec![lambda; gram.nrows()], last_free)
+}
+
+/// Solves (G + diag(penalty)) W = C for W (p × k); `penalty` has p entries, and with
+/// `last_free` the last column (the intercept) is not penalised. On a failed Cholesky
+/// factorisation every penalised entry is raised (×10, to at least 1e-10·tr(G)/p) up to
+/// four times.
+///
+/// # Errors
+/// [`FitError::Singular`] when no penalty tried gives a positive-definite system, and
+/// [`FitError::NonFinite`] when the solution is not finite.
+pub fn solve_penalized(
+    gram: &Mat<f64>,
+    cross: &Mat<f64>,
+    penalty: &[f64],
+    last_free: bool,
+) -> Result<Mat<f64>, FitError> {
     let p = gram.nrows();
-    if !gram.is_all_finite() || !cross.is_all_finite() {
+    if !gram.is_all_finite() || !cross.is_all_finite() || !penalty.iter().all(|v| v.is_finite()) {
         return Err(FitError::NonFinite("sufficient statistics"));
     }
+    let penalised = if last_free { p.saturating_sub(1) } else { p };
     let trace: f64 = (0..p).map(|i| gram[(i, i)]).sum::<f64>() / p as f64;
-    let mut lam = lambda;
+    let mut lam = penalty.to_vec();
     for _ in 0..5 {
         let mut a = gram.clone();
-        for i in 0..p {
-            if !(last_free && i == p - 1) {
-                a[(i, i)] += lam;
-            }
+        for (i, l) in lam.iter().enumerate().take(penalised) {
+            a[(i, i)] += l;
         }
         if let Ok(llt) = a.llt(Side::Lower) {
             let w = llt.solve(cross);
@@ -194,7 +240,9 @@ pub fn solve_ridge(
             }
             return Err(FitError::NonFinite("ridge solution"));
         }
-        lam = (lam * 10.0).max(1e-10 * trace.max(1e-300));
+        for l in &mut lam {
+            *l = (*l * 10.0).max(1e-10 * trace.max(1e-300));
+        }
     }
     Err(FitError::Singular { dim: p })
 }
@@ -459,6 +507,7 @@ mod tests {
         let m = Ridge {
             alpha: 1e-10,
             standardize: true,
+            penalty: None,
         }
         .fit(&p, 0)
         .unwrap();
@@ -504,6 +553,7 @@ mod tests {
         let fit = Ridge {
             alpha: 0.7,
             standardize: true,
+            penalty: None,
         }
         .start(&p, 0)
         .unwrap();
@@ -543,6 +593,68 @@ mod tests {
             let want = x[k] + w[(3, k)] + (0..3).map(|c| w[(c, k)] * zin[c]).sum::<f64>();
             assert!((y[k] - want).abs() < 1e-10);
         }
+    }
+
+    #[test]
+    fn raw_penalty_solves_scikit_learns_normal_equations() {
+        // Inputs on very different scales, one nearly collinear with another, so the two
+        // penalties give different models: raw must satisfy (XcᵀXc + αI) β = Xcᵀ yc in raw
+        // units with the data's own centring (scikit-learn's `Ridge`, fit_intercept=True).
+        let mut p = linear_pairs(300, 0.2, 5);
+        for r in 0..p.len() {
+            let w = p.input_dim();
+            p.inputs[r * w] *= 40.0;
+            p.inputs[r * w + 2] = 0.5 * p.inputs[r * w + 1] + 1e-4 * ((r % 7) as f64 - 3.0);
+        }
+        let alpha = 0.3;
+        let fit = |penalty| {
+            Ridge {
+                alpha,
+                standardize: true,
+                penalty: Some(penalty),
+            }
+            .fit(&p, 0)
+            .unwrap()
+        };
+        let (raw, standardized) = (fit(Penalty::Raw), fit(Penalty::Standardized));
+        let (d, n, rows) = (3, 2, p.len());
+        let mean_in: Vec<f64> = (0..d)
+            .map(|c| (0..rows).map(|r| p.input(r)[c]).sum::<f64>() / rows as f64)
+            .collect();
+        let mean_out: Vec<f64> = (0..n)
+            .map(|c| (0..rows).map(|r| p.target(r)[c]).sum::<f64>() / rows as f64)
+            .collect();
+        let xc = Mat::from_fn(rows, d, |r, c| p.input(r)[c] - mean_in[c]);
+        let yc = Mat::from_fn(rows, n, |r, c| p.target(r)[c] - mean_out[c]);
+        let (a, b) = raw.jacobians(Col::zeros(2).as_ref(), Col::zeros(1).as_ref());
+        let beta = Mat::from_fn(d, n, |j, i| {
+            if j < 2 {
+                a[(i, j)] - if i == j { 1.0 } else { 0.0 }
+            } else {
+                b[(i, 0)]
+            }
+        });
+        let mut lhs = xc.transpose() * &xc;
+        for j in 0..d {
+            lhs[(j, j)] += alpha;
+        }
+        let rhs = xc.transpose() * &yc;
+        let res = (&lhs * &beta - &rhs).norm_l2();
+        assert!(res < 1e-9 * rhs.norm_l2(), "residual {res}");
+        // The intercept is ȳ − x̄ᵀβ: the prediction at the input mean is x̄ + ȳ.
+        let (xm, um) = (
+            Col::from_fn(2, |i| mean_in[i]),
+            Col::from_fn(1, |_| mean_in[2]),
+        );
+        let y = raw.predict(xm.as_ref(), um.as_ref());
+        for i in 0..n {
+            assert!((y[i] - mean_in[i] - mean_out[i]).abs() < 1e-9);
+        }
+        // The standardised penalty is a different model on these inputs (measured: the
+        // collinear pair's weights differ by far more than round-off).
+        let (a2, b2) = standardized.jacobians(Col::zeros(2).as_ref(), Col::zeros(1).as_ref());
+        let gap = (&a - &a2).norm_max().max((&b - &b2).norm_max());
+        assert!(gap > 1e-3, "penalties agree to {gap}");
     }
 
     #[test]

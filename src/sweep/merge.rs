@@ -36,6 +36,10 @@ pub struct SummaryRow {
     pub iter_cost_mean: f64,
     /// Its standard error.
     pub iter_cost_stderr: f64,
+    /// Mean of the returned policy's final cost on fresh roll-outs.
+    pub fresh_cost_mean: f64,
+    /// Its standard error.
+    pub fresh_cost_stderr: f64,
     /// Mean multi-step error on the held-out test trajectories (NaN for references).
     pub test_error_mean: f64,
     /// (dagger+dad − dagger) / dagger of `cost_mean`, on the `dagger+dad` row; NaN elsewhere.
@@ -64,8 +68,12 @@ fn field(s: &str) -> String {
     }
 }
 
-/// Per method, in file order: final-iteration (best cost, own cost, test error) per trial.
-type Finals = Vec<(String, Vec<(f64, f64, f64)>)>;
+/// Per method, in file order: final-iteration (best cost, own cost, test error, fresh
+/// cost) per trial.
+type Finals = Vec<(String, Vec<FinalValues>)>;
+
+/// (best cost, own cost, test error, fresh cost) of one trial's final iteration.
+type FinalValues = (f64, f64, f64, f64);
 
 /// Reads a point's trials.csv and keeps each method's final-iteration rows.
 fn finals(path: &Path) -> Result<Finals, String> {
@@ -78,14 +86,15 @@ fn finals(path: &Path) -> Result<Finals, String> {
             .position(|h| h == name)
             .ok_or_else(|| bad(format!("no column {name}")))
     };
-    let (method, iteration, cost, best, test) = (
+    let (method, iteration, cost, best, test, fresh) = (
         col("method")?,
         col("iteration")?,
         col("cost")?,
         col("best_cost")?,
         col("test_error")?,
+        col("fresh_cost")?,
     );
-    let mut rows: Vec<(String, usize, (f64, f64, f64))> = Vec::new();
+    let mut rows: Vec<(String, usize, FinalValues)> = Vec::new();
     for record in reader.records() {
         let r = record.map_err(|e| bad(e.to_string()))?;
         let get = |i: usize| r.get(i).unwrap_or("");
@@ -100,7 +109,7 @@ fn finals(path: &Path) -> Result<Finals, String> {
         rows.push((
             get(method).to_string(),
             k,
-            (float(best)?, float(cost)?, float(test)?),
+            (float(best)?, float(cost)?, float(test)?, float(fresh)?),
         ));
     }
     let mut out: Finals = Vec::new();
@@ -197,6 +206,8 @@ pub fn combine(dir: &Path, manifest: &Manifest) -> Result<Merged, SweepError> {
         "final_cost_stderr",
         "final_iter_cost_mean",
         "final_iter_cost_stderr",
+        "final_fresh_cost_mean",
+        "final_fresh_cost_stderr",
         "test_error_mean",
         "dad_relative_change",
     ]);
@@ -211,6 +222,8 @@ pub fn combine(dir: &Path, manifest: &Manifest) -> Result<Merged, SweepError> {
             num(r.cost_stderr),
             num(r.iter_cost_mean),
             num(r.iter_cost_stderr),
+            num(r.fresh_cost_mean),
+            num(r.fresh_cost_stderr),
             num(r.test_error_mean),
             num(r.dad_relative_change),
         ]);
@@ -237,14 +250,16 @@ fn summarize(groups: &[(Vec<String>, Vec<Finals>)]) -> Vec<SummaryRow> {
         let start = out.len();
         for m in methods {
             let mut seeds = 0;
-            let (mut best, mut own, mut test) = (Vec::new(), Vec::new(), Vec::new());
+            let (mut best, mut own, mut test, mut fresh) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for f in points {
                 if let Some((_, v)) = f.iter().find(|(x, _)| x == m) {
                     seeds += 1;
-                    for &(b, o, t) in v {
+                    for &(b, o, t, f) in v {
                         best.push(b);
                         own.push(o);
                         test.push(t);
+                        fresh.push(f);
                     }
                 }
             }
@@ -257,6 +272,8 @@ fn summarize(groups: &[(Vec<String>, Vec<Finals>)]) -> Vec<SummaryRow> {
                 cost_stderr: stderr(&best),
                 iter_cost_mean: mean(&own),
                 iter_cost_stderr: stderr(&own),
+                fresh_cost_mean: mean(&fresh),
+                fresh_cost_stderr: stderr(&fresh),
                 test_error_mean: mean(&test),
                 dad_relative_change: f64::NAN,
             });
@@ -363,8 +380,11 @@ mod tests {
     fn summary_pools_seeds_and_trials_and_gives_dad_change() {
         let point = |d: f64, dd: f64| -> Finals {
             vec![
-                ("dagger".into(), vec![(d, d, 1.0), (d + 2.0, d, 1.0)]),
-                ("dagger+dad".into(), vec![(dd, dd, 0.5), (dd, dd, 0.5)]),
+                ("dagger".into(), vec![(d, d, 1.0, d), (d + 2.0, d, 1.0, d)]),
+                (
+                    "dagger+dad".into(),
+                    vec![(dd, dd, 0.5, dd), (dd, dd, 0.5, dd)],
+                ),
             ]
         };
         let groups = vec![(

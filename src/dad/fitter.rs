@@ -1,0 +1,190 @@
+//! The one fitting path: a data set of trajectories in, a model out — plain (the learner on
+//! the one-step pairs), plain on DaD's training half (the null control of the split), or
+//! DaD (Alg. 1) — with the one rule that splits trajectories into DaD's training and
+//! validation sets. `dad run` (each DAgger iteration), `dad fit` and the diagnosis call it.
+
+use std::sync::Arc;
+
+use super::{Dad, DadResult, Projection, Validation};
+use crate::data::{PairSet, Trajectory};
+use crate::learn::{FitError, Learner, Model};
+use crate::rng::TrialRng;
+
+/// What to fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FitKind {
+    /// The learner on every trajectory's one-step pairs (`dagger`).
+    Plain,
+    /// The learner on DaD's training share only, split as [`FitKind::Dad`] splits
+    /// (`dagger_half`): DaD with zero iterations, so a gain of the split alone shows.
+    PlainSplit,
+    /// Alg. 1 on the training share, selecting on the validation share (`dagger+dad`).
+    Dad,
+}
+
+/// A fitted model and where it came from.
+pub struct Fitted {
+    /// The model to use.
+    pub model: Arc<dyn Model>,
+    /// Indices of the trajectories the learner saw (all of them for [`FitKind::Plain`]).
+    pub train: Vec<usize>,
+    /// Indices of the trajectories that selected DaD's model (empty unless DaD ran).
+    pub validation: Vec<usize>,
+    /// Alg. 1's record, for [`FitKind::Dad`].
+    pub dad: Option<DadResult>,
+}
+
+/// The learner's seed (RFF features) at DAgger iteration `k` of `trial`: the same for every
+/// method, so they draw the same features from the same data.
+pub fn learner_seed(seed: u64, trial: u32, k: usize) -> u64 {
+    seed ^ ((trial as u64) << 32) ^ (k as u64).wrapping_mul(0x9e37_79b9)
+}
+
+/// `validation = "holdout"`: of `n` trajectories, round(n · `fraction`) drawn from `rng`
+/// (at least one, and at least one left to train on) validate; the rest train. With
+/// `fraction` = 0.5 that is scikit-learn's `ShuffleSplit(train_size=0.5)`: ⌊n/2⌋ train.
+/// Fewer than two trajectories: all of them do both. Returns (train, validation) indices,
+/// each ascending.
+pub fn holdout_split(n: usize, fraction: f64, rng: &mut TrialRng) -> (Vec<usize>, Vec<usize>) {
+    if n < 2 {
+        return ((0..n).collect(), (0..n).collect());
+    }
+    let k = ((n as f64 * fraction).round() as usize).clamp(1, n - 1);
+    let mut held = rand::seq::index::sample(rng, n, k).into_vec();
+    held.sort_unstable();
+    let train = (0..n).filter(|i| held.binary_search(i).is_err()).collect();
+    (train, held)
+}
+
+/// A learner, DaD's settings and the state projection: everything a fit needs but data.
+pub struct Fitter<'a> {
+    /// The learner.
+    pub learner: &'a dyn Learner,
+    /// Alg. 1's settings (and the split rule: `validation`, `validation_fraction`).
+    pub dad: &'a Dad,
+    /// Applied to every predicted state of DaD's roll-outs.
+    pub project: Projection<'a>,
+}
+
+impl Dad {
+    /// DaD's (train, validation) split of `n` trajectories, the one split rule: all of them
+    /// twice with `validation = "train"`, else [`holdout_split`] drawn from `rng`.
+    pub fn split(&self, n: usize, rng: &mut TrialRng) -> (Vec<usize>, Vec<usize>) {
+        match self.validation() {
+            Validation::Train => ((0..n).collect(), (0..n).collect()),
+            Validation::Holdout => holdout_split(n, self.validation_fraction, rng),
+        }
+    }
+}
+
+impl Fitter<'_> {
+    /// Fits `kind` on `trajectories`: splits them ([`Dad::split`], for the kinds that
+    /// split) with `rng`, which then drives DaD's sub-sampling; `seed` goes to the learner.
+    ///
+    /// # Errors
+    /// [`FitError`] when the learner fails on the (initial) training pairs.
+    pub fn fit(
+        &self,
+        kind: FitKind,
+        trajectories: &[Trajectory],
+        seed: u64,
+        rng: &mut TrialRng,
+    ) -> Result<Fitted, FitError> {
+        let n = trajectories.len();
+        if kind == FitKind::Plain {
+            let model = self.plain(trajectories, seed)?;
+            return Ok(Fitted {
+                model,
+                train: (0..n).collect(),
+                validation: Vec::new(),
+                dad: None,
+            });
+        }
+        let (train, validation) = self.dad.split(n, rng);
+        if train.len() == n {
+            // Nothing held out: no copies.
+            return self.fit_split(kind, trajectories, trajectories, seed, rng);
+        }
+        let pick = |idx: &[usize]| -> Vec<Trajectory> {
+            idx.iter().map(|&i| trajectories[i].clone()).collect()
+        };
+        let (tr, va) = (pick(&train), pick(&validation));
+        let mut fitted = self.fit_split(kind, &tr, &va, seed, rng)?;
+        (fitted.train, fitted.validation) = (train, validation);
+        Ok(fitted)
+    }
+
+    /// Fits `kind` with DaD's training and validation sets given (`dad fit` with
+    /// trajectories marked `validation`): [`FitKind::Plain`] and [`FitKind::PlainSplit`]
+    /// both fit `train`. Indices in the result are into `train` and `validation`.
+    ///
+    /// # Errors
+    /// As [`Fitter::fit`].
+    pub fn fit_split(
+        &self,
+        kind: FitKind,
+        train: &[Trajectory],
+        validation: &[Trajectory],
+        seed: u64,
+        rng: &mut TrialRng,
+    ) -> Result<Fitted, FitError> {
+        let (model, dad) = match kind {
+            FitKind::Plain | FitKind::PlainSplit => (self.plain(train, seed)?, None),
+            FitKind::Dad => {
+                let r = self
+                    .dad
+                    .run(self.learner, train, validation, self.project, seed, rng)?;
+                (r.model.clone(), Some(r))
+            }
+        };
+        let validation = if dad.is_some() {
+            (0..validation.len()).collect()
+        } else {
+            Vec::new()
+        };
+        Ok(Fitted {
+            model,
+            train: (0..train.len()).collect(),
+            validation,
+            dad,
+        })
+    }
+
+    /// The learner on the one-step pairs of `trajectories` (Alg. 1, line 2).
+    ///
+    /// # Errors
+    /// [`FitError`] from the learner.
+    pub fn plain(
+        &self,
+        trajectories: &[Trajectory],
+        seed: u64,
+    ) -> Result<Arc<dyn Model>, FitError> {
+        let first = trajectories.first().ok_or(FitError::Empty)?;
+        let (n_x, n_u) = (
+            first.states.first().map_or(0, |x| x.nrows()),
+            first.controls.first().map_or(0, |u| u.nrows()),
+        );
+        let pairs = PairSet::from_trajectories(n_x, n_u, trajectories);
+        Ok(self.learner.fit(&pairs, seed)?.into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{stream, Purpose};
+
+    #[test]
+    fn holdout_split_halves_as_shuffle_split_and_partitions() {
+        for n in [2, 3, 7, 10, 25] {
+            let mut rng = stream(3, 1, Purpose::Dad, 0);
+            let (train, val) = holdout_split(n, 0.5, &mut rng);
+            assert_eq!(train.len(), n / 2, "n = {n}");
+            let mut all: Vec<usize> = train.iter().chain(&val).copied().collect();
+            all.sort_unstable();
+            assert_eq!(all, (0..n).collect::<Vec<_>>());
+        }
+        let mut rng = stream(3, 1, Purpose::Dad, 0);
+        assert_eq!(holdout_split(1, 0.5, &mut rng), (vec![0], vec![0]));
+    }
+}
