@@ -37,8 +37,8 @@ pub struct Ridge {
     pub alpha: f64,
     /// Standardise the inputs.
     pub standardize: bool,
-    /// What α penalises; `None` = the DaD preset's choice ([`Penalty::Standardized`] when
-    /// the learner is built outside a config).
+    /// What α penalises; `None` = the DaD preset's choice in a config, and
+    /// [`Penalty::Raw`] (the default preset's, scikit-learn's) when built in code.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub penalty: Option<Penalty>,
 }
@@ -90,7 +90,7 @@ impl Learner for Ridge {
         };
         let p = first.input_dim() + 1;
         // The diagonal penalty on W (see the module docs); the intercept is free.
-        let mut penalty: Vec<f64> = match self.penalty.unwrap_or(Penalty::Standardized) {
+        let mut penalty: Vec<f64> = match self.penalty.unwrap_or(Penalty::Raw) {
             Penalty::Standardized => vec![self.alpha; p - 1],
             Penalty::Raw => scaler.std.iter().map(|s| self.alpha / (s * s)).collect(),
         };
@@ -553,7 +553,7 @@ mod tests {
         let fit = Ridge {
             alpha: 0.7,
             standardize: true,
-            penalty: None,
+            penalty: Some(Penalty::Standardized),
         }
         .start(&p, 0)
         .unwrap();

@@ -1,0 +1,179 @@
+//! `dad.preset = "aligned"` is the algorithm `dad` ran before the presets existed, bit for
+//! bit. The files in `tests/fixtures/before_presets/` were written by the binary of commit
+//! 811af07 (the last one before the presets), with the commands below minus the
+//! `dad.preset` and `experiment.methods` overrides (that binary knew neither; its methods
+//! were `dagger` and `dagger+dad`). Every column of trials.csv but the timings must be
+//! equal as text, i.e. every float to the last bit (the CSV writes the shortest round-trip
+//! form), and `dad fit` with `dad.validation = "holdout"` (that binary's fit default) must
+//! give the same fit.csv columns and summary.csv.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+
+const FIXTURES: &str = "tests/fixtures/before_presets";
+
+/// Small cartpole runs (2 trials, 3 DAgger and 3 DaD iterations, 20 steps).
+const CARTPOLE: [&str; 18] = [
+    "--set",
+    "experiment.trials=2",
+    "--set",
+    "experiment.iterations=3",
+    "--set",
+    "experiment.eval_rollouts=2",
+    "--set",
+    "experiment.initial_rollouts=2",
+    "--set",
+    "task.horizon=20",
+    "--set",
+    "task.nominal.swing_steps=10",
+    "--set",
+    "controller.ilqr.max_iterations=5",
+    "--set",
+    "system.cartpole.max_substep=0.01",
+    "--set",
+    "dad.iterations=3",
+];
+
+/// The preset and the methods of the old binary.
+const ALIGNED: [&str; 4] = [
+    "--set",
+    "dad.preset=\"aligned\"",
+    "--set",
+    "experiment.methods=[\"dagger\", \"dagger+dad\"]",
+];
+
+/// trials.csv without its `seconds` column, and with only the columns the old binary wrote.
+fn comparable(text: &str) -> Vec<Vec<String>> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let keep = [
+        "trial",
+        "method",
+        "iteration",
+        "cost",
+        "best_cost",
+        "validation_error",
+        "test_error",
+        "dataset_size",
+        "status",
+    ];
+    let idx: Vec<usize> = keep
+        .iter()
+        .map(|k| header.iter().position(|h| h == k).expect(k))
+        .collect();
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            idx.iter().map(|&i| cells[i].to_string()).collect()
+        })
+        .collect()
+}
+
+fn run_matches(case: &str, config: &str, args: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join(case);
+    Command::cargo_bin("dad")
+        .unwrap()
+        .args(["run", config, "--quiet"])
+        .args(args)
+        .args(ALIGNED)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let got = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    let want =
+        std::fs::read_to_string(Path::new(FIXTURES).join(format!("{case}.trials.csv"))).unwrap();
+    let (got, want) = (comparable(&got), comparable(&want));
+    assert_eq!(got.len(), want.len(), "{case}: row count");
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g, w, "{case}");
+    }
+}
+
+#[test]
+fn aligned_preset_reproduces_the_cartpole_run_bit_for_bit() {
+    run_matches("cartpole", "configs/cartpole.toml", &CARTPOLE);
+}
+
+#[test]
+fn aligned_preset_with_holdout_reproduces_the_split_bit_for_bit() {
+    let mut args = CARTPOLE.to_vec();
+    args.extend(["--set", "dad.validation=\"holdout\""]);
+    run_matches("cartpole_holdout", "configs/cartpole.toml", &args);
+}
+
+#[test]
+fn aligned_preset_reproduces_the_rff_helicopter_bit_for_bit() {
+    run_matches(
+        "helicopter",
+        "configs/helicopter.toml",
+        &[
+            "--set",
+            "experiment.trials=1",
+            "--set",
+            "experiment.iterations=2",
+            "--set",
+            "experiment.eval_rollouts=2",
+            "--set",
+            "task.horizon=30",
+            "--set",
+            "learner.rff.features=50",
+            "--set",
+            "dad.iterations=2",
+        ],
+    );
+}
+
+#[test]
+fn aligned_preset_reproduces_the_erratic_bit_for_bit() {
+    run_matches(
+        "erratic",
+        "configs/erratic.toml",
+        &[
+            "--set",
+            "experiment.trials=1",
+            "--set",
+            "experiment.iterations=2",
+            "--set",
+            "experiment.eval_rollouts=2",
+            "--set",
+            "experiment.initial_rollouts=2",
+            "--set",
+            "dad.iterations=2",
+        ],
+    );
+}
+
+#[test]
+fn aligned_preset_with_holdout_reproduces_dad_fit_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fit");
+    Command::cargo_bin("dad")
+        .unwrap()
+        .args(["fit", "--quiet", "--data"])
+        .arg(Path::new(FIXTURES).join("trajectories.csv"))
+        .args(["--set", "dad.iterations=5"])
+        .args(["--set", "dad.preset=\"aligned\""])
+        .args(["--set", "dad.validation=\"holdout\""])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    // fit.csv gained a last column (the aligned error, here the same as the selection one).
+    let got: Vec<String> = read(&out.join("fit.csv"))
+        .lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string())
+        .collect();
+    let want: Vec<String> = read(&Path::new(FIXTURES).join("fit.csv"))
+        .lines()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(got, want);
+    assert_eq!(
+        read(&out.join("summary.csv")),
+        read(&Path::new(FIXTURES).join("fit_summary.csv"))
+    );
+}
