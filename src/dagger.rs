@@ -13,7 +13,7 @@ use crate::config::{ExperimentSpec, Method};
 use crate::dad::{learner_seed, multistep_error, ErrorMetric, Fitter, Validation};
 use crate::data::Trajectory;
 use crate::rng::{stream, Purpose};
-use crate::rollout::{collect, evaluate, evaluate_on};
+use crate::rollout::{collect, evaluate};
 use crate::trial::{Shared, TrialData};
 
 /// One row of trials.csv.
@@ -136,12 +136,19 @@ pub fn run_collecting(
                     }
                     Ok(policy) => {
                         let policy: Arc<dyn crate::control::Policy> = Arc::from(policy);
-                        let (cost, failures) =
-                            evaluate(sys, policy.as_ref(), task, n_eval, seed, trial);
+                        let (cost, failures) = evaluate(
+                            sys,
+                            policy.as_ref(),
+                            task,
+                            n_eval,
+                            seed,
+                            trial,
+                            Purpose::Eval,
+                        );
                         // A new best-so-far policy (ties keep the earlier one; any policy
                         // beats none): score it on the fresh roll-outs.
                         if cost < best || (returned.is_none() && cost <= best) {
-                            let fresh = evaluate_on(
+                            let fresh = evaluate(
                                 sys,
                                 policy.as_ref(),
                                 task,

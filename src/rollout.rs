@@ -90,23 +90,12 @@ fn seeded_rollouts<'a>(
     })
 }
 
-/// Mean cost of `policy` over the trial's `n` evaluation roll-outs (initial state and noise
-/// from stream (seed, trial, Eval, r)), and how many of them failed.
+/// Mean cost of `policy` over the trial's `n` roll-outs of `purpose` (roll-out r: initial
+/// state and noise from stream (seed, trial, purpose, r)), and how many of them failed.
+/// `purpose` is [`Purpose::Eval`] (the roll-outs every iteration is scored on, so
+/// best-so-far selects on them) or [`Purpose::FreshEval`] (roll-outs no selection has
+/// seen, for the returned policy).
 pub fn evaluate(
-    system: &dyn System,
-    policy: &dyn Policy,
-    task: &Task,
-    n: usize,
-    seed: u64,
-    trial: u32,
-) -> (f64, usize) {
-    evaluate_on(system, policy, task, n, seed, trial, Purpose::Eval)
-}
-
-/// [`evaluate`] on the roll-outs of `purpose`: [`Purpose::Eval`] (the roll-outs every
-/// iteration is scored on, so best-so-far selects on them) or [`Purpose::FreshEval`]
-/// (roll-outs no selection has seen, for the returned policy).
-pub fn evaluate_on(
     system: &dyn System,
     policy: &dyn Policy,
     task: &Task,

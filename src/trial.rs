@@ -11,7 +11,7 @@ use crate::control::explore::random_policy;
 use crate::control::{Policy, ZeroPolicy};
 use crate::data::Trajectory;
 use crate::rng::Purpose;
-use crate::rollout::{collect, evaluate, evaluate_on};
+use crate::rollout::{collect, evaluate};
 
 /// Policies fixed for the whole experiment: the expert and the exploration policy.
 pub struct Shared {
@@ -138,8 +138,8 @@ impl TrialData {
                 let n = e.eval_rollouts;
                 let (cost, failed, fresh_cost) = match policy {
                     Some(p) => {
-                        let (cost, failed) = evaluate(sys, p, task, n, seed, trial);
-                        let fresh = evaluate_on(sys, p, task, n, seed, trial, Purpose::FreshEval);
+                        let (cost, failed) = evaluate(sys, p, task, n, seed, trial, Purpose::Eval);
+                        let fresh = evaluate(sys, p, task, n, seed, trial, Purpose::FreshEval);
                         (cost, failed, fresh.0)
                     }
                     None => (f64::NAN, 0, f64::NAN),

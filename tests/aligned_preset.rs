@@ -7,39 +7,45 @@
 //! form), and `dad fit` with `dad.validation = "holdout"` (that binary's fit default) must
 //! give the same fit.csv columns and summary.csv.
 
+mod common;
+
 use std::path::Path;
 
-use assert_cmd::Command;
+use common::{dad, FAST};
 
 const FIXTURES: &str = "tests/fixtures/before_presets";
 
-/// Small cartpole runs (2 trials, 3 DAgger and 3 DaD iterations, 20 steps).
-const CARTPOLE: [&str; 18] = [
-    "--set",
-    "experiment.trials=2",
-    "--set",
-    "experiment.iterations=3",
-    "--set",
-    "experiment.eval_rollouts=2",
-    "--set",
-    "experiment.initial_rollouts=2",
-    "--set",
-    "task.horizon=20",
-    "--set",
-    "task.nominal.swing_steps=10",
-    "--set",
-    "controller.ilqr.max_iterations=5",
-    "--set",
-    "system.cartpole.max_substep=0.01",
-    "--set",
-    "dad.iterations=3",
-];
+/// `--set` arguments for `key=value` overrides.
+fn sets(overrides: &[&str]) -> Vec<String> {
+    overrides
+        .iter()
+        .flat_map(|kv| ["--set".to_string(), kv.to_string()])
+        .collect()
+}
+
+/// The small cartpole runs: the sweep tests' settings with 3 DAgger and 3 DaD iterations.
+fn cartpole(extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> = FAST.iter().map(|s| s.to_string()).collect();
+    args.extend(sets(&["experiment.iterations=3", "dad.iterations=3"]));
+    args.extend(sets(extra));
+    args
+}
+
+/// One trial, two DAgger iterations with two evaluation roll-outs, and `extra`.
+fn small(extra: &[&str]) -> Vec<String> {
+    let mut args = sets(&[
+        "experiment.trials=1",
+        "experiment.iterations=2",
+        "experiment.eval_rollouts=2",
+        "dad.iterations=2",
+    ]);
+    args.extend(sets(extra));
+    args
+}
 
 /// The preset and the methods of the old binary.
-const ALIGNED: [&str; 4] = [
-    "--set",
+const ALIGNED: [&str; 2] = [
     "dad.preset=\"aligned\"",
-    "--set",
     "experiment.methods=[\"dagger\", \"dagger+dad\"]",
 ];
 
@@ -70,14 +76,13 @@ fn comparable(text: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
-fn run_matches(case: &str, config: &str, args: &[&str]) {
+fn run_matches(case: &str, config: &str, args: &[String]) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join(case);
-    Command::cargo_bin("dad")
-        .unwrap()
+    dad()
         .args(["run", config, "--quiet"])
         .args(args)
-        .args(ALIGNED)
+        .args(sets(&ALIGNED))
         .arg("--out")
         .arg(&out)
         .assert()
@@ -94,69 +99,39 @@ fn run_matches(case: &str, config: &str, args: &[&str]) {
 
 #[test]
 fn aligned_preset_reproduces_the_cartpole_run_bit_for_bit() {
-    run_matches("cartpole", "configs/cartpole.toml", &CARTPOLE);
+    run_matches("cartpole", "configs/cartpole.toml", &cartpole(&[]));
 }
 
 #[test]
 fn aligned_preset_with_holdout_reproduces_the_split_bit_for_bit() {
-    let mut args = CARTPOLE.to_vec();
-    args.extend(["--set", "dad.validation=\"holdout\""]);
+    let args = cartpole(&["dad.validation=\"holdout\""]);
     run_matches("cartpole_holdout", "configs/cartpole.toml", &args);
 }
 
 #[test]
 fn aligned_preset_reproduces_the_rff_helicopter_bit_for_bit() {
-    run_matches(
-        "helicopter",
-        "configs/helicopter.toml",
-        &[
-            "--set",
-            "experiment.trials=1",
-            "--set",
-            "experiment.iterations=2",
-            "--set",
-            "experiment.eval_rollouts=2",
-            "--set",
-            "task.horizon=30",
-            "--set",
-            "learner.rff.features=50",
-            "--set",
-            "dad.iterations=2",
-        ],
-    );
+    let args = small(&["task.horizon=30", "learner.rff.features=50"]);
+    run_matches("helicopter", "configs/helicopter.toml", &args);
 }
 
 #[test]
 fn aligned_preset_reproduces_the_erratic_bit_for_bit() {
-    run_matches(
-        "erratic",
-        "configs/erratic.toml",
-        &[
-            "--set",
-            "experiment.trials=1",
-            "--set",
-            "experiment.iterations=2",
-            "--set",
-            "experiment.eval_rollouts=2",
-            "--set",
-            "experiment.initial_rollouts=2",
-            "--set",
-            "dad.iterations=2",
-        ],
-    );
+    let args = small(&["experiment.initial_rollouts=2"]);
+    run_matches("erratic", "configs/erratic.toml", &args);
 }
 
 #[test]
 fn aligned_preset_with_holdout_reproduces_dad_fit_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fit");
-    Command::cargo_bin("dad")
-        .unwrap()
+    dad()
         .args(["fit", "--quiet", "--data"])
         .arg(Path::new(FIXTURES).join("trajectories.csv"))
-        .args(["--set", "dad.iterations=5"])
-        .args(["--set", "dad.preset=\"aligned\""])
-        .args(["--set", "dad.validation=\"holdout\""])
+        .args(sets(&[
+            "dad.iterations=5",
+            "dad.preset=\"aligned\"",
+            "dad.validation=\"holdout\"",
+        ]))
         .arg("--out")
         .arg(&out)
         .assert()

@@ -28,7 +28,8 @@ pub struct Fitted {
     pub model: Arc<dyn Model>,
     /// Indices of the trajectories the learner saw (all of them for [`FitKind::Plain`]).
     pub train: Vec<usize>,
-    /// Indices of the trajectories that selected DaD's model (empty unless DaD ran).
+    /// Indices of the trajectories held out of the learner's fit, on which DaD selects
+    /// (empty for [`FitKind::Plain`]).
     pub validation: Vec<usize>,
     /// Alg. 1's record, for [`FitKind::Dad`].
     pub dad: Option<DadResult>,
@@ -137,10 +138,10 @@ impl Fitter<'_> {
                 (r.model.clone(), Some(r))
             }
         };
-        let validation = if dad.is_some() {
-            (0..validation.len()).collect()
-        } else {
+        let validation = if kind == FitKind::Plain {
             Vec::new()
+        } else {
+            (0..validation.len()).collect()
         };
         Ok(Fitted {
             model,
@@ -173,6 +174,83 @@ impl Fitter<'_> {
 mod tests {
     use super::*;
     use crate::rng::{stream, Purpose};
+
+    /// `n` trajectories of 6 steps of a damped linear system under seeded random controls.
+    fn trajectories(n: usize) -> Vec<Trajectory> {
+        use faer::Col;
+        use rand::Rng;
+        let mut rng = stream(5, 0, Purpose::Test, 0);
+        (0..n)
+            .map(|_| {
+                let mut x = Col::from_fn(2, |_| rng.random_range(-1.0..1.0));
+                let mut tr = Trajectory {
+                    states: vec![x.clone()],
+                    controls: vec![],
+                };
+                for _ in 0..6 {
+                    let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
+                    x = Col::from_fn(2, |i| 0.9 * x[i] + 0.1 * u[0] * (i as f64 + 1.0));
+                    tr.states.push(x.clone());
+                    tr.controls.push(u);
+                }
+                tr
+            })
+            .collect()
+    }
+
+    #[test]
+    fn validation_key_decides_what_the_split_kinds_train_on() {
+        let data = trajectories(7);
+        let ridge = crate::learn::ridge::Ridge::default();
+        let predict = |f: &Fitted| {
+            let (x, u) = (
+                faer::Col::from_fn(2, |i| 0.3 - i as f64),
+                faer::Col::zeros(1),
+            );
+            f.model.predict(x.as_ref(), u.as_ref())
+        };
+        let fit = |dad: &Dad, kind: FitKind| {
+            let fitter = Fitter {
+                learner: &ridge,
+                dad,
+                project: &super::super::no_projection,
+            };
+            let mut rng = stream(0, 0, Purpose::Dad, 0);
+            fitter.fit(kind, &data, 0, &mut rng).unwrap()
+        };
+        let train = Dad {
+            validation: Some(Validation::Train),
+            iterations: 2,
+            ..Dad::default()
+        };
+        let holdout = Dad {
+            validation: Some(Validation::Holdout),
+            ..train.clone()
+        };
+        // With `train` the null control is `dagger` itself.
+        let plain = fit(&train, FitKind::Plain);
+        let same = fit(&train, FitKind::PlainSplit);
+        assert_eq!(predict(&plain), predict(&same));
+        assert_eq!(same.train.len(), 7);
+        // With `holdout` it fits ⌊7/2⌋ = 3 trajectories, and DaD the same 3, selecting on
+        // the other 4 (the same draw: the same stream).
+        let half = fit(&holdout, FitKind::PlainSplit);
+        assert_eq!((half.train.len(), half.validation.len()), (3, 4));
+        assert_ne!(predict(&plain), predict(&half));
+        let dad = fit(&holdout, FitKind::Dad);
+        assert_eq!(
+            (dad.train.clone(), dad.validation.len()),
+            (half.train.clone(), 4)
+        );
+        let r = dad.dad.as_ref().unwrap();
+        assert_eq!(r.iterations[0].dataset_size, 3 * 6);
+        // DaD's initial model is the null control's model.
+        let zero = Dad {
+            iterations: 0,
+            ..holdout.clone()
+        };
+        assert_eq!(predict(&fit(&zero, FitKind::Dad)), predict(&half));
+    }
 
     #[test]
     fn holdout_split_halves_as_shuffle_split_and_partitions() {
