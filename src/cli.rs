@@ -46,6 +46,8 @@ pub enum Command {
     Predict(crate::commands::predict::PredictArgs),
     /// Replay each trajectory's x_0 and controls through a simulator.
     Simulate(crate::commands::simulate::SimulateArgs),
+    /// Judge the paper's claims from finished result folders: REPORT.md.
+    Report(crate::report::ReportArgs),
 }
 
 /// `dad run` arguments.
@@ -140,6 +142,16 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Eval(args) => crate::commands::eval::run(args),
         Command::Predict(args) => crate::commands::predict::run(args),
         Command::Simulate(args) => crate::commands::simulate::run(args),
+        Command::Report(args) => match crate::report::run(&args) {
+            Ok(path) => {
+                println!("report: {}", path.display());
+                Ok(())
+            }
+            Err(e @ crate::report::ReportError::Write(_)) => {
+                Err(CliError::Run(anyhow::anyhow!("{e}")))
+            }
+            Err(e) => Err(CliError::Usage(e.to_string())),
+        },
     }
 }
 

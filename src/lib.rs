@@ -11,7 +11,11 @@
 //!                                   dad/rollouts.rs) → synthesize (control/) → evaluate
 //! output, store                     trials.csv, curves.csv, config.toml, summary; `done` last
 //! sweep                             `dad sweep`/`dad merge`: seeds × grid, shards, resume
+//! report                            `dad report`: result folders → REPORT.md, claims judged
 //! ```
+//!
+//! Every fit — a DAgger iteration's, `dad fit`'s, the diagnosis's — goes through
+//! `dad::Fitter` (plain, the split's null control, or DaD with one split rule).
 //!
 //! On logged data instead of a simulator (`dad fit`, `eval`, `predict`, `simulate`):
 //! `trajio` (the trajectory CSV) → `commands::fit` (the learner with and without DaD) →
@@ -33,6 +37,7 @@ pub mod lock;
 pub mod model_file;
 pub mod output;
 pub mod registry;
+pub mod report;
 pub mod rng;
 pub mod rollout;
 pub mod runner;

@@ -98,6 +98,41 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
     }
 }
 
+/// The 97.5 % quantile of Student's t with `df` degrees of freedom: exact table values for
+/// df ≤ 4, the Cornish–Fisher expansion beyond (error below 2e-3 at df = 5, falling as
+/// 1/df³); NaN for df = 0.
+pub fn t_quantile_975(df: usize) -> f64 {
+    const TABLE: [f64; 4] = [12.706, 4.303, 3.182, 2.776];
+    if df == 0 {
+        return f64::NAN;
+    }
+    if df <= 4 {
+        return TABLE[df - 1];
+    }
+    let (z, n) = (1.959_963_985_f64, df as f64);
+    let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
+    z + (z3 + z) / (4.0 * n)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * n * n)
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n * n * n)
+}
+
+/// 95 % interval of the geometric mean of the per-trial ratios b/a: a t interval on the
+/// logs of the positive finite pairs, exponentiated; (NaN, NaN) with fewer than 2 pairs.
+pub fn geometric_ratio_interval(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let logs: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| **x > 0.0 && **y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (y / x).ln())
+        .collect();
+    if logs.len() < 2 {
+        return (f64::NAN, f64::NAN);
+    }
+    let half = t_quantile_975(logs.len() - 1) * stderr(&logs);
+    let m = mean(&logs);
+    ((m - half).exp(), (m + half).exp())
+}
+
 /// Two-sided binomial sign test p-value for `w` successes against `l` failures.
 pub fn sign_test(w: usize, l: usize) -> f64 {
     let n = w + l;
@@ -216,6 +251,22 @@ fn erfc(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn t_quantiles_match_the_tables() {
+        // Published 97.5 % points.
+        for (df, want) in [(5, 2.5706), (10, 2.2281), (29, 2.0452), (100, 1.9840)] {
+            let got = t_quantile_975(df);
+            assert!((got - want).abs() < 2e-3, "df {df}: {got} vs {want}");
+        }
+        // Ratios of exactly 2 and 0.5 alternating: geometric mean 1, interval around it.
+        let a = vec![1.0; 10];
+        let b: Vec<f64> = (0..10)
+            .map(|i| if i % 2 == 0 { 2.0 } else { 0.5 })
+            .collect();
+        let (lo, hi) = geometric_ratio_interval(&a, &b);
+        assert!(lo < 1.0 && hi > 1.0 && (lo * hi - 1.0).abs() < 1e-12);
+    }
 
     #[test]
     fn sign_test_matches_binomial_tails() {

@@ -1,0 +1,230 @@
+//! Reading finished result folders for `dad report`: a `dad run` folder (or a sweep's point
+//! folder) holds `config.toml`, `trials.csv` and `done`; a folder that holds none of them is
+//! searched for such folders below it.
+
+use std::path::{Path, PathBuf};
+
+use crate::config::{load_str, validate::validate, Config};
+
+/// Why a folder could not be reported on (exit 2, one line naming the folder).
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum ReportError {
+    /// The folder holds no result at any depth.
+    #[error("{0}: not a dad result folder (no trials.csv and config.toml in it or below it)")]
+    NotAResult(String),
+    /// The folder is a result that did not finish.
+    #[error("{0}: half-written result (no done marker; re-run the command that made it)")]
+    Unfinished(String),
+    /// A file of the result cannot be read or parsed.
+    #[error("{path}: {msg}")]
+    Bad {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        msg: String,
+    },
+    /// Two folders of the same experiment and preset hold different configs.
+    #[error(
+        "{0}: same experiment and preset as {1} but a different config; report them separately"
+    )]
+    Mixed(String, String),
+    /// The report cannot be written.
+    #[error("cannot write {0}")]
+    Write(String),
+}
+
+/// One trials.csv row (the columns the report reads).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Trial index.
+    pub trial: u32,
+    /// Method or reference.
+    pub method: String,
+    /// DAgger iteration.
+    pub iteration: usize,
+    /// The iteration's own cost.
+    pub cost: f64,
+    /// Best-so-far cost on the selecting roll-outs.
+    pub best_cost: f64,
+    /// The returned policy's cost on fresh roll-outs.
+    pub fresh_cost: f64,
+    /// Share of evaluation roll-outs that survived.
+    pub stable_fraction: f64,
+    /// Multi-step error on held-out test trajectories.
+    pub test_error: f64,
+}
+
+/// A finished experiment.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The folder, as given or found.
+    pub dir: PathBuf,
+    /// Its resolved config.
+    pub config: Config,
+    /// The config's cost cap.
+    pub cost_cap: f64,
+    /// Every trials.csv row.
+    pub rows: Vec<Row>,
+}
+
+impl Experiment {
+    /// `experiment.name`.
+    pub fn name(&self) -> &str {
+        &self.config.experiment.name
+    }
+    /// `dad.preset` as written in configs.
+    pub fn preset(&self) -> &'static str {
+        match self.config.dad.preset {
+            crate::dad::Preset::Authors => "authors",
+            crate::dad::Preset::Aligned => "aligned",
+        }
+    }
+    /// Methods and references in file order.
+    pub fn methods(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for r in &self.rows {
+            if !out.contains(&r.method) {
+                out.push(r.method.clone());
+            }
+        }
+        out
+    }
+    /// The final iteration's value of `field` per trial for `method`, in trial order.
+    pub fn finals(&self, method: &str, field: fn(&Row) -> f64) -> Vec<f64> {
+        let last = self
+            .rows
+            .iter()
+            .filter(|r| r.method == method)
+            .map(|r| r.iteration)
+            .max();
+        let mut rows: Vec<&Row> = self
+            .rows
+            .iter()
+            .filter(|r| r.method == method && Some(r.iteration) == last)
+            .collect();
+        rows.sort_by_key(|r| r.trial);
+        rows.into_iter().map(field).collect()
+    }
+    /// Number of trials.
+    pub fn trials(&self) -> usize {
+        self.config.experiment.trials
+    }
+}
+
+/// Loads every experiment in or below `dirs`, sorted by folder.
+///
+/// # Errors
+/// [`ReportError`] for the first folder that is not a finished result.
+pub fn find(dirs: &[PathBuf]) -> Result<Vec<Experiment>, ReportError> {
+    let mut out = Vec::new();
+    for dir in dirs {
+        let found = folders(dir);
+        if found.is_empty() {
+            return Err(ReportError::NotAResult(dir.display().to_string()));
+        }
+        for f in found {
+            out.push(load(&f)?);
+        }
+    }
+    out.sort_by(|a, b| a.dir.cmp(&b.dir));
+    for (i, a) in out.iter().enumerate() {
+        for b in &out[..i] {
+            if a.name() == b.name() && a.preset() == b.preset() && a.config != b.config {
+                return Err(ReportError::Mixed(
+                    a.dir.display().to_string(),
+                    b.dir.display().to_string(),
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Result folders at or below `dir` (a folder with `trials.csv` or `config.toml` is one and
+/// is not searched further), sorted.
+fn folders(dir: &Path) -> Vec<PathBuf> {
+    if dir.join("trials.csv").exists() || dir.join("config.toml").exists() {
+        return vec![dir.to_path_buf()];
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut subs: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    subs.sort();
+    subs.iter().flat_map(|d| folders(d)).collect()
+}
+
+/// Loads one result folder.
+///
+/// # Errors
+/// [`ReportError::Unfinished`] without `done`, [`ReportError::Bad`] for unreadable files.
+pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
+    let shown = dir.display().to_string();
+    if !dir.join("done").exists() {
+        return Err(ReportError::Unfinished(shown));
+    }
+    let bad = |file: &str, msg: String| ReportError::Bad {
+        path: dir.join(file).display().to_string(),
+        msg,
+    };
+    let text = std::fs::read_to_string(dir.join("config.toml"))
+        .map_err(|e| bad("config.toml", format!("cannot read: {e}")))?;
+    let label = dir.join("config.toml").display().to_string();
+    let (config, source) =
+        load_str(&label, &text, &[]).map_err(|e| bad("config.toml", e.to_string()))?;
+    let spec = validate(config, &source).map_err(|e| bad("config.toml", e.to_string()))?;
+    let rows = read_trials(&dir.join("trials.csv")).map_err(|m| bad("trials.csv", m))?;
+    if rows.is_empty() {
+        return Err(bad("trials.csv", "no rows".into()));
+    }
+    Ok(Experiment {
+        dir: dir.to_path_buf(),
+        cost_cap: spec.task.cost_cap,
+        config: spec.config,
+        rows,
+    })
+}
+
+/// Parses trials.csv by column name.
+fn read_trials(path: &Path) -> Result<Vec<Row>, String> {
+    let mut reader = csv::Reader::from_path(path).map_err(|e| format!("cannot read: {e}"))?;
+    let headers = reader.headers().map_err(|e| e.to_string())?.clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("no column {name}"))
+    };
+    let c = [
+        col("trial")?,
+        col("method")?,
+        col("iteration")?,
+        col("cost")?,
+        col("best_cost")?,
+        col("fresh_cost")?,
+        col("stable_fraction")?,
+        col("test_error")?,
+    ];
+    let mut rows = Vec::new();
+    for (line, record) in reader.records().enumerate() {
+        let r = record.map_err(|e| e.to_string())?;
+        let cell = |i: usize| r.get(c[i]).unwrap_or("");
+        let at = |what: &str, i: usize| format!("row {}: bad {what} {:?}", line + 2, cell(i));
+        let float = |i: usize, what: &str| cell(i).parse::<f64>().map_err(|_| at(what, i));
+        rows.push(Row {
+            trial: cell(0).parse().map_err(|_| at("trial", 0))?,
+            method: cell(1).to_string(),
+            iteration: cell(2).parse().map_err(|_| at("iteration", 2))?,
+            cost: float(3, "cost")?,
+            best_cost: float(4, "best_cost")?,
+            fresh_cost: float(5, "fresh_cost")?,
+            stable_fraction: float(6, "stable_fraction")?,
+            test_error: float(7, "test_error")?,
+        });
+    }
+    Ok(rows)
+}

@@ -1,0 +1,256 @@
+//! `dad report`: finished result folders in, one Markdown report out — per experiment the
+//! final costs (best-so-far on the roll-outs that chose it, the last iteration's own, and the
+//! returned policy's on fresh roll-outs), the stable share and test errors; per comparison
+//! the paired statistics; and a claims table that judges each claim of the paper by a rule
+//! stated in the report ([`claims`]).
+
+pub mod claims;
+pub mod load;
+
+use std::fmt::Write as _;
+
+pub use load::{find, Experiment, ReportError, Row};
+
+use crate::stats::{geometric_ratio_interval, mean, paired, stderr};
+
+/// Trials a verdict needs; fewer give "underpowered".
+pub const MIN_TRIALS: usize = 30;
+/// Significance level of every test.
+pub const ALPHA: f64 = 0.05;
+
+/// A per-trial value of a row.
+pub type Field = fn(&Row) -> f64;
+
+/// The paired comparison of method `b` against `a` on one field (lower is better).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// Pairs.
+    pub n: usize,
+    /// mean(b) / mean(a).
+    pub ratio_of_means: f64,
+    /// Geometric mean of the per-trial ratios b/a.
+    pub geometric_mean_ratio: f64,
+    /// Its 95 % interval (t on the logs).
+    pub interval: (f64, f64),
+    /// Trials where b is lower, higher, equal.
+    pub wins: usize,
+    /// Trials where b is higher.
+    pub losses: usize,
+    /// Trials where they are equal.
+    pub ties: usize,
+    /// Two-sided sign test.
+    pub sign_p: f64,
+    /// Two-sided Wilcoxon signed-rank test.
+    pub wilcoxon_p: f64,
+}
+
+/// Compares the per-trial values `b` against `a`.
+pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
+    let p = paired(a, b);
+    Comparison {
+        n: p.n,
+        ratio_of_means: p.ratio_of_means,
+        geometric_mean_ratio: p.geometric_mean_ratio,
+        interval: geometric_ratio_interval(a, b),
+        wins: p.wins,
+        losses: p.losses,
+        ties: p.n - p.wins - p.losses,
+        sign_p: p.sign_p,
+        wilcoxon_p: p.wilcoxon_p,
+    }
+}
+
+impl Comparison {
+    /// `ratio 0.95 [0.90, 1.01], 20/8/2, sign p 0.036, Wilcoxon p 0.012` for tables.
+    pub fn cells(&self) -> [String; 5] {
+        [
+            fmt(self.ratio_of_means),
+            format!(
+                "{} [{}, {}]",
+                fmt(self.geometric_mean_ratio),
+                fmt(self.interval.0),
+                fmt(self.interval.1)
+            ),
+            format!("{}/{}/{}", self.wins, self.losses, self.ties),
+            p_value(self.sign_p),
+            p_value(self.wilcoxon_p),
+        ]
+    }
+}
+
+/// Four significant digits, or the value's own form when not finite.
+pub fn fmt(v: f64) -> String {
+    if !v.is_finite() {
+        return crate::output::num(v);
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.3e}")
+    } else {
+        let digits = if a >= 1.0 {
+            (3 - a.log10().floor() as i32).max(0)
+        } else if a == 0.0 {
+            0
+        } else {
+            3 - a.log10().floor() as i32
+        };
+        format!("{v:.*}", digits as usize)
+    }
+}
+
+/// A p-value for tables: `<0.001` below that.
+pub fn p_value(p: f64) -> String {
+    if p < 1e-3 {
+        "<0.001".into()
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+/// mean ± stderr of `v`.
+fn mean_se(v: &[f64]) -> String {
+    format!("{} ± {}", fmt(mean(v)), fmt(stderr(v)))
+}
+
+/// The fields compared, with their names.
+pub const FIELDS: [(&str, Field); 4] = [
+    ("fresh cost", |r| r.fresh_cost),
+    ("best-so-far cost", |r| r.best_cost),
+    ("iteration cost", |r| r.cost),
+    ("test error", |r| r.test_error),
+];
+
+/// The whole report: the claims table first, then one section per experiment.
+pub fn render(experiments: &[Experiment]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# dad report\n");
+    let _ = writeln!(
+        s,
+        "{} experiment folder(s). Costs are the final DAgger iteration's, mean ± standard error over trials; \
+         **fresh cost** is the returned (best-so-far) policy on evaluation roll-outs that no selection saw, the \
+         cost every verdict uses; **best-so-far** is the same policy on the roll-outs that chose it (optimistic); \
+         **stable** is the share of the last iteration's evaluation roll-outs that neither crashed nor diverged. \
+         Ratios are B / A (below 1: B is better), the geometric mean of per-trial ratios with a 95 % t interval on \
+         the logs, W/L/T = B's wins/losses/ties.\n",
+        experiments.len()
+    );
+    s.push_str(&claims::render(experiments));
+    for e in experiments {
+        section(&mut s, e);
+    }
+    s
+}
+
+/// One experiment's tables.
+fn section(s: &mut String, e: &Experiment) {
+    let _ = writeln!(
+        s,
+        "\n## {} (`dad.preset = \"{}\"`), {}\n",
+        e.name(),
+        e.preset(),
+        e.dir.display()
+    );
+    let _ = writeln!(
+        s,
+        "{} trials, {} DAgger iterations, {} DaD iterations, system {}, learner {}, controller {}; cost cap {}.\n",
+        e.trials(),
+        e.config.experiment.iterations,
+        e.config.dad.iterations,
+        e.config.system.name(),
+        e.config.learner.name(),
+        e.config.controller.name(),
+        fmt(e.cost_cap)
+    );
+    let _ = writeln!(
+        s,
+        "| method | fresh cost | best-so-far cost | iteration cost | stable | test error |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for m in e.methods() {
+        let f = |field: Field| e.finals(&m, field);
+        let test = f(|r| r.test_error);
+        let _ = writeln!(
+            s,
+            "| {m} | {} | {} | {} | {} | {} |",
+            mean_se(&f(|r| r.fresh_cost)),
+            mean_se(&f(|r| r.best_cost)),
+            mean_se(&f(|r| r.cost)),
+            fmt(mean(&f(|r| r.stable_fraction))),
+            if test.iter().all(|v| v.is_nan()) {
+                "-".into()
+            } else {
+                mean_se(&test)
+            }
+        );
+    }
+    let methods = e.methods();
+    let has = |m: &str| methods.iter().any(|x| x == m);
+    let mut pairs: Vec<(&str, &str)> = Vec::new();
+    for (a, b) in [
+        ("dagger", "dagger+dad"),
+        ("dagger_half", "dagger+dad"),
+        ("dagger", "dagger_half"),
+        ("expert", "dagger"),
+        ("expert", "dagger+dad"),
+    ] {
+        if has(a) && has(b) {
+            pairs.push((a, b));
+        }
+    }
+    if pairs.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n| B vs A | on | ratio of means | geometric mean [95 %] | W/L/T | sign p | Wilcoxon p |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for (a, b) in pairs {
+        for (what, field) in FIELDS {
+            let (xa, xb) = (e.finals(a, field), e.finals(b, field));
+            if xa.iter().chain(&xb).all(|v| v.is_nan()) {
+                continue;
+            }
+            let c = compare(&xa, &xb).cells();
+            let _ = writeln!(
+                s,
+                "| {b} vs {a} | {what} | {} | {} | {} | {} | {} |",
+                c[0], c[1], c[2], c[3], c[4]
+            );
+        }
+    }
+}
+
+/// `dad report` arguments.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Result folders (`dad run` outputs, sweep folders, or folders holding them).
+    #[arg(required = true)]
+    pub dirs: Vec<std::path::PathBuf>,
+    /// The Markdown file to write (default: REPORT.md in the first folder).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+}
+
+/// Runs `dad report`: writes the report, prints its path.
+///
+/// # Errors
+/// [`ReportError`] (exit 2) for a folder that is not a finished result or a mixed set.
+pub fn run(args: &ReportArgs) -> Result<std::path::PathBuf, ReportError> {
+    let experiments = find(&args.dirs)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.dirs[0].join("REPORT.md"));
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| ReportError::Write(out.display().to_string()))?;
+    crate::output::write_atomic(&dir, &name, render(&experiments).as_bytes())
+        .map_err(|e| ReportError::Write(format!("{}: {e}", out.display())))?;
+    Ok(out)
+}
