@@ -1,0 +1,174 @@
+//! `dad report`: on a small real results tree its claims table has every claim's row and its
+//! numbers are the ones recomputed from trials.csv; on a hand-made 30-trial result its
+//! verdicts follow the data (DaD better → reproduced, the methods' costs swapped →
+//! reversed, DaD better than `dagger` only as much as the null control → split alone); bad
+//! folders exit 2 with one line naming the folder.
+
+mod common;
+
+use std::path::Path;
+
+use common::{dad, FAST};
+
+/// Runs the small cartpole config (2 trials) into `out`.
+fn small_run(out: &Path) {
+    dad()
+        .args(["run", "configs/cartpole.toml", "--quiet"])
+        .args(FAST)
+        .arg("--out")
+        .arg(out)
+        .assert()
+        .success();
+}
+
+fn report(dirs: &[&Path], out: &Path) -> String {
+    let mut cmd = dad();
+    cmd.arg("report");
+    for d in dirs {
+        cmd.arg(d);
+    }
+    cmd.arg("--out").arg(out).assert().success();
+    std::fs::read_to_string(out).unwrap()
+}
+
+/// The claims table's row for `figure` and `preset`.
+fn claim<'a>(text: &'a str, figure: &str, preset: &str) -> &'a str {
+    text.lines()
+        .find(|l| l.starts_with(&format!("| {figure} |")) && l.contains(&format!("| {preset} |")))
+        .unwrap_or_else(|| panic!("no claim row {figure} {preset} in\n{text}"))
+}
+
+/// Final-iteration fresh costs per trial of `method` from trials.csv.
+fn fresh(trials: &str, method: &str, last: usize) -> Vec<f64> {
+    let mut lines = trials.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (m, it, f) = (col("method"), col("iteration"), col("fresh_cost"));
+    lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|c| c[m] == method && c[it] == last.to_string())
+        .map(|c| c[f].parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn report_on_a_small_run_has_every_claim_and_the_numbers_of_trials_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("cartpole");
+    small_run(&run);
+    let text = report(&[dir.path()], &dir.path().join("REPORT.md"));
+    for figure in ["2a", "2b", "3a", "3b", "6a", "6b", "4", "5"] {
+        let row = claim(&text, figure, "authors");
+        assert!(row.contains("**"), "{row}");
+    }
+    // 2 trials: underpowered; the systems that were not run: not testable.
+    assert!(claim(&text, "2a", "authors").ends_with("**underpowered** |"));
+    assert!(claim(&text, "3a", "authors").contains("**not testable**"));
+    // The geometric mean ratio printed for 2a, recomputed from trials.csv (iteration 1 is
+    // the last of FAST's 2).
+    let trials = std::fs::read_to_string(run.join("trials.csv")).unwrap();
+    let (a, b) = (fresh(&trials, "dagger", 1), fresh(&trials, "dagger+dad", 1));
+    assert_eq!(a.len(), 2);
+    let g = (a.iter().zip(&b).map(|(x, y)| (y / x).ln()).sum::<f64>() / 2.0).exp();
+    let shown = dad::report::fmt(g);
+    assert!(
+        claim(&text, "2a", "authors").contains(&format!("dad/dagger {shown} [")),
+        "{shown} not in {}",
+        claim(&text, "2a", "authors")
+    );
+}
+
+/// A hand-made finished 30-trial cartpole result in `dir`: the config of a real small run
+/// (trials set to 30), and a trials.csv whose final fresh costs are `dagger`, `half` and
+/// `dad` per trial.
+fn fake_result(dir: &Path, template: &Path, dagger: &[f64], half: &[f64], dad: &[f64]) {
+    std::fs::create_dir_all(dir).unwrap();
+    let config = std::fs::read_to_string(template.join("config.toml"))
+        .unwrap()
+        .replace("trials = 2\n", "trials = 30\n");
+    std::fs::write(dir.join("config.toml"), config).unwrap();
+    let mut csv = String::from("trial,method,iteration,cost,best_cost,fresh_cost,stable_fraction,validation_error,test_error,dataset_size,status,seconds\n");
+    for (method, costs) in [
+        ("dagger", dagger),
+        ("dagger_half", half),
+        ("dagger+dad", dad),
+    ] {
+        for (t, c) in costs.iter().enumerate() {
+            csv.push_str(&format!(
+                "{t},{method},0,{c},{c},{c},1,0.1,0.1,40,ok,0.001\n"
+            ));
+        }
+    }
+    std::fs::write(dir.join("trials.csv"), csv).unwrap();
+    std::fs::write(dir.join("done"), "0\n").unwrap();
+}
+
+#[test]
+fn report_verdicts_follow_the_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    let base: Vec<f64> = (0..30).map(|t| 100.0 + t as f64).collect();
+    let better: Vec<f64> = base.iter().map(|c| 0.9 * c).collect();
+    let verdict = |dagger: &[f64], half: &[f64], with_dad: &[f64], name: &str| {
+        let d = dir.path().join(name);
+        fake_result(&d, &template, dagger, half, with_dad);
+        let text = report(&[&d], &dir.path().join(format!("{name}.md")));
+        claim(&text, "2a", "authors").to_string()
+    };
+    assert!(verdict(&base, &base, &better, "better").ends_with("**reproduced** |"));
+    // The same data with the methods' costs swapped.
+    assert!(verdict(&better, &better, &base, "swapped").ends_with("**reversed** |"));
+    // DaD beats dagger, but no more than the null control does.
+    assert!(verdict(&base, &better, &better, "split").ends_with("**split alone** |"));
+    // No difference.
+    assert!(verdict(&base, &base, &base, "same").ends_with("**not reproduced** |"));
+}
+
+#[test]
+fn bad_folders_exit_2_naming_the_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let run = dir.path().join("run");
+    small_run(&run);
+    let half = dir.path().join("half");
+    std::fs::create_dir_all(&half).unwrap();
+    for f in ["config.toml", "trials.csv"] {
+        std::fs::copy(run.join(f), half.join(f)).unwrap();
+    }
+    let other = dir.path().join("other");
+    dad()
+        .args(["run", "configs/cartpole.toml", "--quiet"])
+        .args(FAST)
+        .args(["--set", "experiment.seed=1", "--out"])
+        .arg(&other)
+        .assert()
+        .success();
+    let fails = |dirs: &[&Path], want: &str| {
+        let mut cmd = dad();
+        cmd.arg("report");
+        for d in dirs {
+            cmd.arg(d);
+        }
+        let out = cmd
+            .arg("--out")
+            .arg(dir.path().join("r.md"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(want), "{err}");
+        assert!(!dir.path().join("r.md").exists());
+    };
+    fails(
+        &[&empty],
+        &format!("{}: not a dad result folder", empty.display()),
+    );
+    fails(
+        &[&half],
+        &format!("{}: half-written result", half.display()),
+    );
+    fails(&[&run, &other], "a different config");
+}
