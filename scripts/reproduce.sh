@@ -2,7 +2,9 @@
 # The reproduction behind the README's results: every paper config at 30 paired trials, once
 # with the authors' DaD (`dad.preset = "authors"`, the reproduction) and once with this
 # project's variant (`"aligned"`), into OUT/<preset>/<config>/ (complete `dad run` folders;
-# a finished one is kept, not recomputed). The shipped configs keep the paper's 5 (3) trials.
+# a finished one is kept, not recomputed), then `dad report` writes OUT/REPORT.md: the
+# claims table, an overview and every experiment's paired statistics. The shipped configs
+# keep the paper's 5 (3) trials.
 # Usage: scripts/reproduce.sh [OUT] [TRIALS]   (defaults results/reproduce, 30); DAD=path
 # runs another dad binary (default: target/release/dad, built first).
 set -euo pipefail
@@ -24,3 +26,4 @@ for preset in authors aligned; do
   done
 done
 echo "reproduce: $(( $(date +%s) - start )) s"
+"$DAD" report "$out" --out "$out/REPORT.md"

@@ -71,9 +71,38 @@ pub fn run_collecting(
     method: Method,
     tick: &(dyn Fn() + Sync),
 ) -> (Vec<IterationRecord>, Vec<(usize, Trajectory)>) {
+    let (records, collected) = run_labelled(spec, shared, data, method, tick);
+    let collected = collected
+        .into_iter()
+        .map(|c| (c.iteration, c.trajectory))
+        .collect();
+    (records, collected)
+}
+
+/// A roll-out a DAgger loop added to its data set.
+pub struct Collected {
+    /// The iteration whose data set first holds it.
+    pub iteration: usize,
+    /// True when a learned policy drove it (the policy's own roll-outs, and ε-random ones
+    /// once there is a learned policy); false for exploration.
+    pub closed_loop: bool,
+    /// The roll-out.
+    pub trajectory: Trajectory,
+}
+
+/// As [`run_collecting`], with each roll-out's [`Collected::closed_loop`] label.
+pub fn run_labelled(
+    spec: &ExperimentSpec,
+    shared: &Shared,
+    data: &TrialData,
+    method: Method,
+    tick: &(dyn Fn() + Sync),
+) -> (Vec<IterationRecord>, Vec<Collected>) {
     // The iteration whose data set first holds each roll-out appended after the initial
     // data; the roll-outs themselves are moved out of the data set at the end, not copied.
     let mut labels: Vec<usize> = Vec::new();
+    // Per trajectory: driven by a learned policy (`dad.sources`); the initial data is not.
+    let mut closed_loop: Vec<bool> = vec![false; data.initial.len()];
     let e = &spec.config.experiment;
     let (sys, task, seed, trial) = (spec.system.as_ref(), &spec.task, e.seed, data.trial);
     let project = |x: &mut [f64]| sys.project(x);
@@ -93,9 +122,10 @@ pub fn run_collecting(
             project: &project,
         };
         let fitted = fitter
-            .fit(
+            .fit_labelled(
                 method.fit_kind(),
                 &trajectories,
+                Some(&closed_loop),
                 learner_seed(seed, trial, k),
                 &mut rng,
             )
@@ -198,18 +228,26 @@ pub fn run_collecting(
                 Purpose::Collect,
                 base,
             ));
-            let explore = match &spec.config.exploration {
-                crate::control::explore::ExplorationConfig::EpsRandom(_) => {
+            closed_loop.resize(trajectories.len(), current.is_some());
+            let (explore, explore_learned) = match &spec.config.exploration {
+                crate::control::explore::ExplorationConfig::EpsRandom(_) => (
                     spec.config.exploration.build(
                         spec.system.clone(),
                         shared.expert.as_ref().ok().cloned(),
                         current.clone(),
-                    )
-                }
-                _ => shared.explore.clone(),
+                    ),
+                    current.is_some(),
+                ),
+                _ => (shared.explore.clone(), false),
             };
             // Without exploration (Fig. 6b) the same number of roll-outs come from the policy.
+            let explore_learned = if explore.is_some() {
+                explore_learned
+            } else {
+                current.is_some()
+            };
             let explore = explore.unwrap_or_else(|| policy.clone());
+            let at = trajectories.len();
             trajectories.extend(collect(
                 sys,
                 explore.as_ref(),
@@ -220,6 +258,8 @@ pub fn run_collecting(
                 Purpose::Explore,
                 base,
             ));
+            debug_assert_eq!(closed_loop.len(), at);
+            closed_loop.resize(trajectories.len(), explore_learned);
             labels.extend(std::iter::repeat_n(k + 1, trajectories.len() - before));
         }
         tick();
@@ -227,7 +267,13 @@ pub fn run_collecting(
     let initial = trajectories.len() - labels.len();
     let collected = labels
         .into_iter()
+        .zip(closed_loop.into_iter().skip(initial))
         .zip(trajectories.into_iter().skip(initial))
+        .map(|((iteration, closed_loop), trajectory)| Collected {
+            iteration,
+            closed_loop,
+            trajectory,
+        })
         .collect();
     (records, collected)
 }

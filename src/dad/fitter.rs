@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use super::{Dad, DadResult, Projection, Validation};
+use super::{Dad, DadResult, Projection, Sources, Validation};
 use crate::data::{PairSet, Trajectory};
 use crate::learn::{FitError, Learner, Model};
 use crate::rng::TrialRng;
@@ -91,6 +91,22 @@ impl Fitter<'_> {
         seed: u64,
         rng: &mut TrialRng,
     ) -> Result<Fitted, FitError> {
+        self.fit_labelled(kind, trajectories, None, seed, rng)
+    }
+
+    /// [`Fitter::fit`] with `closed_loop[i]` true for the trajectories a learned policy
+    /// drove; with `dad.sources = "exploration"` DaD draws no synthetic pairs from them.
+    ///
+    /// # Errors
+    /// As [`Fitter::fit`].
+    pub fn fit_labelled(
+        &self,
+        kind: FitKind,
+        trajectories: &[Trajectory],
+        closed_loop: Option<&[bool]>,
+        seed: u64,
+        rng: &mut TrialRng,
+    ) -> Result<Fitted, FitError> {
         let n = trajectories.len();
         if kind == FitKind::Plain {
             let model = self.plain(trajectories, seed)?;
@@ -102,15 +118,28 @@ impl Fitter<'_> {
             });
         }
         let (train, validation) = self.dad.split(n, rng);
+        let synthetic: Option<Vec<bool>> = match (self.dad.sources, closed_loop) {
+            (Sources::Exploration, Some(labels)) => {
+                Some(train.iter().map(|&i| !labels[i]).collect())
+            }
+            _ => None,
+        };
         if train.len() == n {
             // Nothing held out: no copies.
-            return self.fit_split(kind, trajectories, trajectories, seed, rng);
+            return self.fit_split_from(
+                kind,
+                trajectories,
+                synthetic.as_deref(),
+                trajectories,
+                seed,
+                rng,
+            );
         }
         let pick = |idx: &[usize]| -> Vec<Trajectory> {
             idx.iter().map(|&i| trajectories[i].clone()).collect()
         };
         let (tr, va) = (pick(&train), pick(&validation));
-        let mut fitted = self.fit_split(kind, &tr, &va, seed, rng)?;
+        let mut fitted = self.fit_split_from(kind, &tr, synthetic.as_deref(), &va, seed, rng)?;
         (fitted.train, fitted.validation) = (train, validation);
         Ok(fitted)
     }
@@ -129,12 +158,32 @@ impl Fitter<'_> {
         seed: u64,
         rng: &mut TrialRng,
     ) -> Result<Fitted, FitError> {
+        self.fit_split_from(kind, train, None, validation, seed, rng)
+    }
+
+    /// [`Fitter::fit_split`] with DaD's synthetic pairs from the training trajectories
+    /// marked in `synthetic` only (all for `None`).
+    fn fit_split_from(
+        &self,
+        kind: FitKind,
+        train: &[Trajectory],
+        synthetic: Option<&[bool]>,
+        validation: &[Trajectory],
+        seed: u64,
+        rng: &mut TrialRng,
+    ) -> Result<Fitted, FitError> {
         let (model, dad) = match kind {
             FitKind::Plain | FitKind::PlainSplit => (self.plain(train, seed)?, None),
             FitKind::Dad => {
-                let r = self
-                    .dad
-                    .run(self.learner, train, validation, self.project, seed, rng)?;
+                let r = self.dad.run_from(
+                    self.learner,
+                    train,
+                    synthetic,
+                    validation,
+                    self.project,
+                    seed,
+                    rng,
+                )?;
                 (r.model.clone(), Some(r))
             }
         };

@@ -45,6 +45,19 @@ pub enum Validation {
     Holdout,
 }
 
+/// Which training trajectories DaD rolls its model out along (`dad.sources`); the real
+/// pairs of every training trajectory are fitted either way.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Sources {
+    /// Every training trajectory (Alg. 1).
+    #[default]
+    All,
+    /// Only those not driven by a learned policy (the initial data and the exploration
+    /// roll-outs): closed-loop roll-outs of the DAgger policies give no synthetic pairs.
+    Exploration,
+}
+
 /// How a model's multi-step error along a trajectory is measured (REFERENCES.md).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -128,6 +141,7 @@ impl Preset {
 /// | `selection_error` | preset | the metric that selects the returned model | `offset`, `aligned` |
 /// | `synthetic_from` | preset | first step t of the synthetic pairs ([x̂_t, u_t] → x_{t+1}) | 0, 1 |
 /// | `evaluate_last` | preset | evaluate the N-th refit too (else refits 0…N−1 are the candidates) | bool |
+/// | `sources` | "all" | which training trajectories give synthetic pairs ([`Sources`]; a diagnostic, not the paper's) | `all`, `exploration` |
 /// | `segment_length` | 0 | roll out along segments of this many steps (footnote 1); 0 = whole trajectories | ≥ 0 |
 /// | `validation` | preset | `train` or `holdout` (see [`Validation`]) | |
 /// | `validation_fraction` | 0.5 | share of trajectories held out with `holdout` | (0, 1) |
@@ -156,6 +170,8 @@ pub struct Dad {
     /// Evaluate the N-th refit; `None` = the preset's.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub evaluate_last: Option<bool>,
+    /// Which trajectories give synthetic pairs.
+    pub sources: Sources,
     /// Segment length for the roll-outs; 0 = whole trajectories.
     pub segment_length: usize,
     /// Model selection set; `None` = the preset's.
@@ -180,6 +196,7 @@ impl Default for Dad {
             selection_error: None,
             synthetic_from: None,
             evaluate_last: None,
+            sources: Sources::All,
             segment_length: 0,
             validation: None,
             validation_fraction: 0.5,
@@ -306,6 +323,26 @@ impl Dad {
         seed: u64,
         rng: &mut TrialRng,
     ) -> Result<DadResult, FitError> {
+        self.run_from(learner, train, None, validation, project, seed, rng)
+    }
+
+    /// [`Dad::run`] where only the training trajectories with `synthetic[i]` true (all of
+    /// them for `None`) are rolled out for synthetic pairs, their RMS power and roll-out
+    /// error set the filters; every training trajectory's real pairs are fitted.
+    ///
+    /// # Errors
+    /// As [`Dad::run`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_from(
+        &self,
+        learner: &dyn Learner,
+        train: &[Trajectory],
+        synthetic: Option<&[bool]>,
+        validation: &[Trajectory],
+        project: Projection<'_>,
+        seed: u64,
+        rng: &mut TrialRng,
+    ) -> Result<DadResult, FitError> {
         let first = train.first().ok_or(FitError::Empty)?;
         let (n_x, n_u) = (
             first.states.first().map_or(0, |x| x.nrows()),
@@ -341,17 +378,31 @@ impl Dad {
             validation_error: err0_sel,
             validation_aligned_error: aligned0,
         }];
+        let chosen_sources: Vec<Trajectory>;
+        let sources: &[Trajectory] = match synthetic {
+            None => train,
+            Some(mask) => {
+                chosen_sources = train
+                    .iter()
+                    .zip(mask)
+                    .filter(|(_, keep)| **keep)
+                    .map(|(t, _)| t.clone())
+                    .collect();
+                &chosen_sources
+            }
+        };
         let split: Vec<Trajectory>;
         let segments: &[Trajectory] = if self.segment_length == 0 {
-            train
+            sources
         } else {
-            split = train
+            split = sources
                 .iter()
                 .flat_map(|t| t.segments(self.segment_length))
                 .collect();
             &split
         };
-        let power = train.iter().map(Trajectory::rms_power).sum::<f64>() / train.len() as f64;
+        let power =
+            sources.iter().map(Trajectory::rms_power).sum::<f64>() / sources.len().max(1) as f64;
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0_sel);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
         let mut rollouts = Rollouts::default();

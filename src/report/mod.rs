@@ -135,8 +135,59 @@ pub fn render(experiments: &[Experiment]) -> String {
         experiments.len()
     );
     s.push_str(&claims::render(experiments));
+    s.push_str(&overview(experiments));
     for e in experiments {
         section(&mut s, e);
+    }
+    s
+}
+
+/// One row per experiment: each method's final fresh cost and DaD's paired ratios.
+fn overview(experiments: &[Experiment]) -> String {
+    let mut s = String::from(
+        "\n## Overview: final fresh cost (mean ± stderr) and DaD's paired ratios (geometric mean [95 %], Wilcoxon p)\n\n",
+    );
+    s.push_str("| experiment | preset | trials | dagger | dagger_half | dagger+dad | expert | zero | dad / dagger | dad / dagger_half |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+    for e in experiments {
+        let methods = e.methods();
+        let cost = |m: &str| {
+            if methods.iter().any(|x| x == m) {
+                mean_se(&e.finals(m, |r| r.fresh_cost))
+            } else {
+                "-".into()
+            }
+        };
+        let ratio = |a: &str| {
+            if !(methods.iter().any(|x| x == a) && methods.iter().any(|x| x == "dagger+dad")) {
+                return "-".to_string();
+            }
+            let c = compare(
+                &e.finals(a, |r| r.fresh_cost),
+                &e.finals("dagger+dad", |r| r.fresh_cost),
+            );
+            format!(
+                "{} [{}, {}], p {}",
+                fmt(c.geometric_mean_ratio),
+                fmt(c.interval.0),
+                fmt(c.interval.1),
+                p_value(c.wilcoxon_p)
+            )
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            e.name(),
+            e.preset(),
+            e.trials(),
+            cost("dagger"),
+            cost("dagger_half"),
+            cost("dagger+dad"),
+            cost("expert"),
+            cost("zero"),
+            ratio("dagger"),
+            ratio("dagger_half")
+        );
     }
     s
 }
@@ -208,7 +259,7 @@ fn section(s: &mut String, e: &Experiment) {
     for (a, b) in pairs {
         for (what, field) in FIELDS {
             let (xa, xb) = (e.finals(a, field), e.finals(b, field));
-            if xa.iter().chain(&xb).all(|v| v.is_nan()) {
+            if xa.iter().all(|v| v.is_nan()) || xb.iter().all(|v| v.is_nan()) {
                 continue;
             }
             let c = compare(&xa, &xb).cells();
