@@ -1,18 +1,32 @@
 #!/usr/bin/env bash
 # Every figure of the paper from one command: runs each shipped config with its own (the
 # paper's) trial count into OUT/<config>/ (a complete `dad run` folder each; a finished one
-# is kept and not recomputed), then draws OUT/fig<N>_<config>.svg (normalised best-so-far
-# cost per DAgger iteration, mean ± stderr) and writes OUT/figures.csv (every curves.csv row
+# is kept and not recomputed), then `dad plot OUT` draws OUT/<experiment>_<preset>_{best,cost,
+# test_error}.svg (best-so-far cost, iteration cost and multi-step test error per DAgger
+# iteration, mean ± stderr), and this script writes OUT/figures.csv (every curves.csv row
 # led by config and figure).
 # Usage: scripts/figures.sh [OUT]   (default results/figures; about 2 minutes on 2 idle cores)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/figures}
-cargo build --release --quiet --bin dad --example plot_curves
-for config in cartpole cartpole_control_noise helicopter helicopter_linear \
-  helicopter_random_explore helicopter_no_explore erratic baxter; do
+cargo build --release --quiet --bin dad
+# config:figure of the paper.
+figures="cartpole:2a cartpole_control_noise:2b helicopter:3a helicopter_linear:3b
+  helicopter_random_explore:6a helicopter_no_explore:6b erratic:4 baxter:5"
+for pair in $figures; do
+  config=${pair%%:*}
   echo "== configs/$config.toml"
   ./target/release/dad run "configs/$config.toml" --out "$out/$config" --quiet
   sed -n 1,6p "$out/$config/summary.txt"
 done
-./target/release/examples/plot_curves "$out"
+./target/release/dad plot "$out"
+csv="$out/figures.csv"
+header=
+for pair in $figures; do
+  config=${pair%%:*} figure=${pair##*:}
+  curves="$out/$config/curves.csv"
+  [[ -z $header ]] && header=$(head -n 1 "$curves") && echo "config,figure,$header"
+  tail -n +2 "$curves" | sed "s/^/$config,$figure,/"
+done >"$csv.tmp"
+mv "$csv.tmp" "$csv"
+echo "$csv"

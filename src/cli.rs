@@ -48,6 +48,11 @@ pub enum Command {
     Simulate(crate::commands::simulate::SimulateArgs),
     /// Judge the paper's claims from finished result folders: REPORT.md.
     Report(crate::report::ReportArgs),
+    /// Why learned models' LQR do or do not hold the goal: plain vs DaD fits on each
+    /// method's data, closed-loop spectral radius on the true system.
+    Diagnose(crate::diagnose::DiagnoseArgs),
+    /// Draw each finished experiment's learning curves as SVG charts.
+    Plot(crate::plot::PlotArgs),
 }
 
 /// `dad run` arguments.
@@ -142,6 +147,13 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Eval(args) => crate::commands::eval::run(args),
         Command::Predict(args) => crate::commands::predict::run(args),
         Command::Simulate(args) => crate::commands::simulate::run(args),
+        Command::Diagnose(args) => {
+            let spec = load_spec(Some(&args.config), &args.set)?;
+            let (header, rows) = crate::diagnose::diagnose(&spec, args.iteration)
+                .map_err(|e| CliError::Usage(format!("{}: {e}", args.config.display())))?;
+            print!("{}", crate::diagnose::render(&header, &rows));
+            Ok(())
+        }
         Command::Report(args) => match crate::report::run(&args) {
             Ok(path) => {
                 println!("report: {}", path.display());
@@ -150,6 +162,16 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
             Err(e @ crate::report::ReportError::Write(_)) => {
                 Err(CliError::Run(anyhow::anyhow!("{e}")))
             }
+            Err(e) => Err(CliError::Usage(e.to_string())),
+        },
+        Command::Plot(args) => match crate::plot::run(&args) {
+            Ok(paths) => {
+                for p in paths {
+                    println!("{}", p.display());
+                }
+                Ok(())
+            }
+            Err(e @ crate::plot::PlotError::Write(_)) => Err(CliError::Run(anyhow::anyhow!("{e}"))),
             Err(e) => Err(CliError::Usage(e.to_string())),
         },
     }

@@ -98,7 +98,7 @@ pub fn file_with_test(seed: u64, test: usize) -> TrajectoryFile {
     f
 }
 
-/// The DaD part of the demo job as `dad fit` runs it on [`file`] with its default settings.
+/// The DaD part of the demo job as `dad fit` runs it on [`file()`] with its default settings.
 pub struct DadJob {
     /// The training trajectories (the half `dad fit` keeps).
     pub train: Vec<Trajectory>,

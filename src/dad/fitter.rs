@@ -302,6 +302,37 @@ mod tests {
     }
 
     #[test]
+    fn exploration_sources_draw_no_pairs_from_closed_loop_trajectories() {
+        let data = trajectories(6);
+        let ridge = crate::learn::ridge::Ridge::default();
+        let kept = |sources: Sources, closed: &[bool]| {
+            let dad = Dad {
+                sources,
+                iterations: 3,
+                validation: Some(Validation::Train),
+                ..Dad::default()
+            };
+            let fitter = Fitter {
+                learner: &ridge,
+                dad: &dad,
+                project: &super::super::no_projection,
+            };
+            let mut rng = stream(0, 0, Purpose::Dad, 0);
+            let f = fitter
+                .fit_labelled(FitKind::Dad, &data, Some(closed), 0, &mut rng)
+                .unwrap();
+            let r = f.dad.unwrap();
+            r.iterations.iter().map(|i| i.generated).collect::<Vec<_>>()
+        };
+        let all_closed = [true; 6];
+        let half_closed = [true, false, true, false, true, false];
+        // Authors' preset: a pair per step from t = 0, 6 steps per trajectory.
+        assert_eq!(kept(Sources::All, &all_closed), vec![0, 36, 36, 36]);
+        assert_eq!(kept(Sources::Exploration, &all_closed), vec![0, 0, 0, 0]);
+        assert_eq!(kept(Sources::Exploration, &half_closed), vec![0, 18, 18, 18]);
+    }
+
+    #[test]
     fn holdout_split_halves_as_shuffle_split_and_partitions() {
         for n in [2, 3, 7, 10, 25] {
             let mut rng = stream(3, 1, Purpose::Dad, 0);

@@ -122,6 +122,12 @@ pub const FIELDS: [(&str, Field); 4] = [
 
 /// The whole report: the claims table first, then one section per experiment.
 pub fn render(experiments: &[Experiment]) -> String {
+    render_with(experiments, &[])
+}
+
+/// [`render`] with each experiment's figure files (`figures[i]` for experiment i, relative to
+/// the report) linked in its section.
+pub fn render_with(experiments: &[Experiment], figures: &[Vec<String>]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# dad report\n");
     let _ = writeln!(
@@ -136,8 +142,11 @@ pub fn render(experiments: &[Experiment]) -> String {
     );
     s.push_str(&claims::render(experiments));
     s.push_str(&overview(experiments));
-    for e in experiments {
+    for (i, e) in experiments.iter().enumerate() {
         section(&mut s, e);
+        for f in figures.get(i).into_iter().flatten() {
+            let _ = writeln!(s, "\n![{f}]({f})");
+        }
     }
     s
 }
@@ -283,7 +292,7 @@ pub struct ReportArgs {
     pub out: Option<std::path::PathBuf>,
 }
 
-/// Runs `dad report`: writes the report, prints its path.
+/// Runs `dad report`: writes the report and its figures (SVG, beside it), returns its path.
 ///
 /// # Errors
 /// [`ReportError`] (exit 2) for a folder that is not a finished result or a mixed set.
@@ -301,7 +310,18 @@ pub fn run(args: &ReportArgs) -> Result<std::path::PathBuf, ReportError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .ok_or_else(|| ReportError::Write(out.display().to_string()))?;
-    crate::output::write_atomic(&dir, &name, render(&experiments).as_bytes())
+    // The figures beside the report (`dad plot`'s charts), then the report that links them.
+    let mut figures = Vec::new();
+    for e in &experiments {
+        let mut names = Vec::new();
+        for (file, svg) in crate::plot::experiment_figures(e) {
+            crate::output::write_atomic(&dir, &file, svg.as_bytes())
+                .map_err(|err| ReportError::Write(format!("{}: {err}", dir.join(&file).display())))?;
+            names.push(file);
+        }
+        figures.push(names);
+    }
+    crate::output::write_atomic(&dir, &name, render_with(&experiments, &figures).as_bytes())
         .map_err(|e| ReportError::Write(format!("{}: {e}", out.display())))?;
     Ok(out)
 }
