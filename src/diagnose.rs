@@ -7,7 +7,7 @@
 //! on the *true* linearisation at the goal (≥ 1: unstable on the real system), the radius the
 //! model itself claims, the one-step and multi-step errors on the trial's test trajectories,
 //! and the Jacobian entries that matter: for the helicopter the position and velocity
-//! self-couplings A[p,p], A[v,v] and the velocity-to-position A[p,v] (mean over the three
+//! self-couplings `A[p,p]`, `A[v,v]` and the velocity-to-position `A[p,v]` (mean over the three
 //! axes; the truth beside), for the arm the trim error ‖ū − ū*‖∞.
 
 use std::fmt::Write as _;

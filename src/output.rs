@@ -219,6 +219,9 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         "cost cap {}: the cost of a roll-out that crashed or diverged (stable = share of the last iteration's evaluation roll-outs that did not); fresh cost = the returned policy on roll-outs no selection saw",
         crate::config::check::show(result.cost_cap)
     );
+    if let Some(note) = &result.expert_note {
+        let _ = writeln!(s, "expert: {note}");
+    }
     if let Some(e) = &result.expert_error {
         let _ = writeln!(s, "expert unavailable: {e}");
     }

@@ -22,6 +22,8 @@ pub struct RunResult {
     pub methods: Vec<String>,
     /// Why the expert is missing, if it is.
     pub expert_error: Option<String>,
+    /// How the expert's optimisation ended ([`Shared::expert_note`]), if there is a note.
+    pub expert_note: Option<String>,
     /// The task's cost cap: the cost of a failed roll-out and the cap on any roll-out.
     pub cost_cap: f64,
     /// Trajectories collected on the true system: (trial, method, iteration, trajectory),
@@ -99,7 +101,9 @@ pub fn run(spec: &ExperimentSpec, bar: &ProgressBar, keep_trajectories: bool) ->
         .iter()
         .map(|d| (d.trial, d.references.clone()))
         .collect();
+    let expert_note = shared.expert_note.clone();
     let mut result = assemble(spec, records, &references, shared.expert.err());
+    result.expert_note = expert_note;
     result.trajectories = trajectories;
     result
 }
@@ -112,7 +116,8 @@ pub type TrialReferences = (u32, Vec<ReferenceResult>);
 
 /// Builds a [`RunResult`] from the DAgger rows of every (trial, method) of `spec`: adds the
 /// reference rows (constant across iterations) and sorts by method order, trial,
-/// iteration, so the result does not depend on the order the jobs finished in.
+/// iteration, so the result does not depend on the order the jobs finished in. The
+/// expert's note is left empty for the caller to fill in.
 pub fn assemble(
     spec: &ExperimentSpec,
     mut records: Vec<IterationRecord>,
@@ -163,6 +168,7 @@ pub fn assemble(
         records,
         methods,
         expert_error,
+        expert_note: None,
         cost_cap: spec.task.cost_cap,
         trajectories: Vec::new(),
     }

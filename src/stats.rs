@@ -98,15 +98,17 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
     }
 }
 
-/// The 97.5 % quantile of Student's t with `df` degrees of freedom: exact table values for
-/// df ≤ 4, the Cornish–Fisher expansion beyond (error below 2e-3 at df = 5, falling as
-/// 1/df³); NaN for df = 0.
+/// The 97.5 % quantile of Student's t with `df` degrees of freedom: table values for
+/// df ≤ 10, the Cornish–Fisher expansion beyond (error below 5e-4 at df = 11, falling as
+/// 1/df⁴); NaN for df = 0.
 pub fn t_quantile_975(df: usize) -> f64 {
-    const TABLE: [f64; 4] = [12.706, 4.303, 3.182, 2.776];
+    const TABLE: [f64; 10] = [
+        12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281,
+    ];
     if df == 0 {
         return f64::NAN;
     }
-    if df <= 4 {
+    if df <= TABLE.len() {
         return TABLE[df - 1];
     }
     let (z, n) = (1.959_963_985_f64, df as f64);
@@ -255,9 +257,15 @@ mod tests {
     #[test]
     fn t_quantiles_match_the_tables() {
         // Published 97.5 % points.
-        for (df, want) in [(5, 2.5706), (10, 2.2281), (29, 2.0452), (100, 1.9840)] {
+        for (df, want) in [
+            (5, 2.5706),
+            (11, 2.2010),
+            (15, 2.1314),
+            (29, 2.0452),
+            (100, 1.9840),
+        ] {
             let got = t_quantile_975(df);
-            assert!((got - want).abs() < 2e-3, "df {df}: {got} vs {want}");
+            assert!((got - want).abs() < 1e-3, "df {df}: {got} vs {want}");
         }
         // Ratios of exactly 2 and 0.5 alternating: geometric mean 1, interval around it.
         let a = vec![1.0; 10];

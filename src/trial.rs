@@ -4,7 +4,11 @@
 //! The expert is `Controller::expert`: the controller on `TrueModel` when the system is fully
 //! observed, and the open-loop plan simulated on the noise-free simulator for the Erratic.
 
-use std::sync::Arc;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+
+use serde::Serialize;
 
 use crate::config::{ExperimentSpec, Reference, TestPolicy};
 use crate::control::explore::random_policy;
@@ -17,28 +21,118 @@ use crate::rollout::{collect, evaluate};
 pub struct Shared {
     /// The controller on the true dynamics, or why it could not be built.
     pub expert: Result<Arc<dyn Policy>, String>,
+    /// How the expert's optimisation ended (iLQR: iterations, last relative decrease,
+    /// converged or not, plan cost), for summary.txt; `None` when there is nothing to say.
+    pub expert_note: Option<String>,
     /// π_explore, `None` for `exploration.none`.
     pub explore: Option<Arc<dyn Policy>>,
     /// Random commands (initial random roll-outs).
     pub random: Arc<dyn Policy>,
 }
 
+/// A built expert: the policy or why it failed, and its note.
+#[derive(Clone)]
+struct BuiltExpert {
+    policy: Result<Arc<dyn Policy>, String>,
+    note: Option<String>,
+}
+
+/// Experts built so far, keyed on what an expert depends on: the resolved `[system]`,
+/// `[task]` and `[controller]` tables (the task's defaults follow from the system, and the
+/// expert draws no random numbers, so nothing else enters). Experiments that share them
+/// (the points of a sweep that vary the seed, the learner, DaD or the schedule) build the
+/// expert once. In-process only; a key that is being built blocks the other askers until
+/// it is done, so even concurrent points build it once. The key is the config: a spec whose
+/// `system`, `task` or `controller` was replaced in code after validation must not share a
+/// cache with one that was not.
+#[derive(Default)]
+pub struct ExpertCache {
+    experts: Mutex<HashMap<String, Arc<OnceLock<BuiltExpert>>>>,
+    builds: AtomicUsize,
+}
+
+/// The tables an expert depends on, as the key of [`ExpertCache`].
+#[derive(Serialize)]
+struct ExpertKey<'a> {
+    system: &'a crate::registry::SystemConfig,
+    task: &'a crate::config::TaskConfig,
+    controller: &'a crate::registry::ControllerConfig,
+}
+
+impl ExpertCache {
+    /// An empty cache.
+    pub fn new() -> ExpertCache {
+        ExpertCache::default()
+    }
+
+    /// How many experts this cache has built (not counting the ones it served again).
+    pub fn builds(&self) -> usize {
+        self.builds.load(Ordering::Relaxed)
+    }
+
+    fn get(&self, spec: &ExperimentSpec) -> BuiltExpert {
+        let c = &spec.config;
+        let key = ExpertKey {
+            system: &c.system,
+            task: &c.task,
+            controller: &c.controller,
+        };
+        // A config that validated serialises; if this one did not, build without sharing.
+        let Ok(key) = toml::to_string(&key) else {
+            self.builds.fetch_add(1, Ordering::Relaxed);
+            return build_expert(spec);
+        };
+        let slot = self
+            .experts
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .entry(key)
+            .or_default()
+            .clone();
+        slot.get_or_init(|| {
+            self.builds.fetch_add(1, Ordering::Relaxed);
+            build_expert(spec)
+        })
+        .clone()
+    }
+}
+
+/// The configured controller on the noise-free true system, with its note.
+fn build_expert(spec: &ExperimentSpec) -> BuiltExpert {
+    match spec
+        .controller
+        .expert_report(spec.system.as_ref(), &spec.task)
+    {
+        Ok(e) => BuiltExpert {
+            policy: Ok(Arc::from(e.policy)),
+            note: e.note,
+        },
+        Err(e) => BuiltExpert {
+            policy: Err(e.to_string()),
+            note: None,
+        },
+    }
+}
+
 impl Shared {
     /// Builds the expert (the configured controller on the noise-free true system, see
     /// [`crate::control::Controller::expert`]) once.
     pub fn build(spec: &ExperimentSpec) -> Shared {
-        let expert: Result<Arc<dyn Policy>, String> = spec
-            .controller
-            .expert(spec.system.as_ref(), &spec.task)
-            .map(Arc::from)
-            .map_err(|e| e.to_string());
+        Shared::build_cached(spec, &ExpertCache::new())
+    }
+
+    /// As [`Shared::build`], taking the expert from `cache` when an experiment with the
+    /// same system, task and controller built it already.
+    pub fn build_cached(spec: &ExperimentSpec, cache: &ExpertCache) -> Shared {
+        let BuiltExpert { policy, note } = cache.get(spec);
         let explore =
             spec.config
                 .exploration
-                .build(spec.system.clone(), expert.as_ref().ok().cloned(), None);
+                .build(spec.system.clone(), policy.as_ref().ok().cloned(), None);
         let random = random_policy(spec.system.clone(), spec.config.exploration.std());
         Shared {
-            expert,
+            expert: policy,
+            expert_note: note,
             explore,
             random,
         }

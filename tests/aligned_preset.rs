@@ -6,6 +6,13 @@
 //! equal as text, i.e. every float to the last bit (the CSV writes the shortest round-trip
 //! form), and `dad fit` with `dad.validation = "holdout"` (that binary's fit default) must
 //! give the same fit.csv columns and summary.csv.
+//!
+//! The cartpole cases leave out the `expert` rows: the expert (iLQR on the true dynamics) now
+//! runs to convergence under its own `expert_max_iterations`/`expert_tolerance` on exact
+//! dual-number Jacobians, so its cost is lower than that binary's capped one by design.
+//! Nothing else uses the expert in these runs (random exploration, exploration-driven test
+//! trajectories, no expert roll-outs in the data), so every learned method's row, and the
+//! `zero` rows, must still match bit for bit.
 
 mod common;
 
@@ -76,7 +83,9 @@ fn comparable(text: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
-fn run_matches(case: &str, config: &str, args: &[String]) {
+/// Runs `case` and compares its trials.csv with the fixture, leaving out the rows of the
+/// methods in `skip`.
+fn run_matches(case: &str, config: &str, args: &[String], skip: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join(case);
     dad()
@@ -90,8 +99,17 @@ fn run_matches(case: &str, config: &str, args: &[String]) {
     let got = std::fs::read_to_string(out.join("trials.csv")).unwrap();
     let want =
         std::fs::read_to_string(Path::new(FIXTURES).join(format!("{case}.trials.csv"))).unwrap();
-    let (got, want) = (comparable(&got), comparable(&want));
+    let kept = |rows: Vec<Vec<String>>| -> Vec<Vec<String>> {
+        rows.into_iter()
+            .filter(|r| !skip.contains(&r[1].as_str()))
+            .collect()
+    };
+    let (got, want) = (kept(comparable(&got)), kept(comparable(&want)));
     assert_eq!(got.len(), want.len(), "{case}: row count");
+    assert!(
+        got.iter().any(|r| r[1] == "dagger+dad"),
+        "{case}: no learned rows"
+    );
     for (g, w) in got.iter().zip(&want) {
         assert_eq!(g, w, "{case}");
     }
@@ -99,25 +117,35 @@ fn run_matches(case: &str, config: &str, args: &[String]) {
 
 #[test]
 fn aligned_preset_reproduces_the_cartpole_run_bit_for_bit() {
-    run_matches("cartpole", "configs/cartpole.toml", &cartpole(&[]));
+    run_matches(
+        "cartpole",
+        "configs/cartpole.toml",
+        &cartpole(&[]),
+        &["expert"],
+    );
 }
 
 #[test]
 fn aligned_preset_with_holdout_reproduces_the_split_bit_for_bit() {
     let args = cartpole(&["dad.validation=\"holdout\""]);
-    run_matches("cartpole_holdout", "configs/cartpole.toml", &args);
+    run_matches(
+        "cartpole_holdout",
+        "configs/cartpole.toml",
+        &args,
+        &["expert"],
+    );
 }
 
 #[test]
 fn aligned_preset_reproduces_the_rff_helicopter_bit_for_bit() {
     let args = small(&["task.horizon=30", "learner.rff.features=50"]);
-    run_matches("helicopter", "configs/helicopter.toml", &args);
+    run_matches("helicopter", "configs/helicopter.toml", &args, &[]);
 }
 
 #[test]
 fn aligned_preset_reproduces_the_erratic_bit_for_bit() {
     let args = small(&["experiment.initial_rollouts=2"]);
-    run_matches("erratic", "configs/erratic.toml", &args);
+    run_matches("erratic", "configs/erratic.toml", &args, &[]);
 }
 
 #[test]

@@ -10,12 +10,31 @@ use common::dad;
 fn diagnose_prints_every_data_source_and_fit_with_the_true_spectral_radius() {
     let out = dad()
         .args(["diagnose", "configs/helicopter.toml", "--iteration", "1"])
-        .args(["--set", "experiment.trials=1", "--set", "experiment.iterations=2"])
-        .args(["--set", "experiment.eval_rollouts=1", "--set", "task.horizon=30"])
-        .args(["--set", "learner.rff.features=50", "--set", "dad.iterations=2"])
+        .args([
+            "--set",
+            "experiment.trials=1",
+            "--set",
+            "experiment.iterations=2",
+        ])
+        .args([
+            "--set",
+            "experiment.eval_rollouts=1",
+            "--set",
+            "task.horizon=30",
+        ])
+        .args([
+            "--set",
+            "learner.rff.features=50",
+            "--set",
+            "dad.iterations=2",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.starts_with("helicopter: expert"), "{text}");
     assert!(text.contains("true A[p,p] = 1.0000"), "{text}");
@@ -47,5 +66,8 @@ fn diagnose_refuses_a_config_without_lqr() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(err.contains("configs/cartpole.toml: the controller is ilqr"), "{err}");
+    assert!(
+        err.contains("configs/cartpole.toml: the controller is ilqr"),
+        "{err}"
+    );
 }

@@ -7,12 +7,18 @@
 //! with Levenberg–Marquardt regularisation μ on Q_uu, forward pass with a backtracking line
 //! search. The result runs on the true system as u_t = clip(ū_t + K_t (x_t − x̄_t)), where
 //! (x̄, ū) is the optimised plan and K_t the feedback gain mapped through the saturation.
+//!
+//! The expert (iLQR on the true dynamics, [`Controller::expert`]) runs with its own cap and
+//! tolerance (`expert_max_iterations`, `expert_tolerance`) so that it converges: the learned
+//! models' plans keep `max_iterations` and `tolerance`. How it ended is reported
+//! ([`IlqrReport`], one line in summary.txt).
 
 use faer::prelude::*;
 use faer::{Col, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
-use super::{ControlError, Controller, Policy};
+use super::{require_full_observation, ControlError, Controller, Expert, Policy};
+use crate::learn::oracle::TrueModel;
 use crate::learn::Model;
 use crate::rng::TrialRng;
 use crate::system::System;
@@ -22,8 +28,10 @@ use crate::task::Task;
 ///
 /// | name | default | meaning | valid range |
 /// |---|---|---|---|
-/// | `max_iterations` | 100 | outer iterations | ≥ 1 |
-/// | `tolerance` | 1e-6 | stop when the relative cost decrease is below this | > 0 |
+/// | `max_iterations` | 100 | outer iterations, on a learned model | ≥ 1 |
+/// | `tolerance` | 1e-6 | stop when the relative cost decrease of an accepted step is below this, on a learned model | > 0 |
+/// | `expert_max_iterations` | 2000 | outer iterations of the expert (the true dynamics) | ≥ 1 |
+/// | `expert_tolerance` | 1e-9 | the expert's `tolerance`: it has converged when an accepted step lowers the plan cost by less than this share | > 0 |
 /// | `mu_init` | 1e-6 | initial Levenberg–Marquardt term on Q_uu | ≥ 0 |
 /// | `mu_max` | 1e10 | give up when μ exceeds this | > mu_init |
 /// | `line_search_steps` | 12 | step sizes 1, ½, ¼, … tried per iteration | ≥ 1 |
@@ -35,6 +43,10 @@ pub struct Ilqr {
     pub max_iterations: usize,
     /// Relative convergence tolerance.
     pub tolerance: f64,
+    /// Outer iterations of the expert's plan on the true dynamics.
+    pub expert_max_iterations: usize,
+    /// Relative convergence tolerance of the expert's plan.
+    pub expert_tolerance: f64,
     /// Initial regularisation.
     pub mu_init: f64,
     /// Largest regularisation before giving up.
@@ -50,6 +62,8 @@ impl Default for Ilqr {
         Self {
             max_iterations: 100,
             tolerance: 1e-6,
+            expert_max_iterations: 2000,
+            expert_tolerance: 1e-9,
             mu_init: 1e-6,
             mu_max: 1e10,
             line_search_steps: 12,
@@ -69,6 +83,10 @@ impl Ilqr {
             return Err(("max_iterations".into(), "must be >= 1".into()));
         }
         positive("tolerance", self.tolerance)?;
+        if self.expert_max_iterations == 0 {
+            return Err(("expert_max_iterations".into(), "must be >= 1".into()));
+        }
+        positive("expert_tolerance", self.expert_tolerance)?;
         non_negative("mu_init", self.mu_init)?;
         positive("mu_max", self.mu_max)?;
         if self.mu_max <= self.mu_init {
@@ -119,6 +137,57 @@ struct Plan {
     vs: Vec<Col<f64>>,
     us: Vec<Col<f64>>,
     cost: f64,
+}
+
+/// Why an iLQR optimisation stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IlqrStop {
+    /// An accepted step lowered the cost by less than the tolerance (relative).
+    Converged,
+    /// The iteration cap was reached first.
+    IterationCap,
+    /// No descent step was found even with the regularisation at `mu_max`.
+    NoDescent,
+}
+
+/// How an iLQR optimisation ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IlqrReport {
+    /// Outer iterations run (rejected ones included).
+    pub iterations: usize,
+    /// The cap they ran under.
+    pub max_iterations: usize,
+    /// Accepted steps.
+    pub accepted: usize,
+    /// (J_old − J_new)/|J_old| of the last accepted step; NaN when none was accepted.
+    pub last_relative_decrease: f64,
+    /// The tolerance on it.
+    pub tolerance: f64,
+    /// Why it stopped.
+    pub stop: IlqrStop,
+    /// Cost of the final plan (on the model it planned with).
+    pub cost: f64,
+}
+
+impl IlqrReport {
+    /// One line for summary.txt.
+    pub fn line(&self) -> String {
+        let how = match self.stop {
+            IlqrStop::Converged => "converged: yes",
+            IlqrStop::IterationCap => "converged: no (iteration cap)",
+            IlqrStop::NoDescent => "converged: no (no descent step at mu_max)",
+        };
+        format!(
+            "iLQR {how}, {} of {} iterations ({} accepted), last relative decrease {:.3e} \
+             (tolerance {:e}), plan cost {:.4}",
+            self.iterations,
+            self.max_iterations,
+            self.accepted,
+            self.last_relative_decrease,
+            self.tolerance,
+            self.cost
+        )
+    }
 }
 
 /// The time-varying affine feedback u_t = clip(ū_t + K_t (x_t − x̄_t)).
@@ -277,9 +346,7 @@ impl Ilqr {
     /// Optimises the plan from `x0`; returns the policy and its predicted cost.
     ///
     /// # Errors
-    /// [`ControlError::Diverged`] when the model's roll-out of the initial controls is not
-    /// finite, [`ControlError::NoConvergence`] when the regularisation exceeds `mu_max`
-    /// before any step was accepted.
+    /// As [`Ilqr::plan_report`].
     pub fn plan(
         &self,
         model: &dyn Model,
@@ -287,6 +354,24 @@ impl Ilqr {
         task: &Task,
         x0: &Col<f64>,
     ) -> Result<(IlqrPolicy, f64), ControlError> {
+        self.plan_report(model, sys, task, x0)
+            .map(|(policy, report)| (policy, report.cost))
+    }
+
+    /// Optimises the plan from `x0` under `max_iterations` and `tolerance`; returns the
+    /// policy and how the optimisation ended.
+    ///
+    /// # Errors
+    /// [`ControlError::Diverged`] when the model's roll-out of the initial controls is not
+    /// finite, [`ControlError::NoConvergence`] when the regularisation exceeds `mu_max`
+    /// before any step was accepted.
+    pub fn plan_report(
+        &self,
+        model: &dyn Model,
+        sys: &dyn System,
+        task: &Task,
+        x0: &Col<f64>,
+    ) -> Result<(IlqrPolicy, IlqrReport), ControlError> {
         let squash = Squash {
             bounds: sys.control_bounds(),
         };
@@ -300,11 +385,15 @@ impl Ilqr {
         let mut mu = self.mu_init;
         let mut gains = vec![Mat::zeros(m, model.state_dim()); task.horizon];
         let mut have_gains = false;
+        let (mut iterations, mut accepted_steps, mut last_rel) = (0, 0, f64::NAN);
+        let mut stop = IlqrStop::IterationCap;
         for _ in 0..self.max_iterations {
+            iterations += 1;
             let Some((ks, ks_gain, expected)) = self.backward(model, task, &squash, &plan, mu)
             else {
                 mu = (mu * 10.0).max(1e-6);
                 if mu > self.mu_max {
+                    stop = IlqrStop::NoDescent;
                     break;
                 }
                 continue;
@@ -339,13 +428,17 @@ impl Ilqr {
                     gains = ks_gain;
                     have_gains = true;
                     mu = (mu / 10.0).max(self.mu_init);
+                    accepted_steps += 1;
+                    last_rel = rel;
                     if rel < self.tolerance {
+                        stop = IlqrStop::Converged;
                         break;
                     }
                 }
                 None => {
                     mu = (mu * 10.0).max(1e-6);
                     if mu > self.mu_max {
+                        stop = IlqrStop::NoDescent;
                         break;
                     }
                 }
@@ -371,7 +464,15 @@ impl Ilqr {
                 Mat::from_fn(k.nrows(), k.ncols(), |i, j| du[i] * k[(i, j)])
             })
             .collect();
-        let cost = plan.cost;
+        let report = IlqrReport {
+            iterations,
+            max_iterations: self.max_iterations,
+            accepted: accepted_steps,
+            last_relative_decrease: last_rel,
+            tolerance: self.tolerance,
+            stop,
+            cost: plan.cost,
+        };
         Ok((
             IlqrPolicy {
                 states: plan.xs,
@@ -379,8 +480,17 @@ impl Ilqr {
                 gains: applied,
                 bounds: sys.control_bounds(),
             },
-            cost,
+            report,
         ))
+    }
+
+    /// These settings with the expert's cap and tolerance in place of the learned model's.
+    pub fn for_expert(&self) -> Ilqr {
+        Ilqr {
+            max_iterations: self.expert_max_iterations,
+            tolerance: self.expert_tolerance,
+            ..self.clone()
+        }
     }
 }
 
@@ -397,6 +507,24 @@ impl Controller for Ilqr {
         let x0 = system.observe(system.nominal_initial_state().as_ref());
         let (policy, _) = self.plan(model, system, task, &x0)?;
         Ok(Box::new(policy))
+    }
+    /// [`Controller::expert_report`]'s policy.
+    fn expert(&self, system: &dyn System, task: &Task) -> Result<Box<dyn Policy>, ControlError> {
+        self.expert_report(system, task).map(|e| e.policy)
+    }
+    /// The plan on [`TrueModel`] (exact Jacobians where the system has them) with
+    /// `expert_max_iterations` and `expert_tolerance` ([`Ilqr::for_expert`]); the note is
+    /// [`IlqrReport::line`].
+    fn expert_report(&self, system: &dyn System, task: &Task) -> Result<Expert, ControlError> {
+        require_full_observation(self.name(), system)?;
+        let x0 = system.observe(system.nominal_initial_state().as_ref());
+        let (policy, report) =
+            self.for_expert()
+                .plan_report(&TrueModel::new(system), system, task, &x0)?;
+        Ok(Expert {
+            policy: Box::new(policy),
+            note: Some(report.line()),
+        })
     }
 }
 
@@ -464,5 +592,101 @@ mod tests {
             x = sys.step(x.as_ref(), u.as_ref(), None);
         }
         assert!(x[2].abs() < 0.1, "final angle {}", x[2]);
+    }
+
+    /// Every row of the parameter table: its invalid values are rejected with its key.
+    #[test]
+    fn validate_rejects_each_parameter_out_of_range() {
+        assert_eq!(Ilqr::default().validate(), Ok(()));
+        type Edit = fn(&mut Ilqr);
+        let bad: [(&str, Edit); 11] = [
+            ("max_iterations", |c| c.max_iterations = 0),
+            ("tolerance", |c| c.tolerance = 0.0),
+            ("tolerance", |c| c.tolerance = f64::NAN),
+            ("expert_max_iterations", |c| c.expert_max_iterations = 0),
+            ("expert_tolerance", |c| c.expert_tolerance = 0.0),
+            ("expert_tolerance", |c| c.expert_tolerance = -1e-9),
+            ("expert_tolerance", |c| c.expert_tolerance = f64::INFINITY),
+            ("mu_init", |c| c.mu_init = -1.0),
+            ("mu_max", |c| c.mu_max = 1e-6),
+            ("line_search_steps", |c| c.line_search_steps = 0),
+            ("saturation_penalty", |c| c.saturation_penalty = -1.0),
+        ];
+        for (key, edit) in bad {
+            let mut c = Ilqr::default();
+            edit(&mut c);
+            assert_eq!(c.validate().expect_err(key).0, key);
+        }
+        let mut ok = Ilqr::default();
+        (ok.expert_max_iterations, ok.expert_tolerance) = (1, 1e-15);
+        assert_eq!(ok.validate(), Ok(()));
+    }
+
+    #[test]
+    fn expert_settings_do_not_touch_learned_model_plans() {
+        let sys = Cartpole {
+            max_substep: 1e-2,
+            ..Cartpole::default()
+        };
+        let task = sys.swing_up_task(20, &crate::system::cartpole::Nominal::default());
+        let model = Exact(sys.clone());
+        let x0 = sys.nominal_initial_state();
+        let plain = Ilqr::default();
+        let other = Ilqr {
+            expert_max_iterations: 7,
+            expert_tolerance: 0.5,
+            ..Ilqr::default()
+        };
+        let (p, a) = plain.plan_report(&model, &sys, &task, &x0).unwrap();
+        let (q, b) = other.plan_report(&model, &sys, &task, &x0).unwrap();
+        assert_eq!(
+            (p.controls, p.gains, a.cost.to_bits()),
+            (q.controls, q.gains, b.cost.to_bits())
+        );
+        let e = other.for_expert();
+        assert_eq!((e.max_iterations, e.tolerance), (7, 0.5));
+        assert_eq!(
+            (e.mu_init, e.line_search_steps),
+            (plain.mu_init, plain.line_search_steps)
+        );
+    }
+
+    #[test]
+    fn the_expert_converges_below_its_tolerance_and_beats_the_capped_plan() {
+        let sys = Cartpole {
+            max_substep: 1e-2,
+            ..Cartpole::default()
+        };
+        let task = sys.swing_up_task(40, &crate::system::cartpole::Nominal::default());
+        let ctl = Ilqr {
+            max_iterations: 10,
+            ..Ilqr::default()
+        };
+        let x0 = sys.nominal_initial_state();
+        let model = TrueModel::new(&sys);
+        let (_, capped) = ctl.plan_report(&model, &sys, &task, &x0).unwrap();
+        assert_eq!(
+            (capped.stop, capped.iterations),
+            (IlqrStop::IterationCap, 10)
+        );
+        let (_, expert) = ctl
+            .for_expert()
+            .plan_report(&model, &sys, &task, &x0)
+            .unwrap();
+        assert_eq!(expert.stop, IlqrStop::Converged, "{expert:?}");
+        assert!(expert.last_relative_decrease < ctl.expert_tolerance);
+        assert!(expert.iterations <= ctl.expert_max_iterations);
+        assert!(
+            expert.cost < capped.cost,
+            "{} vs {}",
+            expert.cost,
+            capped.cost
+        );
+        let note = ctl.expert_report(&sys, &task).unwrap().note.unwrap();
+        assert!(note.starts_with("iLQR converged: yes"), "{note}");
+        assert!(
+            note.contains(&format!("{} of 2000 iterations", expert.iterations)),
+            "{note}"
+        );
     }
 }

@@ -62,22 +62,66 @@ pub trait Controller: Send + Sync {
     /// the observation when nothing is hidden. A controller that can plan on the simulator
     /// itself (the open-loop plan) overrides this for systems with hidden state.
     ///
+    /// How good each expert is:
+    /// - **iLQR** (cartpole) is a local optimiser: it overrides this to run to convergence
+    ///   with its own cap and tolerance (`expert_max_iterations`, `expert_tolerance`) on the
+    ///   cartpole's exact dual-number Jacobians, and reports how it ended
+    ///   ([`Controller::expert_report`]). The result is a local optimum of the plan cost from
+    ///   the all-zero initial controls, not a certified global one.
+    /// - **LQR** (helicopter, arm) is exact for its problem: the DARE solved to 1e-14 about
+    ///   the goal ([`dare`]), on the true model linearised at the goal (central differences of
+    ///   the simulator step, see [`lqr`]). It is the optimal policy of the linearised
+    ///   problem, not of the nonlinear system away from the goal.
+    /// - **Open-loop** (Erratic): the proportional law toward the goal simulated on the
+    ///   noise-free simulator, hidden velocities included ([`open_loop::OpenLoop::plan_on_simulator`]),
+    ///   and replayed open-loop. It is the paper's planner with the true dynamics in place
+    ///   of the learned ones, a heuristic: nothing optimises the task's cost, so it is not
+    ///   optimal for it, and noise is not corrected (no feedback).
+    ///
     /// # Errors
     /// As [`Controller::synthesize`]; [`ControlError::Unsupported`] when the system hides
     /// part of its state and the controller has no expert path for that.
     fn expert(&self, system: &dyn System, task: &Task) -> Result<Box<dyn Policy>, ControlError> {
-        if system.observed_dim() != system.state_dim() {
-            return Err(ControlError::Unsupported(format!(
-                "{} has no expert for {}: it observes {} of {} simulator states, so the true \
-                 dynamics are not a model of the observation",
-                self.name(),
-                system.name(),
-                system.observed_dim(),
-                system.state_dim()
-            )));
-        }
+        require_full_observation(self.name(), system)?;
         self.synthesize(&TrueModel::new(system), system, task)
     }
+
+    /// [`Controller::expert`] with a note on how its optimisation ended (for summary.txt).
+    /// By default the expert with no note; iLQR reports its iterations, last relative
+    /// decrease, whether it converged and its plan cost.
+    ///
+    /// # Errors
+    /// As [`Controller::expert`].
+    fn expert_report(&self, system: &dyn System, task: &Task) -> Result<Expert, ControlError> {
+        self.expert(system, task)
+            .map(|policy| Expert { policy, note: None })
+    }
+}
+
+/// An expert policy and how it was obtained.
+pub struct Expert {
+    /// The policy.
+    pub policy: Box<dyn Policy>,
+    /// One line on how the expert's optimisation ended, when there is something to say.
+    pub note: Option<String>,
+}
+
+/// The check of the default [`Controller::expert`]: [`TrueModel`] models the whole
+/// simulator state, so it is a model of the observation only when nothing is hidden.
+///
+/// # Errors
+/// [`ControlError::Unsupported`] when the system observes fewer coordinates than it has.
+pub fn require_full_observation(controller: &str, system: &dyn System) -> Result<(), ControlError> {
+    if system.observed_dim() != system.state_dim() {
+        return Err(ControlError::Unsupported(format!(
+            "{controller} has no expert for {}: it observes {} of {} simulator states, so the \
+             true dynamics are not a model of the observation",
+            system.name(),
+            system.observed_dim(),
+            system.state_dim()
+        )));
+    }
+    Ok(())
 }
 
 /// Clips `u` into the system's control bounds, if any.

@@ -329,7 +329,10 @@ mod tests {
         // Authors' preset: a pair per step from t = 0, 6 steps per trajectory.
         assert_eq!(kept(Sources::All, &all_closed), vec![0, 36, 36, 36]);
         assert_eq!(kept(Sources::Exploration, &all_closed), vec![0, 0, 0, 0]);
-        assert_eq!(kept(Sources::Exploration, &half_closed), vec![0, 18, 18, 18]);
+        assert_eq!(
+            kept(Sources::Exploration, &half_closed),
+            vec![0, 18, 18, 18]
+        );
     }
 
     #[test]

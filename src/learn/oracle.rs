@@ -10,9 +10,11 @@ use faer::{Col, ColRef, Mat};
 use super::Model;
 use crate::system::System;
 
-/// A [`System`] as a [`Model`]: `predict` is the noise-free `step`, `jacobians` are central
-/// differences of it.
+/// A [`System`] as a [`Model`]: `predict` is the noise-free `step`; `jacobians` are the
+/// system's exact ones ([`System::step_jacobians`], the cartpole's by dual numbers) when it
+/// has them, and central differences of `step` otherwise ([`TrueModel::central_jacobians`]).
 ///
+/// Central differences:
 /// Coordinate j of z = (x, u) is moved by ±h_j with h_j = `step`·max(1, |z_j|); the
 /// divisor is the difference of the two perturbed values as stored, so linear maps come
 /// out exact up to round-off of the outputs. The default step 1e-5 balances truncation
@@ -21,7 +23,7 @@ use crate::system::System;
 pub struct TrueModel<'a> {
     /// The simulator.
     pub system: &'a dyn System,
-    /// Relative central-difference step.
+    /// Relative central-difference step (unused when the system has exact Jacobians).
     pub step: f64,
 }
 
@@ -35,6 +37,19 @@ impl<'a> TrueModel<'a> {
             system,
             step: Self::DEFAULT_STEP,
         }
+    }
+
+    /// Central-difference Jacobians (∂f/∂x, ∂f/∂u) of the noise-free step, whatever the
+    /// system provides: the fallback of [`Model::jacobians`], and the check of exact ones.
+    pub fn central_jacobians(
+        &self,
+        x: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+    ) -> (Mat<f64>, Mat<f64>) {
+        let n = x.nrows();
+        let a = central_jacobian(x, self.step, n, |xp| self.system.step(xp, u, None));
+        let b = central_jacobian(u, self.step, n, |up| self.system.step(x, up, None));
+        (a, b)
     }
 }
 
@@ -75,10 +90,9 @@ impl Model for TrueModel<'_> {
         self.system.step(x, u, None)
     }
     fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
-        let n = x.nrows();
-        let a = central_jacobian(x, self.step, n, |xp| self.system.step(xp, u, None));
-        let b = central_jacobian(u, self.step, n, |up| self.system.step(x, up, None));
-        (a, b)
+        self.system
+            .step_jacobians(x, u)
+            .unwrap_or_else(|| self.central_jacobians(x, u))
     }
 }
 

@@ -315,8 +315,9 @@ pub fn run(args: &ReportArgs) -> Result<std::path::PathBuf, ReportError> {
     for e in &experiments {
         let mut names = Vec::new();
         for (file, svg) in crate::plot::experiment_figures(e) {
-            crate::output::write_atomic(&dir, &file, svg.as_bytes())
-                .map_err(|err| ReportError::Write(format!("{}: {err}", dir.join(&file).display())))?;
+            crate::output::write_atomic(&dir, &file, svg.as_bytes()).map_err(|err| {
+                ReportError::Write(format!("{}: {err}", dir.join(&file).display()))
+            })?;
             names.push(file);
         }
         figures.push(names);

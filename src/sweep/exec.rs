@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use crate::config::ExperimentSpec;
 use crate::dagger::{self, IterationRecord};
 use crate::runner::{self, RunResult, TrialReferences};
-use crate::trial::{Shared, TrialData};
+use crate::trial::{ExpertCache, Shared, TrialData};
 
 /// A trial's data: not built yet, built with the number of jobs still to use it, or freed.
 enum Slot {
@@ -89,6 +89,19 @@ pub fn run_points<E: Send>(
     bar: &ProgressBar,
     done: impl Fn(usize, RunResult) -> Result<(), E> + Sync,
 ) -> Result<Vec<(usize, String)>, E> {
+    run_points_cached(specs, bar, &ExpertCache::new(), done)
+}
+
+/// [`run_points`] with the experts taken from (and added to) `experts`.
+///
+/// # Errors
+/// The first error `done` returned.
+pub fn run_points_cached<E: Send>(
+    specs: &[&ExperimentSpec],
+    bar: &ProgressBar,
+    experts: &ExpertCache,
+    done: impl Fn(usize, RunResult) -> Result<(), E> + Sync,
+) -> Result<Vec<(usize, String)>, E> {
     faer::set_global_parallelism(faer::Par::Seq);
     let points: Vec<Point> = specs
         .iter()
@@ -130,7 +143,9 @@ pub fn run_points<E: Send>(
         let spec = point.spec;
         if lock(&point.failed).is_none() {
             let job = catch_unwind(AssertUnwindSafe(|| {
-                let shared = point.shared.get_or_init(|| Shared::build(spec));
+                let shared = point
+                    .shared
+                    .get_or_init(|| Shared::build_cached(spec, experts));
                 let data = point.trial(t, shared);
                 dagger::run(
                     spec,
@@ -158,7 +173,8 @@ pub fn run_points<E: Send>(
             .shared
             .get()
             .and_then(|s| s.expert.as_ref().err().cloned());
-        let result = runner::assemble(spec, records, &references, expert_error);
+        let mut result = runner::assemble(spec, records, &references, expert_error);
+        result.expert_note = point.shared.get().and_then(|s| s.expert_note.clone());
         if let Err(e) = done(p, result) {
             stop.store(true, Ordering::Relaxed);
             lock(&error).get_or_insert(e);

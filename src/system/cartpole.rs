@@ -8,11 +8,15 @@
 //! Integrated by classic RK4 with ⌈dt / 1e-4⌉ fixed sub-steps per control period, as the
 //! authors' simulator. Additive Gaussian transition noise on the state after each step and
 //! optional Gaussian actuation noise on the commanded force (Fig. 2b), after saturation.
+//! The Jacobians of the noise-free control-period map, which the expert's iLQR needs, are
+//! exact: one RK4 pass on forward-mode dual numbers ([`super::dual`]) instead of ten
+//! central-difference passes.
 
-use faer::{Col, ColRef};
+use faer::{Col, ColRef, Mat};
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use super::dual::{Dual, Real};
 use super::System;
 use crate::rng::TrialRng;
 
@@ -108,8 +112,11 @@ impl Cartpole {
         Ok(())
     }
 
-    /// Continuous-time derivative [ẋ, ẍ, θ̇, θ̈] at state `s` under force `u`.
-    pub fn derivative(&self, s: [f64; 4], u: f64) -> [f64; 4] {
+    /// Continuous-time derivative [ẋ, ẍ, θ̇, θ̈] at state `s` under force `u`, on `f64` or
+    /// on [`Dual`] numbers. The parameter products are formed first and every product and
+    /// sum is written so that the `f64` instance rounds exactly as the formula in the module
+    /// docs read left to right (IEEE `+` and `×` commute exactly).
+    pub fn derivative<T: Real>(&self, s: [T; 4], u: T) -> [T; 4] {
         let (big_m, m, l, f, g) = (
             self.cart_mass,
             self.pole_mass,
@@ -117,26 +124,28 @@ impl Cartpole {
             self.friction,
             self.gravity,
         );
-        let (_, xd, th, thd) = (s[0], s[1], s[2], s[3]);
+        let (xd, th, thd) = (s[1], s[2], s[3]);
         let (sin, cos) = th.sin_cos();
-        let d = big_m + (1.0 - cos * cos) * m;
-        let xdd = (-m * g * sin * cos + m * l * thd * thd * sin + f * m * thd * cos + u) / d;
-        let thdd =
-            ((big_m + m) * (g * sin - f * thd) - (l * m * thd * thd * sin + u) * cos) / (l * d);
+        let (c_mg, c_ml, c_fm, c_mass, c_lm) = (-m * g, m * l, f * m, big_m + m, l * m);
+        // d = M + (1 − cos²θ)·m
+        let d = (-(cos * cos) + 1.0) * m + big_m;
+        let xdd = (sin * c_mg * cos + thd * c_ml * thd * sin + thd * c_fm * cos + u) / d;
+        let thdd = ((sin * g - thd * f) * c_mass - (thd * c_lm * thd * sin + u) * cos) / (d * l);
         [xd, xdd, thd, thdd]
     }
 
-    /// Noise-free RK4 integration of one control period with force `u`.
-    pub fn integrate(&self, s: [f64; 4], u: f64) -> [f64; 4] {
+    /// Noise-free RK4 integration of one control period with force `u` (not clipped here),
+    /// on `f64` or on [`Dual`] numbers.
+    pub fn integrate<T: Real>(&self, s: [T; 4], u: T) -> [T; 4] {
         let n = (self.dt / self.max_substep).ceil().max(1.0) as usize;
         let h = self.dt / n as f64;
         let mut s = s;
-        let add = |a: [f64; 4], b: [f64; 4], k: f64| {
+        let add = |a: [T; 4], b: [T; 4], k: f64| {
             [
-                a[0] + k * b[0],
-                a[1] + k * b[1],
-                a[2] + k * b[2],
-                a[3] + k * b[3],
+                a[0] + b[0] * k,
+                a[1] + b[1] * k,
+                a[2] + b[2] * k,
+                a[3] + b[3] * k,
             ]
         };
         for _ in 0..n {
@@ -145,10 +154,31 @@ impl Cartpole {
             let k3 = self.derivative(add(s, k2, h / 2.0), u);
             let k4 = self.derivative(add(s, k3, h), u);
             for i in 0..4 {
-                s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                s[i] = s[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
             }
         }
         s
+    }
+
+    /// The noise-free control-period map s' = Φ(s, clip(u)) of [`System::step`] and its exact
+    /// Jacobians (∂s'/∂s (4 × 4), ∂s'/∂u (4 × 1)), by one RK4 pass on [`Dual`] numbers
+    /// seeded with (s, u). Inside the force limits (the limits included) the clip passes
+    /// the derivative through; beyond them ∂s'/∂u = 0. The value equals `step(s, u, None)`
+    /// bit for bit.
+    #[allow(non_snake_case)]
+    pub fn step_with_jacobians(&self, s: [f64; 4], u: f64) -> ([f64; 4], Mat<f64>, Mat<f64>) {
+        let limit = self.force_limit;
+        let force = u.clamp(-limit, limit);
+        let u_dual = if (-limit..=limit).contains(&u) {
+            Dual::<5>::variable(force, 4)
+        } else {
+            Dual::<5>::constant(force)
+        };
+        let s_dual = std::array::from_fn(|i| Dual::<5>::variable(s[i], i));
+        let out = self.integrate(s_dual, u_dual);
+        let A = Mat::from_fn(4, 4, |i, j| out[i].g[j]);
+        let B = Mat::from_fn(4, 1, |i, _| out[i].g[4]);
+        (out.map(|d| d.v), A, B)
     }
 }
 
@@ -269,6 +299,15 @@ impl System for Cartpole {
     fn is_failed(&self, x: ColRef<'_, f64>) -> bool {
         !x.iter().all(|v| v.is_finite() && v.abs() < 1e6)
     }
+    /// Exact, by dual numbers ([`Cartpole::step_with_jacobians`]).
+    fn step_jacobians(
+        &self,
+        x: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+    ) -> Option<(Mat<f64>, Mat<f64>)> {
+        let (_, a, b) = self.step_with_jacobians([x[0], x[1], x[2], x[3]], u[0]);
+        Some((a, b))
+    }
 }
 
 #[cfg(test)]
@@ -314,6 +353,97 @@ mod tests {
             "upright perturbation should grow, got {}",
             s[2]
         );
+    }
+
+    /// The plain f64 formula of the module docs, as it was written before the generic one.
+    fn derivative_reference(c: &Cartpole, s: [f64; 4], u: f64) -> [f64; 4] {
+        let (big_m, m, l, f, g) = (
+            c.cart_mass,
+            c.pole_mass,
+            c.pole_length,
+            c.friction,
+            c.gravity,
+        );
+        let (xd, th, thd) = (s[1], s[2], s[3]);
+        let (sin, cos) = th.sin_cos();
+        let d = big_m + (1.0 - cos * cos) * m;
+        let xdd = (-m * g * sin * cos + m * l * thd * thd * sin + f * m * thd * cos + u) / d;
+        let thdd =
+            ((big_m + m) * (g * sin - f * thd) - (l * m * thd * thd * sin + u) * cos) / (l * d);
+        [xd, xdd, thd, thdd]
+    }
+
+    /// States and forces the Jacobian tests visit: hanging, upright, mid-swing, fast, and
+    /// forces inside and beyond the limit.
+    const POINTS: [([f64; 4], f64); 6] = [
+        ([0.0, 0.0, std::f64::consts::PI, 0.0], 0.0),
+        ([0.1, -0.2, 2.0, 0.5], 1.5),
+        ([-0.4, 1.3, 0.05, -2.0], -7.0),
+        ([1.5, -2.5, -1.0, 6.0], 9.99),
+        ([0.2, 0.3, 4.0, -3.0], 3.0),
+        ([0.0, 0.5, 1.0, 1.0], -25.0),
+    ];
+
+    #[test]
+    fn generic_f64_dynamics_round_exactly_as_the_plain_formula() {
+        let c = Cartpole::default();
+        for (s, u) in POINTS {
+            let got = c.derivative(s, u);
+            let want = derivative_reference(&c, s, u);
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{s:?} {u}");
+        }
+    }
+
+    #[test]
+    fn dual_step_value_is_the_noise_free_step_bit_for_bit() {
+        let c = Cartpole::default();
+        for (s, u) in POINTS {
+            let (v, _, _) = c.step_with_jacobians(s, u);
+            let x = Col::from_fn(4, |i| s[i]);
+            let step = c.step(x.as_ref(), Col::from_fn(1, |_| u).as_ref(), None);
+            let step = [step[0], step[1], step[2], step[3]];
+            assert_eq!(v.map(f64::to_bits), step.map(f64::to_bits), "{s:?} {u}");
+        }
+    }
+
+    #[test]
+    fn dual_jacobians_match_central_differences_to_1e_7() {
+        let c = Cartpole::default();
+        let cd = crate::learn::oracle::TrueModel::new(&c);
+        for (s, u) in POINTS {
+            let x = Col::from_fn(4, |i| s[i]);
+            let uc = Col::from_fn(1, |_| u);
+            let (a, b) = c.step_jacobians(x.as_ref(), uc.as_ref()).unwrap();
+            let (a_cd, b_cd) = cd.central_jacobians(x.as_ref(), uc.as_ref());
+            // Relative to the size of the Jacobian's row (the state coordinate's scale).
+            for i in 0..4 {
+                let scale = (0..4)
+                    .map(|j| a_cd[(i, j)].abs())
+                    .fold(b_cd[(i, 0)].abs(), f64::max);
+                for j in 0..5 {
+                    let (got, want) = if j < 4 {
+                        (a[(i, j)], a_cd[(i, j)])
+                    } else {
+                        (b[(i, 0)], b_cd[(i, 0)])
+                    };
+                    let rel = (got - want).abs() / scale;
+                    assert!(
+                        rel < 1e-7,
+                        "{s:?} {u}: entry ({i}, {j}) {got} vs {want}, {rel:e}"
+                    );
+                }
+            }
+            if u.abs() > c.force_limit {
+                assert_eq!(b, Mat::<f64>::zeros(4, 1));
+            }
+        }
+        // At the limit itself (a kink) ∂s'/∂u is the one-sided derivative from inside.
+        let x = Col::from_fn(4, |i| [0.2, 0.3, 4.0, -3.0][i]);
+        let at = |u: f64| c.step(x.as_ref(), Col::from_fn(1, |_| u).as_ref(), None);
+        let (_, _, b) = c.step_with_jacobians([0.2, 0.3, 4.0, -3.0], c.force_limit);
+        let e = 1e-6;
+        let inside = (at(c.force_limit) - at(c.force_limit - e)) * (1.0 / e);
+        assert!((&inside - b.col(0)).norm_max() < 1e-5 * inside.norm_max());
     }
 
     #[test]

@@ -22,12 +22,13 @@
 
 pub mod arm;
 pub mod cartpole;
+pub mod dual;
 pub mod erratic;
 pub mod helicopter;
 
 use std::sync::Arc;
 
-use faer::{Col, ColRef};
+use faer::{Col, ColRef, Mat};
 
 use crate::rng::TrialRng;
 
@@ -106,6 +107,17 @@ pub trait System: Send + Sync {
     /// meaningful (a crash, a blow-up). A roll-out stops there and its cost is capped.
     fn is_failed(&self, x: ColRef<'_, f64>) -> bool {
         !x.iter().all(|v| v.is_finite())
+    }
+    /// Exact Jacobians (∂s'/∂s (n × n), ∂s'/∂u (n × m)) of the noise-free step
+    /// s' = `step(s, u, None)` at (s, u), if the system can give them. `None` by default:
+    /// [`crate::learn::oracle::TrueModel`] then falls back on central differences of `step`.
+    /// The cartpole overrides it with dual numbers ([`dual`]).
+    fn step_jacobians(
+        &self,
+        _x: ColRef<'_, f64>,
+        _u: ColRef<'_, f64>,
+    ) -> Option<(Mat<f64>, Mat<f64>)> {
+        None
     }
     /// Maps a predicted observation back onto the state manifold (e.g. renormalises a
     /// quaternion); `x` holds its n entries. Identity by default.

@@ -1,0 +1,200 @@
+//! Forward-mode dual numbers for exact Jacobians of a simulator's control-period map.
+//!
+//! A [`Dual<N>`] carries a value v and its gradient ∂v/∂z with respect to N seeded inputs z;
+//! every arithmetic operation applies the chain rule to the gradient, so evaluating a map
+//! once on seeded duals gives its value and all N columns of its Jacobian, exact up to
+//! round-off (no step size, no truncation error). Simulators write their dynamics once,
+//! generic over [`Real`], and run it on `f64` (the simulation) or on duals (the Jacobians
+//! that iLQR needs about the true dynamics).
+//!
+//! The value part performs exactly the `f64` operations of the generic code, so the value of
+//! a dual evaluation equals the `f64` evaluation bit for bit.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// The scalar operations the generic dynamics use: `f64` and [`Dual`]. Mixed operations take
+/// the `f64` on the right (IEEE `+` and `×` commute exactly, so `x * c` rounds as `c * x`).
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Mul<f64, Output = Self>
+{
+    /// (sin x, cos x).
+    fn sin_cos(self) -> (Self, Self);
+    /// The plain value.
+    fn value(self) -> f64;
+}
+
+impl Real for f64 {
+    #[inline]
+    fn sin_cos(self) -> (f64, f64) {
+        f64::sin_cos(self)
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self
+    }
+}
+
+/// A value and its gradient with respect to N inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dual<const N: usize> {
+    /// The value.
+    pub v: f64,
+    /// ∂v/∂z_j, j < N.
+    pub g: [f64; N],
+}
+
+impl<const N: usize> Dual<N> {
+    /// A constant: zero gradient.
+    #[inline]
+    pub fn constant(v: f64) -> Self {
+        Self { v, g: [0.0; N] }
+    }
+    /// Input number `j` with value `v`: gradient e_j.
+    #[inline]
+    pub fn variable(v: f64, j: usize) -> Self {
+        let mut g = [0.0; N];
+        g[j] = 1.0;
+        Self { v, g }
+    }
+    #[inline]
+    fn map(self, v: f64, mut f: impl FnMut(f64) -> f64) -> Self {
+        Self {
+            v,
+            g: self.g.map(&mut f),
+        }
+    }
+    #[inline]
+    fn zip(v: f64, a: [f64; N], b: [f64; N], f: impl Fn(f64, f64) -> f64) -> Self {
+        let mut g = [0.0; N];
+        for j in 0..N {
+            g[j] = f(a[j], b[j]);
+        }
+        Self { v, g }
+    }
+}
+
+impl<const N: usize> Add for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn add(self, b: Self) -> Self {
+        Self::zip(self.v + b.v, self.g, b.g, |x, y| x + y)
+    }
+}
+
+impl<const N: usize> Sub for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn sub(self, b: Self) -> Self {
+        Self::zip(self.v - b.v, self.g, b.g, |x, y| x - y)
+    }
+}
+
+impl<const N: usize> Mul for Dual<N> {
+    type Output = Self;
+    /// (ab)' = a'b + ab'.
+    #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // the product rule
+    fn mul(self, b: Self) -> Self {
+        let (av, bv) = (self.v, b.v);
+        Self::zip(av * bv, self.g, b.g, |x, y| x * bv + av * y)
+    }
+}
+
+impl<const N: usize> Div for Dual<N> {
+    type Output = Self;
+    /// (a/b)' = (a' − (a/b)·b') / b.
+    #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // the quotient rule
+    fn div(self, b: Self) -> Self {
+        let q = self.v / b.v;
+        let bv = b.v;
+        Self::zip(q, self.g, b.g, |x, y| (x - q * y) / bv)
+    }
+}
+
+impl<const N: usize> Neg for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn neg(self) -> Self {
+        self.map(-self.v, |x| -x)
+    }
+}
+
+impl<const N: usize> Add<f64> for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn add(self, c: f64) -> Self {
+        Self {
+            v: self.v + c,
+            g: self.g,
+        }
+    }
+}
+
+impl<const N: usize> Mul<f64> for Dual<N> {
+    type Output = Self;
+    #[inline]
+    fn mul(self, c: f64) -> Self {
+        self.map(self.v * c, |x| x * c)
+    }
+}
+
+impl<const N: usize> Real for Dual<N> {
+    #[inline]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = self.v.sin_cos();
+        (self.map(s, |x| x * c), self.map(c, |x| -x * s))
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self.v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// f(a, b) = sin(a)·b / (1 + a²) − cos(b)·3 + a, its gradient by hand.
+    fn f<T: Real>(a: T, b: T) -> T {
+        let (sa, _) = a.sin_cos();
+        let (_, cb) = b.sin_cos();
+        sa * b / (a * a + 1.0) - cb * 3.0 + a
+    }
+
+    #[test]
+    fn gradient_matches_the_hand_derivative_and_the_value_the_f64_evaluation() {
+        for &(a, b) in &[(0.3, -1.2), (2.0, 0.5), (-3.1, 4.0)] {
+            let d = f(Dual::<2>::variable(a, 0), Dual::<2>::variable(b, 1));
+            assert_eq!(d.v.to_bits(), f(a, b).to_bits());
+            let den = 1.0 + a * a;
+            let da = (a.cos() * b * den - a.sin() * b * 2.0 * a) / (den * den) + 1.0;
+            let db = a.sin() / den + 3.0 * b.sin();
+            assert!(
+                (d.g[0] - da).abs() < 1e-14 * da.abs().max(1.0),
+                "{d:?} {da}"
+            );
+            assert!(
+                (d.g[1] - db).abs() < 1e-14 * db.abs().max(1.0),
+                "{d:?} {db}"
+            );
+        }
+    }
+
+    #[test]
+    fn constants_have_no_gradient_and_negation_flips_it() {
+        let c = Dual::<3>::constant(2.5);
+        let x = Dual::<3>::variable(1.5, 2);
+        assert_eq!((c * x).g, [0.0, 0.0, 2.5]);
+        assert_eq!((-x).g, [0.0, 0.0, -1.0]);
+        assert_eq!((x + 4.0).g, x.g);
+        assert!(((c / x).g[2] + 2.5 / (1.5 * 1.5)).abs() < 1e-15);
+    }
+}
