@@ -170,5 +170,45 @@ fn bad_folders_exit_2_naming_the_folder() {
         &[&half],
         &format!("{}: half-written result", half.display()),
     );
-    fails(&[&run, &other], "a different config");
+    let alpha = dir.path().join("alpha");
+    dad()
+        .args(["run", "configs/cartpole.toml", "--quiet"])
+        .args(FAST)
+        .args(["--set", "learner.ridge.alpha=0.001", "--out"])
+        .arg(&alpha)
+        .assert()
+        .success();
+    fails(&[&run, &alpha], "a different config");
+    fails(&[&run, &run], "the same seed twice");
+}
+
+#[test]
+fn report_pools_the_seeds_of_a_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    dad()
+        .args([
+            "sweep",
+            "configs/cartpole.toml",
+            "--seeds",
+            "0..2",
+            "--quiet",
+        ])
+        .args(FAST)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = report(&[&out], &dir.path().join("REPORT.md"));
+    // 2 seeds × 2 trials: one experiment of 4 trials, 4 pairs in the 2a comparison.
+    assert!(text.contains("4 trials (seeds 0, 1 pooled)"), "{text}");
+    let row = claim(&text, "2a", "authors");
+    let pairs: usize = row
+        .split("dad/dagger ")
+        .nth(1)
+        .and_then(|r| r.split("], ").nth(1))
+        .and_then(|r| r.split(',').next())
+        .map(|wlt| wlt.split('/').map(|n| n.parse::<usize>().unwrap()).sum())
+        .unwrap();
+    assert_eq!(pairs, 4, "{row}");
 }

@@ -23,9 +23,10 @@ pub enum ReportError {
         /// What is wrong.
         msg: String,
     },
-    /// Two folders of the same experiment and preset hold different configs.
+    /// Two folders of the same experiment and preset hold configs that differ beyond the
+    /// seed, or the same seed twice.
     #[error(
-        "{0}: same experiment and preset as {1} but a different config; report them separately"
+        "{0}: same experiment and preset as {1} but a different config (or the same seed twice); report them separately"
     )]
     Mixed(String, String),
     /// The report cannot be written.
@@ -63,8 +64,11 @@ pub struct Experiment {
     pub config: Config,
     /// The config's cost cap.
     pub cost_cap: f64,
-    /// Every trials.csv row.
+    /// Every trials.csv row; pooled seeds get trial numbers after the earlier seeds'.
     pub rows: Vec<Row>,
+    /// The experiment seeds pooled here (one for a single run; a `dad sweep --seeds`
+    /// gives several folders of one config that differ only in the seed).
+    pub seeds: Vec<u64>,
 }
 
 impl Experiment {
@@ -127,17 +131,35 @@ pub fn find(dirs: &[PathBuf]) -> Result<Vec<Experiment>, ReportError> {
         }
     }
     out.sort_by(|a, b| a.dir.cmp(&b.dir));
-    for (i, a) in out.iter().enumerate() {
-        for b in &out[..i] {
-            if a.name() == b.name() && a.preset() == b.preset() && a.config != b.config {
-                return Err(ReportError::Mixed(
-                    a.dir.display().to_string(),
-                    b.dir.display().to_string(),
-                ));
+    // Pool the seeds of one config (a seed sweep), in seed order.
+    out.sort_by_key(|e| e.config.experiment.seed);
+    let mut pooled: Vec<Experiment> = Vec::new();
+    for e in out {
+        let same = |p: &Experiment| p.name() == e.name() && p.preset() == e.preset();
+        match pooled.iter_mut().find(|p| same(p)) {
+            None => pooled.push(e),
+            Some(p) => {
+                let (mut a, mut b) = (p.config.clone(), e.config.clone());
+                (a.experiment.seed, b.experiment.seed) = (0, 0);
+                let seed = e.config.experiment.seed;
+                if a != b || p.seeds.contains(&seed) {
+                    return Err(ReportError::Mixed(
+                        e.dir.display().to_string(),
+                        p.dir.display().to_string(),
+                    ));
+                }
+                let offset = p.config.experiment.trials as u32;
+                p.rows.extend(e.rows.into_iter().map(|mut r| {
+                    r.trial += offset;
+                    r
+                }));
+                p.config.experiment.trials += e.config.experiment.trials;
+                p.seeds.push(seed);
             }
         }
     }
-    Ok(out)
+    pooled.sort_by(|a, b| a.dir.cmp(&b.dir));
+    Ok(pooled)
 }
 
 /// Result folders at or below `dir` (a folder with `trials.csv` or `config.toml` is one and
@@ -184,6 +206,7 @@ pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
     Ok(Experiment {
         dir: dir.to_path_buf(),
         cost_cap: spec.task.cost_cap,
+        seeds: vec![spec.config.experiment.seed],
         config: spec.config,
         rows,
     })

@@ -210,9 +210,21 @@ fn section(s: &mut String, e: &Experiment) {
         e.preset(),
         e.dir.display()
     );
+    let seeds = if e.seeds.len() > 1 {
+        format!(
+            " (seeds {} pooled)",
+            e.seeds
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         s,
-        "{} trials, {} DAgger iterations, {} DaD iterations, system {}, learner {}, controller {}; cost cap {}.\n",
+        "{} trials{seeds}, {} DAgger iterations, {} DaD iterations, system {}, learner {}, controller {}; cost cap {}.\n",
         e.trials(),
         e.config.experiment.iterations,
         e.config.dad.iterations,
