@@ -197,6 +197,7 @@ mod tests {
         Experiment {
             dir: PathBuf::from("results/cartpole"),
             cost_cap: spec.task.cost_cap,
+            seeds: vec![0],
             config: spec.config,
             rows: rows
                 .iter()
