@@ -166,28 +166,14 @@ pub fn run_labelled(
                     }
                     Ok(policy) => {
                         let policy: Arc<dyn crate::control::Policy> = Arc::from(policy);
-                        let (cost, failures) = evaluate(
-                            sys,
-                            policy.as_ref(),
-                            task,
-                            n_eval,
-                            seed,
-                            trial,
-                            Purpose::Eval,
-                        );
+                        let score = |purpose| {
+                            evaluate(sys, policy.as_ref(), task, n_eval, seed, trial, purpose)
+                        };
+                        let (cost, failures) = score(Purpose::Eval);
                         // A new best-so-far policy (ties keep the earlier one; any policy
                         // beats none): score it on the fresh roll-outs.
                         if cost < best || (returned.is_none() && cost <= best) {
-                            let fresh = evaluate(
-                                sys,
-                                policy.as_ref(),
-                                task,
-                                n_eval,
-                                seed,
-                                trial,
-                                Purpose::FreshEval,
-                            );
-                            returned = Some(fresh.0);
+                            returned = Some(score(Purpose::FreshEval).0);
                         }
                         current = Some(policy);
                         let status = if failures > 0 { "crashed" } else { "ok" };

@@ -7,18 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{dad, FAST};
-
-/// Runs the small cartpole config (2 trials) into `out`.
-fn small_run(out: &Path) {
-    dad()
-        .args(["run", "configs/cartpole.toml", "--quiet"])
-        .args(FAST)
-        .arg("--out")
-        .arg(out)
-        .assert()
-        .success();
-}
+use common::{dad, small_run};
 
 /// `dad plot DIR --out OUT`; the printed paths.
 fn plot(dir: &Path, out: &Path) -> Vec<String> {

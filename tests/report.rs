@@ -8,18 +8,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{dad, FAST};
-
-/// Runs the small cartpole config (2 trials) into `out`.
-fn small_run(out: &Path) {
-    dad()
-        .args(["run", "configs/cartpole.toml", "--quiet"])
-        .args(FAST)
-        .arg("--out")
-        .arg(out)
-        .assert()
-        .success();
-}
+use common::{dad, small_run, FAST};
 
 fn report(dirs: &[&Path], out: &Path) -> String {
     let mut cmd = dad();

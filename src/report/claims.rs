@@ -55,6 +55,19 @@ fn direction(c: &Comparison) -> i32 {
     }
 }
 
+/// The plain verdict of a comparison claim: underpowered below [`MIN_TRIALS`], else from
+/// [`direction`].
+fn verdict(c: &Comparison) -> &'static str {
+    if c.n < MIN_TRIALS {
+        return "underpowered";
+    }
+    match direction(c) {
+        -1 => "reproduced",
+        1 => "reversed",
+        _ => "not reproduced",
+    }
+}
+
 /// "DaD beats DAgger" on experiment `name` (the module's rule).
 fn dad_beats_dagger(all: &[Experiment], name: &str, preset: &str) -> Judged {
     let Some(e) = get(all, name, preset) else {
@@ -70,19 +83,17 @@ fn dad_beats_dagger(all: &[Experiment], name: &str, preset: &str) -> Judged {
     if let Some(h) = &half {
         let _ = write!(measured, "; dad/dagger_half {}", show(h));
     }
-    let verdict = if c.n < MIN_TRIALS {
-        "underpowered"
-    } else {
-        match direction(&c) {
-            -1 if half.as_ref().is_some_and(|h| direction(h) != -1) => "split alone",
-            -1 => "reproduced",
-            1 => "reversed",
-            _ => "not reproduced",
-        }
-    };
+    let split_alone = c.n >= MIN_TRIALS
+        && direction(&c) == -1
+        && half.as_ref().is_some_and(|h| direction(h) != -1);
     Judged {
         measured,
-        verdict: verdict.into(),
+        verdict: if split_alone {
+            "split alone"
+        } else {
+            verdict(&c)
+        }
+        .into(),
     }
 }
 
@@ -151,18 +162,9 @@ fn rff_beats_linear(all: &[Experiment], preset: &str) -> Judged {
     };
     let c = compare(&fresh(lin, "dagger+dad"), &fresh(rff, "dagger+dad"));
     let d = compare(&fresh(lin, "dagger"), &fresh(rff, "dagger"));
-    let verdict = if c.n < MIN_TRIALS {
-        "underpowered"
-    } else {
-        match direction(&c) {
-            -1 => "reproduced",
-            1 => "reversed",
-            _ => "not reproduced",
-        }
-    };
     Judged {
         measured: format!("rff/linear with DaD {}; without {}", show(&c), show(&d)),
-        verdict: verdict.into(),
+        verdict: verdict(&c).into(),
     }
 }
 
@@ -235,22 +237,13 @@ fn better_forward_model(all: &[Experiment], preset: &str) -> Judged {
     let test = |m: &str| e.finals(m, |r| r.test_error);
     let c = compare(&test("dagger"), &test("dagger+dad"));
     let cost = compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"));
-    let verdict = if c.n < MIN_TRIALS {
-        "underpowered"
-    } else {
-        match direction(&c) {
-            -1 => "reproduced",
-            1 => "reversed",
-            _ => "not reproduced",
-        }
-    };
     Judged {
         measured: format!(
             "test error dad/dagger {}; fresh cost {}",
             show(&c),
             show(&cost)
         ),
-        verdict: verdict.into(),
+        verdict: verdict(&c).into(),
     }
 }
 

@@ -92,3 +92,14 @@ pub fn done_points(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+/// Runs the small cartpole config ([`FAST`], 2 trials) into `out`.
+pub fn small_run(out: &Path) {
+    dad()
+        .args(["run", "configs/cartpole.toml", "--quiet"])
+        .args(FAST)
+        .arg("--out")
+        .arg(out)
+        .assert()
+        .success();
+}
