@@ -104,12 +104,12 @@ fn missing(name: &str) -> Judged {
     }
 }
 
-/// Per-trial log(dad / dagger) of the fresh costs.
-fn log_ratios(e: &Experiment) -> Vec<f64> {
+/// Per-trial dad / dagger of the fresh costs.
+fn ratios(e: &Experiment) -> Vec<f64> {
     fresh(e, "dagger")
         .iter()
         .zip(fresh(e, "dagger+dad"))
-        .map(|(a, b)| (b / a).ln())
+        .map(|(a, b)| b / a)
         .collect()
 }
 
@@ -122,12 +122,8 @@ fn smaller_gain_with_noise(all: &[Experiment], preset: &str) -> Judged {
         return missing("cartpole / cartpole_control_noise");
     };
     let gain_a = compare(&fresh(a, "dagger"), &fresh(a, "dagger+dad"));
-    let (la, lb) = (log_ratios(a), log_ratios(b));
-    // Paired by trial index (the same seeds): is log(dad/dagger) higher with noise?
-    let c = crate::stats::paired(
-        &la.iter().map(|v| v.exp()).collect::<Vec<_>>(),
-        &lb.iter().map(|v| v.exp()).collect::<Vec<_>>(),
-    );
+    // Paired by trial index (the same seeds): is dad/dagger higher with noise?
+    let c = crate::stats::paired(&ratios(a), &ratios(b));
     let measured = format!(
         "dad/dagger without noise {}, with noise {}; with-noise ratio higher in {}/{} trials, p {}",
         fmt(gain_a.geometric_mean_ratio),
