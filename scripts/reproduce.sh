@@ -17,7 +17,7 @@ if [ -z "${DAD:-}" ]; then
 fi
 start=$(date +%s)
 for preset in authors aligned; do
-  for config in cartpole cartpole_control_noise helicopter helicopter_linear \
+  for config in cartpole cartpole_control_noise cartpole_rff helicopter helicopter_linear \
     helicopter_random_explore helicopter_no_explore erratic baxter; do
     echo "== $preset configs/$config.toml"
     "$DAD" run "configs/$config.toml" --quiet \

@@ -46,7 +46,7 @@ fn report_on_a_small_run_has_every_claim_and_the_numbers_of_trials_csv() {
     let run = dir.path().join("cartpole");
     small_run(&run);
     let text = report(&[dir.path()], &dir.path().join("REPORT.md"));
-    for figure in ["2a", "2b", "3a", "3b", "6a", "6b", "4", "5"] {
+    for figure in ["2a", "2a (RFF)", "2b", "3a", "3b", "6a", "6b", "4", "5"] {
         let row = claim(&text, figure, "authors");
         assert!(row.contains("**"), "{row}");
     }

@@ -293,11 +293,16 @@ pub fn render(all: &[Experiment]) -> String {
         "| figure | the paper says | preset | measured | verdict |\n|---|---|---|---|---|\n",
     );
     type Judge = fn(&[Experiment], &str) -> Judged;
-    let rows: [(&str, &str, Judge); 8] = [
+    let rows: [(&str, &str, Judge); 9] = [
         (
             "2a",
             "DAgger+DaD beats DAgger-only on the cartpole swing-up",
             |a, p| dad_beats_dagger(a, "cartpole", p),
+        ),
+        (
+            "2a (RFF)",
+            "… judged with a learner that can swing the pole up (RFF, `configs/cartpole_rff.toml`)",
+            |a, p| dad_beats_dagger(a, "cartpole_rff", p),
         ),
         (
             "2b",
