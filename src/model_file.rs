@@ -300,6 +300,36 @@ impl SavedModel {
 }
 
 impl ModelFile {
+    /// The file for `model` (see the module docs for the fields), as `dad fit` and the
+    /// Python package save it.
+    ///
+    /// # Errors
+    /// [`ModelFileError::Unsupported`] for a model type without a file format.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        method: &str,
+        model: &dyn Model,
+        dad_iteration: usize,
+        validation_error: f64,
+        state_columns: Vec<String>,
+        control_columns: Vec<String>,
+        data: &str,
+        config: &str,
+    ) -> Result<ModelFile, ModelFileError> {
+        Ok(ModelFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            method: method.into(),
+            dad_iteration,
+            validation_error,
+            state_columns,
+            control_columns,
+            data: data.into(),
+            config: config.into(),
+            model: SavedModel::of(model)?,
+        })
+    }
+
     /// The file as pretty JSON.
     pub fn to_json(&self) -> String {
         // Only strings, integers, finite floats and arrays: serialisation cannot fail.

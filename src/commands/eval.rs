@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use super::fit::{model_columns, FitConfig, StateProjection};
+use super::fit::{model_columns, StateProjection};
 use super::{num, write_folder, DataArgs};
 use crate::cli::CliError;
 use crate::dad::{multistep_error, rollout, trajectory_error, Projection};
@@ -142,10 +142,7 @@ pub fn load(
             m.control_dim()
         )));
     }
-    let projection = toml::from_str::<FitConfig>(&mf.config)
-        .map_err(|e| format!("its config does not parse: {e}"))
-        .and_then(|cfg| StateProjection::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}")))
-        .and_then(|p| p.check(m.state_dim()).map(|()| p))
+    let projection = StateProjection::of_saved(&mf.config, m.state_dim())
         .map_err(|e| CliError::Usage(format!("{}: {e}", model.display())))?;
     if let Some(s) = split {
         let s = Split::parse(s).ok_or_else(|| {

@@ -18,7 +18,7 @@ use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
 use crate::data::Trajectory;
 use crate::learn::{FitError, Model};
-use crate::model_file::{ModelFile, SavedModel, FORMAT, VERSION};
+use crate::model_file::ModelFile;
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::System;
@@ -112,6 +112,19 @@ impl StateProjection {
             )),
             _ => Ok(()),
         }
+    }
+
+    /// The projection a saved model was fitted with: `fit.projection` of its resolved
+    /// config (`ModelFile::config`), checked against its `n` state entries.
+    ///
+    /// # Errors
+    /// A message when the config does not parse or names a projection that does not fit.
+    pub fn of_saved(config: &str, n: usize) -> Result<Self, String> {
+        let cfg = toml::from_str::<FitConfig>(config)
+            .map_err(|e| format!("its config does not parse: {e}"))?;
+        let p = Self::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}"))?;
+        p.check(n)?;
+        Ok(p)
     }
 
     /// Projects one predicted state (n entries) in place.
@@ -480,19 +493,18 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         _ => CliError::Run(anyhow::anyhow!("{label}: {e}")),
     })?;
     let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {
-        let f = ModelFile {
-            format: FORMAT.into(),
-            version: VERSION,
-            method: method.into(),
-            dad_iteration: iteration,
-            validation_error: err,
-            state_columns: file.state_columns.clone(),
-            control_columns: file.control_columns.clone(),
-            data: label.clone(),
-            config: resolved.clone(),
-            model: SavedModel::of(model).map_err(|e| CliError::Run(anyhow::anyhow!("{e}")))?,
-        };
-        Ok::<String, CliError>(f.to_json())
+        ModelFile::new(
+            method,
+            model,
+            iteration,
+            err,
+            file.state_columns.clone(),
+            file.control_columns.clone(),
+            &label,
+            &resolved,
+        )
+        .map(|f| f.to_json())
+        .map_err(|e| CliError::Run(anyhow::anyhow!("{e}")))
     };
     let initial_err = outcome
         .dad

@@ -224,6 +224,14 @@ pub fn load_str_as<T: serde::de::DeserializeOwned>(
     let config: T = serde_path_to_error::deserialize(value).map_err(|e| {
         let key = e.path().to_string();
         let inner = e.into_inner().to_string();
+        // toml appends "\nin `key`", which the path already says.
+        let inner = inner.split("\nin `").next().unwrap_or_default().to_string();
+        // A second `[learner.X]` (or `[system.X]`, …) table: say what is wrong.
+        let inner = if inner.contains("wanted exactly 1 element") {
+            format!("configure exactly one `[{key}.NAME]` table, not several")
+        } else {
+            inner
+        };
         // One line however the input is written: a line break in the message comes from a
         // quoted value, so it is escaped (by `invalid`), not cut.
         let msg = match inner.trim() {
@@ -323,6 +331,32 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert_eq!(e, "x.toml:1:1: system: required, but missing");
+    }
+
+    #[test]
+    fn override_errors_are_one_line_without_the_toml_suffix() {
+        let set = |arg: &str| {
+            load_str(
+                "x.toml",
+                "[system.cartpole]\n[learner.ridge]\n",
+                &[arg.to_string()],
+            )
+            .unwrap_err()
+            .to_string()
+        };
+        let e = set("learner.ridge.alphaa=1");
+        assert!(
+            e.ends_with(
+                "unknown field `alphaa`, expected one of `alpha`, `standardize`, `penalty`"
+            ),
+            "{e}"
+        );
+        assert!(!e.contains("\\n") && !e.contains('\n'), "{e}");
+        let e = set("learner.rff.features=10");
+        assert!(
+            e.ends_with("learner: configure exactly one `[learner.NAME]` table, not several"),
+            "{e}"
+        );
     }
 
     #[test]
