@@ -1,0 +1,104 @@
+//! NumPy arrays in and out: trajectories from (T + 1, n) state and (T, m) control arrays,
+//! checked with messages that name the argument, the trajectory and the entry.
+
+use dad::data::Trajectory;
+use faer::Col;
+use numpy::ndarray::ArrayView2;
+use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::PyResult;
+
+/// `ValueError(msg)`.
+pub fn value_error(msg: impl Into<String>) -> pyo3::PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+/// The first non-finite entry of `a` as `name[r, c] = v is not finite`, if any.
+pub fn check_finite(name: &str, a: &ArrayView2<'_, f64>) -> PyResult<()> {
+    for ((r, c), v) in a.indexed_iter() {
+        if !v.is_finite() {
+            return Err(value_error(format!("{name}[{r}, {c}] = {v} is not finite")));
+        }
+    }
+    Ok(())
+}
+
+/// A 2-D array's shape as `(r, c)`.
+pub fn shape(a: &PyReadonlyArray2<'_, f64>) -> String {
+    let s = a.shape();
+    format!("({}, {})", s[0], s[1])
+}
+
+/// Trajectories from matching lists: `states[k]` of shape (T_k + 1, n), `controls[k]` of
+/// (T_k, m), T_k ≥ 1, every entry finite, n and m the same for every k (and equal to
+/// `dims` when given). `name` labels the pair in messages (`states`/`controls`, or
+/// `validation`…).
+///
+/// # Errors
+/// `ValueError` naming the argument, the trajectory index and what is wrong.
+pub fn trajectories(
+    name: (&str, &str),
+    states: &[PyReadonlyArray2<'_, f64>],
+    controls: &[PyReadonlyArray2<'_, f64>],
+    dims: Option<(usize, usize)>,
+) -> PyResult<Vec<Trajectory>> {
+    let (sn, cn) = name;
+    if states.len() != controls.len() {
+        return Err(value_error(format!(
+            "{sn} holds {} trajectories but {cn} holds {}",
+            states.len(),
+            controls.len()
+        )));
+    }
+    if states.is_empty() {
+        return Err(value_error(format!("{sn}: no trajectories")));
+    }
+    let mut dims = dims;
+    let mut out = Vec::with_capacity(states.len());
+    for (k, (x, u)) in states.iter().zip(controls).enumerate() {
+        let (xs, us) = (x.shape(), u.shape());
+        if xs[0] < 2 {
+            return Err(value_error(format!(
+                "{sn}[{k}]: shape {}; a trajectory needs at least 2 states (T + 1 rows, T ≥ 1)",
+                shape(x)
+            )));
+        }
+        if us[0] + 1 != xs[0] {
+            return Err(value_error(format!(
+                "{cn}[{k}]: shape {}, but {sn}[{k}] has {} rows: expected {} controls (one fewer than states)",
+                shape(u),
+                xs[0],
+                xs[0] - 1
+            )));
+        }
+        if xs[1] == 0 || us[1] == 0 {
+            return Err(value_error(format!(
+                "{sn}[{k}] and {cn}[{k}] have shapes {} and {}: need at least one state and one control column",
+                shape(x),
+                shape(u)
+            )));
+        }
+        match dims {
+            Some((n, m)) if (n, m) != (xs[1], us[1]) => {
+                return Err(value_error(format!(
+                    "{sn}[{k}] and {cn}[{k}] have {} state and {} control columns, expected {n} and {m}",
+                    xs[1], us[1]
+                )))
+            }
+            _ => dims = Some((xs[1], us[1])),
+        }
+        let (xv, uv) = (x.as_array(), u.as_array());
+        check_finite(&format!("{sn}[{k}]"), &xv)?;
+        check_finite(&format!("{cn}[{k}]"), &uv)?;
+        out.push(Trajectory {
+            states: xv.rows().into_iter().map(|r| row(&r)).collect(),
+            controls: uv.rows().into_iter().map(|r| row(&r)).collect(),
+        });
+    }
+    Ok(out)
+}
+
+/// One array row as a column vector.
+pub fn row(r: &numpy::ndarray::ArrayView1<'_, f64>) -> Col<f64> {
+    Col::from_fn(r.len(), |i| r[i])
+}

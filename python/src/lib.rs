@@ -1,0 +1,22 @@
+//! `dad._dad`: the Rust engine of the `dad` Python package (see `python/dad/__init__.py`,
+//! which normalises arguments and wraps the results). Every function here checks its
+//! arrays (shapes, finiteness) and raises `ValueError` naming the argument; heavy work runs
+//! with the GIL released.
+
+mod arrays;
+mod fit;
+mod model;
+mod settings;
+
+use pyo3::prelude::*;
+
+/// The extension module.
+#[pymodule]
+fn _dad(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
+    m.add_function(wrap_pyfunction!(model::load, m)?)?;
+    m.add_function(wrap_pyfunction!(settings::defaults, m)?)?;
+    m.add_class::<model::PyModel>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
