@@ -17,9 +17,9 @@ from typing import Any, Dict, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _dad
-from ._dad import Model, load
+from ._dad import Model, demo_data, load
 
-__all__ = ["fit", "Fit", "Model", "load", "defaults", "gym", "__version__"]
+__all__ = ["fit", "Fit", "Model", "load", "defaults", "demo_data", "gym", "__version__"]
 __version__ = _dad.__version__
 
 ArrayLike = Any
@@ -183,7 +183,7 @@ def defaults(learner: Optional[str] = None, settings: Optional[Dict[str, Any]] =
 def __getattr__(name: str):
     # `dad.gym` on first use, so importing dad does not import gymnasium.
     if name == "gym":
-        from . import gym  # noqa: PLC0415
+        import importlib  # noqa: PLC0415
 
-        return gym
+        return importlib.import_module(".gym", __name__)
     raise AttributeError(f"module 'dad' has no attribute {name!r}")

@@ -7,6 +7,7 @@ import numpy.typing as npt
 
 from . import gym as gym
 from ._dad import Model as Model
+from ._dad import demo_data as demo_data
 from ._dad import load as load
 
 __version__: str

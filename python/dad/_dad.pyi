@@ -62,3 +62,7 @@ def fit(
     settings: Optional[Dict[str, Any]] = None,
 ) -> Dict[str, Any]: ...
 def defaults(learner: Optional[str] = None, settings: Optional[Dict[str, Any]] = None) -> str: ...
+def demo_data(
+    seed: int = 0, test: int = 0
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], List[str]]:
+    """The authors' DaD demo data (50 cartpole trajectories x 50 steps), then `test` more."""

@@ -4,6 +4,7 @@
 //! with the GIL released.
 
 mod arrays;
+mod demo;
 mod fit;
 mod model;
 mod settings;
@@ -16,6 +17,7 @@ fn _dad(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
     m.add_function(wrap_pyfunction!(model::load, m)?)?;
     m.add_function(wrap_pyfunction!(settings::defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(demo::demo_data, m)?)?;
     m.add_class::<model::PyModel>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

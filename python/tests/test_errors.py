@@ -1,0 +1,72 @@
+"""Bad arguments: ValueError / TypeError naming the argument, the CLI's setting messages."""
+
+import numpy as np
+import pytest
+
+import dad
+from conftest import run, write_csv
+
+
+def test_mismatched_and_ragged_arrays(data):
+    xs, us = data
+    with pytest.raises(ValueError, match=r"^controls\[1\]: shape \(49, 1\), but states\[1\] has 51 rows"):
+        dad.fit([xs[0], xs[1]], [us[0], us[1][:-1]])
+    with pytest.raises(ValueError, match=r"^states holds 3 trajectories but controls holds 2"):
+        dad.fit(list(xs[:3]), list(us[:2]))
+    with pytest.raises(ValueError, match=r"^states\[1\] and controls\[1\] have 3 state and 1 control columns, expected 2 and 1"):
+        dad.fit([xs[0], np.zeros((51, 3))], [us[0], us[1]])
+    with pytest.raises(ValueError, match=r"^states\[0\]: shape \(1, 2\); a trajectory needs at least 2 states"):
+        dad.fit([xs[0][:1]], [us[0][:0]])
+    with pytest.raises(ValueError, match=r"^states: one array of shape \(51, 2\)"):
+        dad.fit(xs[0], us[0])
+    with pytest.raises(TypeError, match=r"^states\[1\]: not a numeric array"):
+        dad.fit([xs[0], [[1, 2], [3]]], [us[0], us[1]])
+    with pytest.raises(ValueError, match=r"^validation\[0\]\[0\] and validation\[1\]\[0\] have 3 state"):
+        dad.fit(xs, us, validation=([np.zeros((5, 3))], [np.zeros((4, 1))]))
+
+
+def test_non_finite_values_are_located(data):
+    xs, us = data
+    bad = xs.copy()
+    bad[4, 7, 1] = np.nan
+    with pytest.raises(ValueError, match=r"^states\[4\]\[7, 1\] = NaN is not finite"):
+        dad.fit(bad, us)
+
+
+def test_unknown_setting_has_the_cli_message(tmp_path, data, dad_bin):
+    xs, us = data
+    with pytest.raises(ValueError) as e:
+        dad.fit(xs, us, settings={"learner": {"ridge": {"alphaa": 1}}})
+    msg = str(e.value)
+    assert msg == "settings: learner.ridge.alphaa: unknown field `alphaa`, expected one of `alpha`, `standardize`, `penalty`"
+    write_csv(tmp_path / "d.csv", xs, us)
+    code, _, err = run(dad_bin, "fit", "--data", tmp_path / "d.csv", "--set", "learner.ridge.alphaa=1")
+    assert code == 2
+    # The CLI names the --set argument where Python names `settings`; the rest is the same.
+    assert err.strip().endswith(msg.removeprefix("settings: "))
+
+
+@pytest.mark.parametrize(
+    "kwargs,exc,pattern",
+    [
+        ({"settings": {"dad": {"preset": "fast"}}}, ValueError, r"^settings: dad.preset: unknown variant `fast`"),
+        ({"settings": {"dad": {"iterations": -1}}}, ValueError, r"^settings: dad.iterations: invalid value"),
+        ({"settings": {"dad": {"iterations": object()}}}, TypeError, r"^settings: dad.iterations: object cannot be a setting"),
+        ({"settings": {"dad": {3: 1}}}, TypeError, r"^settings\[\"dad\"\]: keys must be strings"),
+        ({"settings": [1]}, TypeError, r"^settings: expected a dict"),
+        ({"learner": "gp"}, ValueError, r"^learner=\"gp\": unknown learner; expected one of ridge, rff"),
+        ({"learner": "ridge", "settings": {"learner": {"rff": {}}}}, ValueError, r"^learner='ridge' but settings"),
+    ],
+)
+def test_bad_settings(data, kwargs, exc, pattern):
+    xs, us = data
+    with pytest.raises(exc, match=pattern):
+        dad.fit(xs, us, **kwargs)
+
+
+def test_settings_resolve_like_the_cli(dad_bin):
+    resolved = dad.defaults(settings={"dad": {"preset": "aligned"}})
+    assert 'preset = "aligned"' in resolved
+    assert 'selection_error = "aligned"' in resolved
+    # The authors' preset is the default.
+    assert 'selection_error = "offset"' in dad.defaults()
