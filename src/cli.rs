@@ -183,7 +183,8 @@ fn run(args: RunArgs) -> Result<(), CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&spec.config.experiment.name));
-    check_output_dir(&out, &spec, args.force)?;
+    let files = store::run_files(args.save_trajectories);
+    check_output_dir(&out, &spec, &files, args.force)?;
     if args.threads == Some(0) {
         return Err(CliError::Usage("--threads: must be >= 1".into()));
     }
@@ -196,8 +197,10 @@ fn run(args: RunArgs) -> Result<(), CliError> {
     })?;
     let _lock = crate::lock::Lock::try_acquire(&out.join(crate::lock::LOCK_FILE))
         .map_err(|e| CliError::Usage(e.to_string()))?;
-    check_output_dir(&out, &spec, args.force)?;
-    if store::status(&out, spec.hash) == store::Status::Done {
+    check_output_dir(&out, &spec, &files, args.force)?;
+    // Done only when `done` lists every file asked for: a run finished without
+    // --save-trajectories is redone when they are asked for.
+    if store::status(&out, spec.hash, &files) == store::Status::Done {
         if !args.quiet {
             print!(
                 "{}",
@@ -219,17 +222,10 @@ fn run(args: RunArgs) -> Result<(), CliError> {
         args.quiet,
     );
     let result = pool.install(|| runner::run(&spec, &bar, args.save_trajectories));
-    write_results(&out, &spec, &result).map_err(CliError::Run)?;
-    if args.save_trajectories {
-        let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());
-        let text = crate::trajio::from_run(n, m, &result.trajectories).to_csv();
-        output::write_atomic(&out, "trajectories.csv", text.as_bytes()).map_err(|e| {
-            CliError::Run(anyhow::anyhow!(
-                "{}: cannot write trajectories.csv: {e}",
-                out.display()
-            ))
-        })?;
-    }
+    // Every file, trajectories.csv included, then `done` listing them.
+    store::prepare(&out).map_err(|e| CliError::Run(e.into()))?;
+    store::write(&out, &spec, &result, args.save_trajectories)
+        .map_err(|e| CliError::Run(e.into()))?;
     if !args.quiet {
         print!("{}", output::summary(&result, &spec.config.experiment.name));
         println!("results in {}", out.display());
@@ -238,19 +234,13 @@ fn run(args: RunArgs) -> Result<(), CliError> {
 }
 
 /// Refuses a folder holding results of a different config (unless `force`).
-fn check_output_dir(out: &Path, spec: &ExperimentSpec, force: bool) -> Result<(), CliError> {
-    store::check(out, spec.hash, force)
-        .map(|_| ())
-        .map_err(|e| CliError::Usage(e.to_string()))
-}
-
-/// Writes a run's files, each to a temporary name then renamed, and the `done` marker last.
-fn write_results(
+fn check_output_dir(
     out: &Path,
     spec: &ExperimentSpec,
-    result: &runner::RunResult,
-) -> anyhow::Result<()> {
-    store::prepare(out)?;
-    store::write(out, spec, result)?;
-    Ok(())
+    files: &[&str],
+    force: bool,
+) -> Result<(), CliError> {
+    store::check(out, spec.hash, files, force)
+        .map(|_| ())
+        .map_err(|e| CliError::Usage(e.to_string()))
 }

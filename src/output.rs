@@ -1,39 +1,14 @@
 //! Output files: `trials.csv` (one row per trial, method, iteration), `curves.csv` (tidy,
 //! one row per method and iteration: means, standard errors, normalised by the highest mean
 //! cost in the file as the paper's charts), `config.toml` (the resolved config), and the
-//! summary (final costs, paired statistics). Every file is written to `*.tmp` and renamed.
+//! summary (final costs, paired statistics). [`crate::store`] writes them (each to a temporary
+//! name, renamed) and marks the folder done.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use crate::dagger::IterationRecord;
 use crate::runner::RunResult;
 use crate::stats::{mean, paired, std, stderr};
-
-/// Writes `bytes` to `dir/name` atomically: to `.name.<pid>.<n>.tmp` (unique per process
-/// and call, so concurrent writers never share one), flushed to disk, then renamed, all
-/// inside [`crate::interrupt::critical`] so Ctrl-C cannot stop it half-way.
-///
-/// # Errors
-/// The I/O error.
-pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> std::io::Result<()> {
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
-    crate::interrupt::critical(|| {
-        let written = std::fs::File::create(&tmp).and_then(|mut f| {
-            std::io::Write::write_all(&mut f, bytes)?;
-            f.sync_all()
-        });
-        match written.and_then(|()| std::fs::rename(&tmp, dir.join(name))) {
-            Ok(()) => Ok(()),
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(e)
-            }
-        }
-    })
-}
 
 /// `{}` formatting for floats (shortest round-trip), `NaN` for unknown values.
 pub fn num(v: f64) -> String {

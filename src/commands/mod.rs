@@ -12,7 +12,8 @@ pub mod simulate;
 use std::path::{Path, PathBuf};
 
 use crate::cli::CliError;
-use crate::output::write_atomic;
+use crate::store::set::{write_set, SetError};
+use crate::store::write_atomic;
 use crate::trajio::{Columns, TrajectoryFile};
 
 /// The data file and its column names, shared by every command that reads trajectories.
@@ -86,35 +87,20 @@ pub fn emit(path: Option<&Path>, text: &str) -> Result<(), CliError> {
         .map_err(|e| CliError::Run(anyhow::anyhow!("{}: cannot write: {e}", path.display())))
 }
 
-/// Writes `(name, text)` files into the folder `out`, creating it; refuses (exit 2) to
-/// replace existing files unless `force`.
+/// Writes `(name, text)` files into the folder `out`, creating it, as one result: `done`
+/// last, listing them ([`crate::store::set`]). Refuses (exit 2) to replace existing files
+/// unless `force`, except those of an earlier write into `out` that failed or was killed.
 ///
 /// # Errors
-/// [`CliError::Usage`] for existing files, [`CliError::Run`] for I/O failures.
+/// [`CliError::Usage`] for existing files or a folder in use, [`CliError::Run`] for I/O
+/// failures (one line naming the file and the OS error; the folder then reads as
+/// incomplete, and the same command again redoes it).
 pub fn write_folder(out: &Path, files: &[(&str, String)], force: bool) -> Result<(), CliError> {
-    if !force {
-        if let Some((name, _)) = files.iter().find(|(n, _)| out.join(n).exists()) {
-            return Err(CliError::Usage(format!(
-                "{}: already exists; use --force to overwrite or --out to choose another folder",
-                out.join(name).display()
-            )));
-        }
-    }
-    std::fs::create_dir_all(out).map_err(|e| {
-        CliError::Run(anyhow::anyhow!(
-            "{}: cannot create the output folder: {e}",
-            out.display()
-        ))
-    })?;
-    for (name, text) in files {
-        write_atomic(out, name, text.as_bytes()).map_err(|e| {
-            CliError::Run(anyhow::anyhow!(
-                "{}: cannot write {name}: {e}",
-                out.display()
-            ))
-        })?;
-    }
-    Ok(())
+    let bytes: Vec<(&str, &[u8])> = files.iter().map(|(n, t)| (*n, t.as_bytes())).collect();
+    write_set(out, &bytes, force).map_err(|e| match e {
+        SetError::Io { .. } => CliError::Run(anyhow::anyhow!("{e}")),
+        SetError::Exists { .. } | SetError::Locked(_) => CliError::Usage(e.to_string()),
+    })
 }
 
 /// `{}` (shortest round-trip) for floats, `NaN` for NaN.

@@ -176,7 +176,7 @@ pub fn run(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
                 .find(|n| !written.contains(&out.join(n)))
                 .expect("an unused name");
             let path = out.join(&name);
-            crate::output::write_atomic(&out, &name, svg.as_bytes())
+            crate::store::write_atomic(&out, &name, svg.as_bytes())
                 .map_err(|err| PlotError::Write(format!("{}: {err}", path.display())))?;
             written.push(path);
         }

@@ -13,7 +13,7 @@ pub enum ReportError {
     #[error("{0}: not a dad result folder (no trials.csv and config.toml in it or below it)")]
     NotAResult(String),
     /// The folder is a result that did not finish.
-    #[error("{0}: half-written result (no done marker; re-run the command that made it)")]
+    #[error("{0}: half-written result (no done marker listing its files; re-run the command that made it)")]
     Unfinished(String),
     /// A file of the result cannot be read or parsed.
     #[error("{path}: {msg}")]
@@ -183,10 +183,21 @@ fn folders(dir: &Path) -> Vec<PathBuf> {
 /// Loads one result folder.
 ///
 /// # Errors
-/// [`ReportError::Unfinished`] without `done`, [`ReportError::Bad`] for unreadable files.
+/// [`ReportError::Unfinished`] without a `done` marker covering config.toml and trials.csv,
+/// [`ReportError::Bad`] for unreadable files.
 pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
     let shown = dir.display().to_string();
-    if !dir.join("done").exists() {
+    // Complete: `done` vouches for the two files read here (a one-line marker, from before
+    // markers listed their files, was written after both) and they are there.
+    let needed = ["config.toml", "trials.csv"];
+    let complete = match crate::store::Marker::read(dir) {
+        Ok(Some(m)) => {
+            (m.files.is_empty() || needed.iter().all(|f| m.files.iter().any(|l| l == f)))
+                && needed.iter().all(|f| dir.join(f).is_file())
+        }
+        _ => false,
+    };
+    if !complete {
         return Err(ReportError::Unfinished(shown));
     }
     let bad = |file: &str, msg: String| ReportError::Bad {

@@ -322,19 +322,23 @@ pub fn run(args: &ReportArgs) -> Result<std::path::PathBuf, ReportError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .ok_or_else(|| ReportError::Write(out.display().to_string()))?;
-    // The figures beside the report (`dad plot`'s charts), then the report that links them.
+    // The figures beside the report (`dad plot`'s charts), then the report that links them,
+    // written last: the old report goes first, so a report on disk always comes with every
+    // figure it links (a failed or killed write leaves no report, and a re-run redoes it).
+    crate::store::fsio::remove_if_present(&out)
+        .map_err(|e| ReportError::Write(format!("{}: {e}", out.display())))?;
     let mut figures = Vec::new();
     for e in &experiments {
         let mut names = Vec::new();
         for (file, svg) in crate::plot::experiment_figures(e) {
-            crate::output::write_atomic(&dir, &file, svg.as_bytes()).map_err(|err| {
+            crate::store::write_atomic(&dir, &file, svg.as_bytes()).map_err(|err| {
                 ReportError::Write(format!("{}: {err}", dir.join(&file).display()))
             })?;
             names.push(file);
         }
         figures.push(names);
     }
-    crate::output::write_atomic(&dir, &name, render_with(&experiments, &figures).as_bytes())
+    crate::store::write_atomic(&dir, &name, render_with(&experiments, &figures).as_bytes())
         .map_err(|e| ReportError::Write(format!("{}: {e}", out.display())))?;
     Ok(out)
 }

@@ -8,9 +8,9 @@ use std::path::Path;
 
 use super::manifest::{Manifest, FILE};
 use super::SweepError;
-use crate::output::{num, write_atomic};
+use crate::output::num;
 use crate::stats::{mean, stderr};
-use crate::store::{self, Status};
+use crate::store::{self, write_atomic, Marker, Status, DONE};
 
 /// The sweep.csv file name.
 pub const SWEEP_CSV: &str = "sweep.csv";
@@ -140,7 +140,9 @@ pub fn combine(dir: &Path, manifest: &Manifest) -> Result<Merged, SweepError> {
         .iter()
         .filter(|p| {
             let hash = u64::from_str_radix(&p.hash, 16).ok();
-            hash.is_none_or(|h| store::status(&dir.join(&p.dir), h) != Status::Done)
+            hash.is_none_or(|h| {
+                store::status(&dir.join(&p.dir), h, &store::RUN_FILES) != Status::Done
+            })
         })
         .map(|p| p.dir.as_str())
         .collect();
@@ -290,7 +292,9 @@ fn summarize(groups: &[(Vec<String>, Vec<Finals>)]) -> Vec<SummaryRow> {
     out
 }
 
-/// Reads `dir`'s manifest, combines its points and writes sweep.csv and summary.csv.
+/// Reads `dir`'s manifest, combines its points and writes sweep.csv and summary.csv, then
+/// `dir/done` (the manifest's hash; sweep.toml, sweep.csv, summary.csv). The old `done` is
+/// removed first, so the merged files read as complete only once both are written.
 ///
 /// # Errors
 /// [`SweepError::Usage`] without a manifest, [`SweepError::Incomplete`] when points are
@@ -306,16 +310,46 @@ pub fn merge(dir: &Path) -> Result<Merged, SweepError> {
             ))
         })?;
     let merged = combine(dir, &manifest)?;
+    // The manifest's hash is 16 hex digits as written by `dad sweep`; another is no sweep's.
+    let hash = u64::from_str_radix(&manifest.hash, 16).map_err(|_| {
+        SweepError::Usage(format!(
+            "{}: not a dad sweep manifest: bad hash {:?}",
+            dir.join(FILE).display(),
+            manifest.hash
+        ))
+    })?;
+    let io = |name: &str| {
+        let path = dir.join(name).display().to_string();
+        move |e: std::io::Error| SweepError::Io {
+            path,
+            msg: format!("cannot write: {e}"),
+        }
+    };
+    store::fsio::remove_if_present(&dir.join(DONE)).map_err(|e| SweepError::Io {
+        path: dir.join(DONE).display().to_string(),
+        msg: format!("cannot remove: {e}"),
+    })?;
     for (name, text) in [
         (SWEEP_CSV, &merged.sweep_csv),
         (SUMMARY_CSV, &merged.summary_csv),
     ] {
-        write_atomic(dir, name, text.as_bytes()).map_err(|e| SweepError::Io {
-            path: dir.join(name).display().to_string(),
-            msg: format!("cannot write: {e}"),
-        })?;
+        write_atomic(dir, name, text.as_bytes()).map_err(io(name))?;
     }
+    let marker = Marker::new(hash, &MERGED_FILES);
+    write_atomic(dir, DONE, marker.text().as_bytes()).map_err(io(DONE))?;
     Ok(merged)
+}
+
+/// The files a complete merge vouches for, in `dir/done`.
+pub const MERGED_FILES: [&str; 3] = [FILE, SWEEP_CSV, SUMMARY_CSV];
+
+/// Whether `dir`'s merged files are complete: `done` holds the manifest's hash and lists them.
+pub fn is_merged(dir: &Path) -> bool {
+    let Ok(Some(manifest)) = Manifest::read(dir) else {
+        return false;
+    };
+    matches!(Marker::read(dir), Ok(Some(m))
+        if format!("{:016x}", m.hash) == manifest.hash && m.covers(dir, &MERGED_FILES, &[]))
 }
 
 /// The summary as an aligned table for the terminal.

@@ -7,6 +7,7 @@
 //! DIR/sweep.toml                      the points and their config hashes (manifest.rs)
 //! DIR/seed=0,dad.iterations=5/        one `dad run` folder per point (store.rs), `done` last
 //! DIR/sweep.csv, DIR/summary.csv      the combined results (merge.rs)
+//! DIR/done                            written after them: the manifest's hash and the files
 //! ```
 //!
 //! The flow of [`run`]: parse the seeds, grid and shard (grid.rs, shard.rs); validate the
@@ -224,8 +225,15 @@ fn settle_manifest(out: &Path, manifest: &Manifest, force: bool) -> Result<(), S
             out.display(),
             manifest::FILE
         ))),
-        _ => crate::output::write_atomic(out, manifest::FILE, manifest.to_toml().as_bytes())
-            .map_err(|e| usage(format_args!("{}: cannot write {}: {e}", out.display(), manifest::FILE))),
+        _ => {
+            // The merged files (and their `done`) belong to the sweep being replaced.
+            store::fsio::remove_if_present(&out.join(store::DONE)).map_err(|e| {
+                usage(format_args!("{}: cannot remove {}: {e}", out.display(), store::DONE))
+            })?;
+            store::write_atomic(out, manifest::FILE, manifest.to_toml().as_bytes()).map_err(|e| {
+                usage(format_args!("{}: cannot write {}: {e}", out.display(), manifest::FILE))
+            })
+        }
     }
 }
 
@@ -247,11 +255,11 @@ fn write_point(
         path: dir.display().to_string(),
         msg: e.to_string(),
     })?;
-    if store::status(dir, spec.hash) == Status::Done {
+    if store::status(dir, spec.hash, &store::RUN_FILES) == Status::Done {
         return Ok(());
     }
     store::prepare(dir).map_err(io)?;
-    store::write(dir, spec, result).map_err(io)
+    store::write(dir, spec, result, false).map_err(io)
 }
 
 /// Runs `dad sweep`.
@@ -303,7 +311,13 @@ pub fn run(args: SweepArgs) -> Result<(), SweepError> {
     let mut todo = Vec::new();
     for &i in &mine {
         let p = &planned[i];
-        if store::check(&out.join(&p.dir), p.spec.hash, args.force)? != Status::Done {
+        let status = store::check(
+            &out.join(&p.dir),
+            p.spec.hash,
+            &store::RUN_FILES,
+            args.force,
+        )?;
+        if status != Status::Done {
             todo.push(i);
         }
     }

@@ -1,20 +1,42 @@
 //! A results folder (one `dad run`, or one point of a sweep): its files, written one by one
-//! to temporary names and renamed, then the `done` marker, written last, holding the hash
-//! of the resolved config. A folder is complete exactly when `done` holds its config's hash:
-//! a re-run with the same config skips it, a crash before `done` leaves it to be recomputed,
-//! and a different config is refused (unless forced).
+//! to temporary names and renamed ([`fsio`]), then the `done` marker ([`marker`]), written
+//! last, holding the hash of the resolved config and the name of every file written. A
+//! folder is complete for a request exactly when `done` holds its config's hash and lists
+//! every file asked for (`trajectories.csv` with `--save-trajectories`), all present: a
+//! re-run of the same request skips it; a crash before `done`, or a request for a file the
+//! folder lacks, is recomputed; and a different config is refused (unless forced). Commands
+//! that write a fixed set of files without resuming (`dad fit`, `dad eval --out`) use
+//! [`set`].
+
+pub mod fsio;
+pub mod marker;
+pub mod set;
 
 use std::path::Path;
+
+pub use fsio::write_atomic;
+pub use marker::{Marker, DONE};
 
 use crate::config::validate::fnv1a;
 use crate::config::ExperimentSpec;
 use crate::output;
 use crate::runner::RunResult;
 
-/// The marker written last: the config hash as 16 hex digits and a newline.
-pub const DONE: &str = "done";
 /// The resolved config of the results in the folder.
 pub const CONFIG: &str = "config.toml";
+/// The trajectories of `dad run --save-trajectories`.
+pub const TRAJECTORIES: &str = "trajectories.csv";
+/// The files every run folder holds, in the order they are written.
+pub const RUN_FILES: [&str; 4] = [CONFIG, "trials.csv", "curves.csv", "summary.txt"];
+
+/// The files a run writes: [`RUN_FILES`], then trajectories.csv when asked for.
+pub fn run_files(save_trajectories: bool) -> Vec<&'static str> {
+    let mut v = RUN_FILES.to_vec();
+    if save_trajectories {
+        v.push(TRAJECTORIES);
+    }
+    v
+}
 
 /// What a folder holds, for a given config.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,19 +79,15 @@ fn io_err(dir: &Path, what: &str) -> impl Fn(std::io::Error) -> StoreError {
     }
 }
 
-/// The `done` marker's content for `hash`.
-pub fn done_text(hash: u64) -> String {
-    format!("{hash:016x}\n")
-}
-
-/// What `dir` holds for the config whose hash is `hash`.
-pub fn status(dir: &Path, hash: u64) -> Status {
-    if let Ok(done) = std::fs::read_to_string(dir.join(DONE)) {
-        return if done == done_text(hash) {
-            Status::Done
-        } else {
-            Status::Different
-        };
+/// What `dir` holds for the config whose hash is `hash`, when `files` are asked for.
+pub fn status(dir: &Path, hash: u64, files: &[&str]) -> Status {
+    match Marker::read(dir) {
+        Ok(Some(m)) if m.hash != hash => return Status::Different,
+        // A finished run lacking a file now asked for (or one deleted since) is redone.
+        Ok(Some(m)) if m.covers(dir, files, &RUN_FILES) => return Status::Done,
+        Ok(Some(_)) => return Status::Partial,
+        Err(_) => return Status::Different,
+        Ok(None) => {}
     }
     match std::fs::read(dir.join(CONFIG)) {
         Ok(old) if fnv1a(&old) == hash => Status::Partial,
@@ -82,8 +100,8 @@ pub fn status(dir: &Path, hash: u64) -> Status {
 ///
 /// # Errors
 /// [`StoreError::Different`].
-pub fn check(dir: &Path, hash: u64, force: bool) -> Result<Status, StoreError> {
-    match status(dir, hash) {
+pub fn check(dir: &Path, hash: u64, files: &[&str], force: bool) -> Result<Status, StoreError> {
+    match status(dir, hash, files) {
         Status::Different if !force => Err(StoreError::Different {
             dir: dir.display().to_string(),
         }),
@@ -116,21 +134,33 @@ pub fn prepare(dir: &Path) -> Result<(), StoreError> {
 
 /// Writes a run's files: config.toml first (so an interrupted write leaves a folder that
 /// is [`Status::Partial`] for this config, never one that claims another config), then
-/// trials.csv, curves.csv, summary.txt, and `done` last.
+/// trials.csv, curves.csv, summary.txt, trajectories.csv when `save_trajectories`, and
+/// `done`, listing them, last.
 ///
 /// # Errors
 /// [`StoreError::Io`] naming the file.
-pub fn write(dir: &Path, spec: &ExperimentSpec, result: &RunResult) -> Result<(), StoreError> {
+pub fn write(
+    dir: &Path,
+    spec: &ExperimentSpec,
+    result: &RunResult,
+    save_trajectories: bool,
+) -> Result<(), StoreError> {
     let name = &spec.config.experiment.name;
-    let files = [
+    let mut files = vec![
         (CONFIG, spec.resolved_toml.clone()),
         ("trials.csv", output::trials_csv(&result.records)),
         ("curves.csv", output::curves_csv(result)),
         ("summary.txt", output::summary(result, name)),
-        (DONE, done_text(spec.hash)),
     ];
+    if save_trajectories {
+        let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());
+        let text = crate::trajio::from_run(n, m, &result.trajectories).to_csv();
+        files.push((TRAJECTORIES, text));
+    }
+    let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+    files.push((DONE, Marker::new(spec.hash, &names).text()));
     for (file, text) in files {
-        output::write_atomic(dir, file, text.as_bytes())
+        write_atomic(dir, file, text.as_bytes())
             .map_err(io_err(dir, &format!("cannot write {file}")))?;
     }
     Ok(())
@@ -144,15 +174,33 @@ mod tests {
     fn status_follows_the_done_marker_and_the_config_hash() {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
-        assert_eq!(status(d, 1), Status::Empty);
+        let base = run_files(false);
+        let with = run_files(true);
+        assert_eq!(status(d, 1, &base), Status::Empty);
         std::fs::write(d.join(CONFIG), "x = 1\n").unwrap();
         let h = fnv1a(b"x = 1\n");
-        assert_eq!(status(d, h), Status::Partial);
-        assert_eq!(status(d, h + 1), Status::Different);
-        std::fs::write(d.join(DONE), done_text(h)).unwrap();
-        assert_eq!(status(d, h), Status::Done);
-        assert!(check(d, h + 1, false).is_err());
-        assert_eq!(check(d, h + 1, true).unwrap(), Status::Different);
+        assert_eq!(status(d, h, &base), Status::Partial);
+        assert_eq!(status(d, h + 1, &base), Status::Different);
+        for f in &RUN_FILES[1..] {
+            std::fs::write(d.join(f), "").unwrap();
+        }
+        std::fs::write(d.join(DONE), Marker::new(h, &base).text()).unwrap();
+        assert_eq!(status(d, h, &base), Status::Done);
+        // Asked for trajectories the finished run did not write: to be recomputed.
+        assert_eq!(status(d, h, &with), Status::Partial);
+        assert!(check(d, h + 1, &base, false).is_err());
+        assert_eq!(check(d, h + 1, &base, true).unwrap(), Status::Different);
+        // A one-line marker (older versions) stands for the four run files.
+        std::fs::write(d.join(DONE), format!("{h:016x}\n")).unwrap();
+        assert_eq!(status(d, h, &base), Status::Done);
+        assert_eq!(status(d, h, &with), Status::Partial);
+        // A listed file deleted since: no longer complete.
+        std::fs::write(d.join(DONE), Marker::new(h, &with).text()).unwrap();
+        assert_eq!(status(d, h, &base), Status::Partial);
+        std::fs::write(d.join(TRAJECTORIES), "").unwrap();
+        assert_eq!(status(d, h, &with), Status::Done);
+        std::fs::write(d.join(DONE), "garbage").unwrap();
+        assert_eq!(status(d, h, &base), Status::Different);
     }
 
     #[test]
