@@ -95,7 +95,8 @@ impl Matrix {
         }
     }
     fn to_mat(&self, what: &str) -> Result<Mat<f64>, String> {
-        if self.data.len() != self.rows * self.cols {
+        // Checked: a product that wraps could match a short `data`.
+        if self.rows.checked_mul(self.cols) != Some(self.data.len()) {
             return Err(format!(
                 "{what}: {} entries for {} × {}",
                 self.data.len(),
@@ -228,10 +229,14 @@ impl SavedModel {
             }
         };
         let scaler = |n_x: usize, n_u: usize, mean: &[f64], std: &[f64]| {
-            let d = n_x + n_u;
-            if n_x == 0 || mean.len() != d || std.len() != d {
+            // Checked: with n_x + n_u = mean.len(), no later sum of the sizes can overflow.
+            let fits = n_x
+                .checked_add(n_u)
+                .is_some_and(|d| n_x > 0 && mean.len() == d && std.len() == d);
+            if !fits {
                 return Err(format!(
-                    "model: mean and std need n_x + n_u = {d} entries (got {}, {}), n_x >= 1",
+                    "model: mean and std need n_x + n_u = {} entries (got {}, {}), n_x >= 1",
+                    n_x.saturating_add(n_u),
                     mean.len(),
                     std.len()
                 ));

@@ -467,17 +467,20 @@ pub struct FitArgs {
 /// Runs `dad fit`.
 ///
 /// # Errors
-/// Exit 2 for bad settings, data or an occupied output folder (nothing written); exit 1
-/// when the learner fails or the files cannot be written.
+/// Exit 2 for bad settings, data the learner cannot fit, or an occupied output folder
+/// (nothing written); exit 1 when the files cannot be written (the folder then reads as
+/// incomplete: no `done`).
 pub fn run(args: FitArgs) -> Result<(), CliError> {
     let (cfg, resolved) = FitConfig::load(args.learner.as_deref(), &args.set)?;
     let file = args.data.read(None)?;
     let label = args.data.data.display().to_string();
+    // The learner failing on the data (non-finite pairs, a singular fit) is bad input too.
     let outcome = fit(&file, &cfg, &label).map_err(|e| match e {
         FitCommandError::NoTraining(_) | FitCommandError::Projection(_) => {
             CliError::Usage(e.to_string())
         }
-        _ => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+        FitCommandError::Fit(_) => CliError::Usage(format!("{label}: {e}")),
+        FitCommandError::Save(_) => CliError::Run(anyhow::anyhow!("{label}: {e}")),
     })?;
     let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {
         let f = ModelFile {

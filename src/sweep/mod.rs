@@ -243,9 +243,13 @@ fn write_point(
     spec: &ExperimentSpec,
     result: &crate::runner::RunResult,
 ) -> Result<(), SweepError> {
-    let io = |e: StoreError| SweepError::Io {
-        path: dir.display().to_string(),
-        msg: e.to_string(),
+    // `dir: cannot write trials.csv: <OS error>`, the folder named once.
+    let io = |e: StoreError| match e {
+        StoreError::Io { dir, msg } => SweepError::Io { path: dir, msg },
+        other => SweepError::Io {
+            path: dir.display().to_string(),
+            msg: other.to_string(),
+        },
     };
     std::fs::create_dir_all(dir).map_err(|e| SweepError::Io {
         path: dir.display().to_string(),
