@@ -8,7 +8,7 @@
 //! | `version` | `1`; a reader refuses other versions |
 //! | `method` | `"initial"` (the learner alone) or `"dad"` (Alg. 1's selected model) |
 //! | `dad_iteration` | the DaD iteration the model comes from (0 = the initial model) |
-//! | `validation_error` | its multi-step error on the validation trajectories |
+//! | `validation_error` | its multi-step error on the validation trajectories: a number, or `"inf"` / `"NaN"` when a roll-out diverged (`null`, which earlier versions wrote then, reads as NaN) |
 //! | `state_columns`, `control_columns` | the data columns of x and u, in order |
 //! | `data` | the data file it was fitted on, as given |
 //! | `config` | the resolved `dad fit` config (TOML) that made it |
@@ -163,6 +163,7 @@ pub struct ModelFile {
     /// DaD iteration of the model (0 = initial).
     pub dad_iteration: usize,
     /// Multi-step error on the validation trajectories.
+    #[serde(with = "float_or_name")]
     pub validation_error: f64,
     /// State column names.
     pub state_columns: Vec<String>,
@@ -176,12 +177,58 @@ pub struct ModelFile {
     pub model: SavedModel,
 }
 
+/// A float that may be non-finite: a JSON number, or `"inf"`, `"-inf"`, `"NaN"` (JSON has no
+/// such numbers, and serde_json would write `null`, which it cannot read back as a float).
+mod float_or_name {
+    use serde::{de::Error as _, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            v if v.is_finite() => s.serialize_f64(v),
+            v if v.is_nan() => s.serialize_str("NaN"),
+            v if v > 0.0 => s.serialize_str("inf"),
+            _ => s.serialize_str("-inf"),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Option::<serde_json::Value>::deserialize(d)? {
+            None => Ok(f64::NAN),
+            Some(serde_json::Value::Number(n)) => {
+                n.as_f64().ok_or_else(|| D::Error::custom("not a float"))
+            }
+            Some(serde_json::Value::String(s)) => match s.as_str() {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                "NaN" => Ok(f64::NAN),
+                _ => Err(D::Error::custom(format!(
+                    "invalid value {s:?}, expected a number, \"inf\", \"-inf\" or \"NaN\""
+                ))),
+            },
+            Some(_) => Err(D::Error::custom(
+                "invalid type, expected a number, \"inf\", \"-inf\" or \"NaN\"",
+            )),
+        }
+    }
+}
+
 impl SavedModel {
-    /// The saved form of `model`.
+    /// The saved form of `model`, checked as a reader checks it ([`SavedModel::build`]), so
+    /// that every file written reads back.
     ///
     /// # Errors
-    /// [`ModelFileError::Unsupported`] for a model other than ridge or RFF.
+    /// [`ModelFileError::Unsupported`] for a model other than ridge or RFF,
+    /// [`ModelFileError::Invalid`] for one that is not finite.
     pub fn of(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
+        let saved = Self::of_unchecked(model)?;
+        saved.build().map_err(|msg| ModelFileError::Invalid {
+            path: String::new(),
+            msg,
+        })?;
+        Ok(saved)
+    }
+
+    fn of_unchecked(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
         let any = model.as_any().ok_or(ModelFileError::Unsupported)?;
         if let Some(m) = any.downcast_ref::<RidgeModel>() {
             return Ok(SavedModel::Ridge {
@@ -307,7 +354,8 @@ impl SavedModel {
 impl ModelFile {
     /// The file as pretty JSON.
     pub fn to_json(&self) -> String {
-        // Only strings, integers, finite floats and arrays: serialisation cannot fail.
+        // Only strings, integers, floats (non-finite ones as strings) and arrays:
+        // serialisation cannot fail.
         serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
     }
 

@@ -131,6 +131,33 @@ pub struct TrajectoryFile {
     pub trajectories: Vec<Logged>,
 }
 
+/// A cell's value for a message: quoted, escaped, and cut after 40 characters.
+fn shown(raw: &str) -> String {
+    let mut cut: String = raw.chars().take(40).collect();
+    if cut.len() < raw.len() {
+        cut.push('…');
+    }
+    format!("{cut:?}")
+}
+
+/// A message on one line of reasonable length, whatever cells (ids, column names) it
+/// quotes: control characters escaped, cut after 300 characters.
+fn one_line(msg: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in msg.chars().enumerate() {
+        if i == 300 {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// Default column names `x0..x{n-1}`.
 pub fn default_names(prefix: &str, n: usize) -> Vec<String> {
     (0..n).map(|i| format!("{prefix}{i}")).collect()
@@ -193,7 +220,7 @@ impl TrajectoryFile {
         let bad = |line: u64, msg: String| DataError::Bad {
             path: label.to_string(),
             line,
-            msg,
+            msg: one_line(&msg),
         };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
@@ -292,20 +319,30 @@ impl TrajectoryFile {
             let t: usize = t_raw.parse().map_err(|_| {
                 bad(
                     line,
-                    format!("t = {t_raw:?} is not a non-negative integer (traj {id})"),
+                    format!(
+                        "t = {} is not a non-negative integer (traj {id})",
+                        shown(t_raw)
+                    ),
                 )
             })?;
             let number = |c: usize| -> Result<f64, DataError> {
                 let raw = &record[c];
-                let v: f64 = raw
-                    .parse()
-                    .map_err(|_| bad(line, format!("{} = {raw:?} is not a number", headers[c])))?;
+                let v: f64 = raw.parse().map_err(|_| {
+                    bad(
+                        line,
+                        format!("{} = {} is not a number", headers[c], shown(raw)),
+                    )
+                })?;
                 if v.is_finite() {
                     Ok(v)
                 } else {
                     Err(bad(
                         line,
-                        format!("{} = {raw:?} is not finite (traj {id}, t {t})", headers[c]),
+                        format!(
+                            "{} = {} is not finite (traj {id}, t {t})",
+                            headers[c],
+                            shown(raw)
+                        ),
                     ))
                 }
             };
@@ -328,7 +365,10 @@ impl TrajectoryFile {
                 Some(s) => Some(Split::parse(s).ok_or_else(|| {
                     bad(
                         line,
-                        format!("split = {s:?}: expected train, validation, test or empty"),
+                        format!(
+                            "split = {}: expected train, validation, test or empty",
+                            shown(s)
+                        ),
                     )
                 })?),
             };

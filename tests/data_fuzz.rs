@@ -153,6 +153,9 @@ fn mutate_csv(rng: &mut ChaCha8Rng, text: &str) -> String {
         .collect();
     let cols = rows.first().map_or(0, Vec::len);
     let n_rows = rows.len();
+    if n_rows == 0 {
+        return format!("{text}traj,t,x0\n");
+    }
     match rng.random_range(0..15) {
         // A cell (header included) replaced by a bad one.
         0..=3 => {
@@ -351,6 +354,11 @@ fn thousands_of_mutated_trajectory_csvs_never_panic_through_fit_and_eval() {
             Err(why) => failures.push(format!("case {case}: {why}\n{text}")),
         }
     }
+    if std::env::var_os("DAD_FUZZ_SHOW").is_some() {
+        for f in &failures {
+            eprintln!("FAIL {}", f.lines().next().unwrap_or(""));
+        }
+    }
     assert!(
         failures.is_empty(),
         "{} of {cases} cases failed; the first:\n{}",
@@ -430,6 +438,9 @@ fn mutate_model(rng: &mut ChaCha8Rng, text: &str, bad: &[Value]) -> String {
     if op >= 8 {
         // Truncated, or one character changed.
         let chars: Vec<char> = text.chars().collect();
+        if chars.is_empty() {
+            return "{".into();
+        }
         let at = rng.random_range(0..chars.len());
         return if op == 8 {
             chars[..at].iter().collect()
@@ -600,6 +611,11 @@ fn thousands_of_mutated_model_files_never_panic_through_eval_and_predict() {
             Ok(Outcome::Accepted) => accepted += 1,
             Ok(Outcome::Rejected) => rejected += 1,
             Err(why) => failures.push(format!("case {case}: {why}\n{text}")),
+        }
+    }
+    if std::env::var_os("DAD_FUZZ_SHOW").is_some() {
+        for f in &failures {
+            eprintln!("FAIL {}", f.lines().next().unwrap_or(""));
         }
     }
     assert!(

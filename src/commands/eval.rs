@@ -143,7 +143,15 @@ pub fn load(
         )));
     }
     let projection = toml::from_str::<FitConfig>(&mf.config)
-        .map_err(|e| format!("its config does not parse: {e}"))
+        .map_err(|e| {
+            // One line: where in the embedded config, and the parser's first line.
+            let line = e.span().map_or(0, |sp| {
+                let before = &mf.config.as_bytes()[..sp.start.min(mf.config.len())];
+                1 + before.iter().filter(|&&b| b == b'\n').count()
+            });
+            let msg = e.message().lines().next().unwrap_or("invalid").trim();
+            format!("its config does not parse (line {line} of `config`): {msg}")
+        })
         .and_then(|cfg| StateProjection::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}")))
         .and_then(|p| p.check(m.state_dim()).map(|()| p))
         .map_err(|e| CliError::Usage(format!("{}: {e}", model.display())))?;

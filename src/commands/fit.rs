@@ -18,7 +18,7 @@ use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
 use crate::data::Trajectory;
 use crate::learn::{FitError, Model};
-use crate::model_file::{ModelFile, SavedModel, FORMAT, VERSION};
+use crate::model_file::{ModelFile, ModelFileError, SavedModel, FORMAT, VERSION};
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::System;
@@ -493,7 +493,13 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
             control_columns: file.control_columns.clone(),
             data: label.clone(),
             config: resolved.clone(),
-            model: SavedModel::of(model).map_err(|e| CliError::Run(anyhow::anyhow!("{e}")))?,
+            model: SavedModel::of(model).map_err(|e| match e {
+                // Finite data near the largest floats can still give a model that is not.
+                ModelFileError::Invalid { msg, .. } => CliError::Usage(format!(
+                    "{label}: the fitted {method} model cannot be saved: {msg}"
+                )),
+                e => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+            })?,
         };
         Ok::<String, CliError>(f.to_json())
     };

@@ -186,6 +186,18 @@ impl Standardizer {
             .collect();
         Self { mean, std }
     }
+    /// `self`, or [`FitError::NonFinite`] when a statistic overflowed (inputs near the
+    /// largest floats): a model standardised by it would not be finite.
+    ///
+    /// # Errors
+    /// [`FitError::NonFinite`].
+    pub fn finite(self) -> Result<Self, FitError> {
+        if self.mean.iter().chain(&self.std).all(|v| v.is_finite()) {
+            Ok(self)
+        } else {
+            Err(FitError::NonFinite("input standardisation"))
+        }
+    }
     /// Writes (z − μ) / σ into `out`.
     pub fn apply(&self, z: &[f64], out: &mut [f64]) {
         for (((o, v), m), s) in out.iter_mut().zip(z).zip(&self.mean).zip(&self.std) {

@@ -106,7 +106,7 @@ impl Rff {
     /// The fit of `first`, concretely typed (see [`Learner::start`]).
     fn start_fit(&self, first: &PairSet, seed: u64) -> Result<RffFit, FitError> {
         check_pairs(first)?;
-        let scaler = Standardizer::from_pairs(first);
+        let scaler = Standardizer::from_pairs(first).finite()?;
         let sigma = self.bandwidth * median_distance(first, &scaler, seed);
         if !(sigma.is_finite() && sigma > 0.0) {
             return Err(FitError::NonFinite("rff bandwidth"));

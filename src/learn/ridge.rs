@@ -80,7 +80,7 @@ impl Learner for Ridge {
     fn start(&self, first: &PairSet, _seed: u64) -> Result<Box<dyn Fit>, FitError> {
         check_pairs(first)?;
         let scaler = if self.standardize {
-            Standardizer::from_pairs(first)
+            Standardizer::from_pairs(first).finite()?
         } else {
             let d = first.input_dim();
             Standardizer {
