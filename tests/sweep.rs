@@ -428,8 +428,15 @@ fn dad_run_resumes_a_finished_folder_without_rewriting_it() {
             .success();
     };
     run();
+    // The config hash (16 hex digits), then the files the marker vouches for.
     let done = String::from_utf8(read(out.join("done"))).unwrap();
-    assert_eq!(done.trim().len(), 16, "{done}");
+    let lines: Vec<&str> = done.lines().collect();
+    assert_eq!(lines[0].len(), 16, "{done}");
+    assert_eq!(
+        lines[1..],
+        ["config.toml", "trials.csv", "curves.csv", "summary.txt"],
+        "{done}"
+    );
     let trials = read(out.join("trials.csv"));
     run();
     assert_eq!(
