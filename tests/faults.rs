@@ -1,6 +1,7 @@
 //! Faults lose no data: a results folder reads as complete (holds `done`) exactly when every
-//! file it promises is on disk. For a small `dad run --save-trajectories`, a sweep, a merge
-//! and a `dad fit`, the k-th file write fails with a full disk for every k
+//! file it promises is on disk. For a small `dad run --save-trajectories`, a sweep, a merge,
+//! a `dad fit` and a `dad eval --out` (and `dad report`, whose report is written after its
+//! figures), the k-th file write fails with a full disk for every k
 //! (`DAD_TEST_FAIL_WRITE`, the store's test hook, `src/store/fsio.rs`): the command exits
 //! non-zero with one line naming the file and the OS error, no folder reads as complete
 //! without being so, and the same command again gives files byte-identical to an
@@ -111,9 +112,11 @@ fn failed_naming(o: &Output, file: &str, what: &str) {
     );
     assert!(err.starts_with("error: "), "{what}: {err}");
     assert!(err.contains(DISK_FULL), "{what}: no OS error in {err}");
-    let named = err.contains(&format!("cannot write {file}:"))
-        || err.contains(&format!("{file}: cannot write:"));
-    assert!(named, "{what}: {file} not named in {err}");
+    assert!(err.contains("cannot write"), "{what}: {err}");
+    assert!(
+        err.contains(&format!("{file}:")),
+        "{what}: {file} not named in {err}"
+    );
 }
 
 fn succeeded(o: &Output, what: &str) {
@@ -335,6 +338,81 @@ fn fit_failing_at_each_write_is_never_complete_and_a_rerun_completes_it() {
         |_| {},
         |out, k| with_fault(fit_command(&data, &out.join("fit")), k),
         |out| out.join("fit"),
+    );
+}
+
+const EVAL_WRITES: [&str; 5] = [
+    ".partial",
+    "summary.csv",
+    "trajectories.csv",
+    "horizon.csv",
+    "done",
+];
+
+#[test]
+fn eval_out_failing_at_each_write_is_never_complete_and_a_rerun_completes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data.csv");
+    write_data(&data);
+    let fitted = dir.path().join("fitted");
+    succeeded(&fit_command(&data, &fitted).output().unwrap(), "dad fit");
+    let model = fitted.join("dad.model.json");
+    every_write_fails_once(
+        "dad eval --out",
+        &EVAL_WRITES,
+        |_| {},
+        |out, k| {
+            let mut c = bin();
+            c.args(["eval", "--model"])
+                .arg(&model)
+                .arg("--data")
+                .arg(&data)
+                .arg("--out")
+                .arg(out.join("eval"));
+            with_fault(c, k)
+        },
+        |out| out.join("eval"),
+    );
+}
+
+#[test]
+fn report_failing_at_each_write_leaves_no_report_and_a_rerun_writes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    common::small_run(&run);
+    let report = |out: &Path, k: Option<usize>| {
+        std::fs::create_dir_all(out).unwrap();
+        let mut c = bin();
+        c.arg("report")
+            .arg(&run)
+            .arg("--out")
+            .arg(out.join("REPORT.md"));
+        with_fault(c, k)
+    };
+    let reference = dir.path().join("reference");
+    succeeded(&report(&reference, None), "dad report");
+    // The figures, then the report that links them.
+    let writes = files(&reference).len();
+    assert!(writes >= 2, "no figures");
+    for k in 1..=writes {
+        let what = format!("dad report, write {k} of {writes} fails");
+        let out = dir.path().join(format!("k{k}"));
+        let o = report(&out, Some(k));
+        let file = if k == writes { "REPORT.md" } else { ".svg" };
+        failed_naming(&o, file, &what);
+        assert!(
+            !out.join("REPORT.md").exists(),
+            "{what}: a report without its figures"
+        );
+        succeeded(&report(&out, None), &format!("{what}, then again"));
+        same_as(&out, &reference, &format!("{what}, then again"));
+    }
+    // A report over an old one: the old one goes first, so a failure leaves none.
+    let o = report(&reference, Some(1));
+    failed_naming(&o, ".svg", "dad report over an old report");
+    assert!(
+        !reference.join("REPORT.md").exists(),
+        "the old report was kept"
     );
 }
 

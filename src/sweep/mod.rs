@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! DIR/sweep.toml                      the points and their config hashes (manifest.rs)
-//! DIR/seed=0,dad.iterations=5/        one `dad run` folder per point (store.rs), `done` last
+//! DIR/seed=0,dad.iterations=5/        one `dad run` folder per point (store/), `done` last
 //! DIR/sweep.csv, DIR/summary.csv      the combined results (merge.rs)
 //! DIR/done                            written after them: the manifest's hash and the files
 //! ```
