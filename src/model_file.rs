@@ -495,6 +495,52 @@ mod tests {
     }
 
     #[test]
+    fn non_finite_validation_errors_round_trip_and_null_reads_as_nan() {
+        let m = Ridge::default().fit(&pairs(), 0).unwrap();
+        for v in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.25] {
+            let mut f = file(m.as_ref());
+            f.validation_error = v;
+            let g = ModelFile::parse("m.json", &f.to_json()).unwrap();
+            assert_eq!(g.validation_error.to_bits(), v.to_bits(), "{v}");
+        }
+        let text = file(m.as_ref())
+            .to_json()
+            .replace("\"validation_error\": 0.125", "\"validation_error\": null");
+        assert!(ModelFile::parse("m.json", &text)
+            .unwrap()
+            .validation_error
+            .is_nan());
+        let bad = text.replace(": null", ": \"huge\"");
+        let e = ModelFile::parse("m.json", &bad).unwrap_err().to_string();
+        assert!(e.starts_with("m.json:") && e.contains("\"huge\""), "{e}");
+    }
+
+    #[test]
+    fn a_model_that_is_not_finite_cannot_be_saved_and_huge_sizes_are_errors() {
+        let m = Ridge::default().fit(&pairs(), 0).unwrap();
+        let ridge = m.as_any().unwrap().downcast_ref::<RidgeModel>().unwrap();
+        let mut broken = ridge.clone();
+        broken.scaler.std[0] = f64::INFINITY;
+        let e = SavedModel::of(&broken).unwrap_err().to_string();
+        assert!(e.contains("model.std[0] is not finite"), "{e}");
+        // 2^32 × 2^32 wraps to 0 entries in 64 bits: still refused, not allocated.
+        let huge = Matrix {
+            rows: 1 << 32,
+            cols: 1 << 32,
+            data: vec![],
+        };
+        assert!(huge.to_mat("w").is_err());
+        let wide = SavedModel::Ridge {
+            n_x: usize::MAX,
+            n_u: 2,
+            mean: vec![0.0],
+            std: vec![1.0],
+            weights: huge,
+        };
+        assert!(wide.build().is_err());
+    }
+
+    #[test]
     fn wrong_format_version_and_shapes_are_errors() {
         let p = pairs();
         let m = Ridge::default().fit(&p, 0).unwrap();

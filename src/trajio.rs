@@ -640,6 +640,20 @@ mod tests {
         b,2,0.30000000000000004,5e300,nan,,\n";
 
     #[test]
+    fn a_long_or_multi_line_cell_gives_a_short_one_line_message() {
+        let long = "9".repeat(500) + "x";
+        let e = err(&format!("traj,t,x0,u0\n0,0,{long},1\n0,1,1,\n"));
+        assert!(e.starts_with("d.csv:2: x0 = \"999"), "{e}");
+        assert!(e.contains("…\" is not a number") && e.len() < 120, "{e}");
+        // A quoted traj id holding line breaks, then a gap in its t.
+        let e = err("traj,t,x0,u0\n\"a\nb\",0,1,1\n\"a\nb\",2,1,\n");
+        assert!(
+            !e.contains('\n') && e.contains("traj a\\nb: t = 2 follows t = 0"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn reads_states_controls_splits_and_extras() {
         let f = parse(GOOD).unwrap();
         assert_eq!(f.state_columns, ["x0", "x1"]);

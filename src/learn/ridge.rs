@@ -666,4 +666,17 @@ mod tests {
             Some(FitError::NonFinite("training pairs"))
         );
     }
+
+    #[test]
+    fn inputs_near_the_largest_floats_are_an_error_not_an_infinite_model() {
+        // Finite, but their variance overflows: the standardisation would divide by ∞.
+        let mut p = linear_pairs(10, 0.0, 4);
+        let d = p.input_dim();
+        p.inputs[0] = -1e308;
+        p.inputs[d] = 1e308;
+        assert_eq!(
+            Ridge::default().start(&p, 0).err(),
+            Some(FitError::NonFinite("input standardisation"))
+        );
+    }
 }

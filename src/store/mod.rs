@@ -43,7 +43,8 @@ pub fn run_files(save_trajectories: bool) -> Vec<&'static str> {
 pub enum Status {
     /// Nothing of ours (missing or no results files).
     Empty,
-    /// Results of this config, not all written (an interrupted run).
+    /// Results of this config, not all written (an interrupted run), or lacking a file
+    /// now asked for.
     Partial,
     /// Complete results of this config.
     Done,
@@ -134,8 +135,8 @@ pub fn prepare(dir: &Path) -> Result<(), StoreError> {
 
 /// Writes a run's files: config.toml first (so an interrupted write leaves a folder that
 /// is [`Status::Partial`] for this config, never one that claims another config), then
-/// trials.csv, curves.csv, summary.txt, trajectories.csv when `save_trajectories`, and
-/// `done`, listing them, last.
+/// trials.csv, curves.csv, summary.txt, trajectories.csv when `save_trajectories` (else an
+/// old one is removed), and `done`, listing them, last.
 ///
 /// # Errors
 /// [`StoreError::Io`] naming the file.
@@ -156,6 +157,11 @@ pub fn write(
         let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());
         let text = crate::trajio::from_run(n, m, &result.trajectories).to_csv();
         files.push((TRAJECTORIES, text));
+    } else {
+        // Not asked for: one left by earlier results (of another config) must not sit beside
+        // these as if it were theirs.
+        fsio::remove_if_present(&dir.join(TRAJECTORIES))
+            .map_err(io_err(dir, &format!("cannot remove {TRAJECTORIES}")))?;
     }
     let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
     files.push((DONE, Marker::new(spec.hash, &names).text()));
