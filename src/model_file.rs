@@ -8,7 +8,7 @@
 //! | `version` | `1`; a reader refuses other versions |
 //! | `method` | `"initial"` (the learner alone) or `"dad"` (Alg. 1's selected model) |
 //! | `dad_iteration` | the DaD iteration the model comes from (0 = the initial model) |
-//! | `validation_error` | its multi-step error on the validation trajectories |
+//! | `validation_error` | its multi-step error on the validation trajectories: a number, or `"inf"` / `"NaN"` when a roll-out diverged (`null`, which earlier versions wrote then, reads as NaN) |
 //! | `state_columns`, `control_columns` | the data columns of x and u, in order |
 //! | `data` | the data file it was fitted on, as given |
 //! | `config` | the resolved `dad fit` config (TOML) that made it |
@@ -95,7 +95,8 @@ impl Matrix {
         }
     }
     fn to_mat(&self, what: &str) -> Result<Mat<f64>, String> {
-        if self.data.len() != self.rows * self.cols {
+        // Checked: a product that wraps could match a short `data`.
+        if self.rows.checked_mul(self.cols) != Some(self.data.len()) {
             return Err(format!(
                 "{what}: {} entries for {} × {}",
                 self.data.len(),
@@ -162,6 +163,7 @@ pub struct ModelFile {
     /// DaD iteration of the model (0 = initial).
     pub dad_iteration: usize,
     /// Multi-step error on the validation trajectories.
+    #[serde(with = "float_or_name")]
     pub validation_error: f64,
     /// State column names.
     pub state_columns: Vec<String>,
@@ -175,12 +177,58 @@ pub struct ModelFile {
     pub model: SavedModel,
 }
 
+/// A float that may be non-finite: a JSON number, or `"inf"`, `"-inf"`, `"NaN"` (JSON has no
+/// such numbers, and serde_json would write `null`, which it cannot read back as a float).
+mod float_or_name {
+    use serde::{de::Error as _, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        match *v {
+            v if v.is_finite() => s.serialize_f64(v),
+            v if v.is_nan() => s.serialize_str("NaN"),
+            v if v > 0.0 => s.serialize_str("inf"),
+            _ => s.serialize_str("-inf"),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Option::<serde_json::Value>::deserialize(d)? {
+            None => Ok(f64::NAN),
+            Some(serde_json::Value::Number(n)) => {
+                n.as_f64().ok_or_else(|| D::Error::custom("not a float"))
+            }
+            Some(serde_json::Value::String(s)) => match s.as_str() {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                "NaN" => Ok(f64::NAN),
+                _ => Err(D::Error::custom(format!(
+                    "invalid value {s:?}, expected a number, \"inf\", \"-inf\" or \"NaN\""
+                ))),
+            },
+            Some(_) => Err(D::Error::custom(
+                "invalid type, expected a number, \"inf\", \"-inf\" or \"NaN\"",
+            )),
+        }
+    }
+}
+
 impl SavedModel {
-    /// The saved form of `model`.
+    /// The saved form of `model`, checked as a reader checks it ([`SavedModel::build`]), so
+    /// that every file written reads back.
     ///
     /// # Errors
-    /// [`ModelFileError::Unsupported`] for a model other than ridge or RFF.
+    /// [`ModelFileError::Unsupported`] for a model other than ridge or RFF,
+    /// [`ModelFileError::Invalid`] for one that is not finite.
     pub fn of(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
+        let saved = Self::of_unchecked(model)?;
+        saved.build().map_err(|msg| ModelFileError::Invalid {
+            path: String::new(),
+            msg,
+        })?;
+        Ok(saved)
+    }
+
+    fn of_unchecked(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
         let any = model.as_any().ok_or(ModelFileError::Unsupported)?;
         if let Some(m) = any.downcast_ref::<RidgeModel>() {
             return Ok(SavedModel::Ridge {
@@ -228,10 +276,14 @@ impl SavedModel {
             }
         };
         let scaler = |n_x: usize, n_u: usize, mean: &[f64], std: &[f64]| {
-            let d = n_x + n_u;
-            if n_x == 0 || mean.len() != d || std.len() != d {
+            // Checked: with n_x + n_u = mean.len(), no later sum of the sizes can overflow.
+            let fits = n_x
+                .checked_add(n_u)
+                .is_some_and(|d| n_x > 0 && mean.len() == d && std.len() == d);
+            if !fits {
                 return Err(format!(
-                    "model: mean and std need n_x + n_u = {d} entries (got {}, {}), n_x >= 1",
+                    "model: mean and std need n_x + n_u = {} entries (got {}, {}), n_x >= 1",
+                    n_x.saturating_add(n_u),
                     mean.len(),
                     std.len()
                 ));
@@ -332,7 +384,8 @@ impl ModelFile {
 
     /// The file as pretty JSON.
     pub fn to_json(&self) -> String {
-        // Only strings, integers, finite floats and arrays: serialisation cannot fail.
+        // Only strings, integers, floats (non-finite ones as strings) and arrays:
+        // serialisation cannot fail.
         serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
     }
 
@@ -469,6 +522,52 @@ mod tests {
             assert_eq!(f, g);
             same_predictions(m.as_ref(), g.build().unwrap().as_ref());
         }
+    }
+
+    #[test]
+    fn non_finite_validation_errors_round_trip_and_null_reads_as_nan() {
+        let m = Ridge::default().fit(&pairs(), 0).unwrap();
+        for v in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.25] {
+            let mut f = file(m.as_ref());
+            f.validation_error = v;
+            let g = ModelFile::parse("m.json", &f.to_json()).unwrap();
+            assert_eq!(g.validation_error.to_bits(), v.to_bits(), "{v}");
+        }
+        let text = file(m.as_ref())
+            .to_json()
+            .replace("\"validation_error\": 0.125", "\"validation_error\": null");
+        assert!(ModelFile::parse("m.json", &text)
+            .unwrap()
+            .validation_error
+            .is_nan());
+        let bad = text.replace(": null", ": \"huge\"");
+        let e = ModelFile::parse("m.json", &bad).unwrap_err().to_string();
+        assert!(e.starts_with("m.json:") && e.contains("\"huge\""), "{e}");
+    }
+
+    #[test]
+    fn a_model_that_is_not_finite_cannot_be_saved_and_huge_sizes_are_errors() {
+        let m = Ridge::default().fit(&pairs(), 0).unwrap();
+        let ridge = m.as_any().unwrap().downcast_ref::<RidgeModel>().unwrap();
+        let mut broken = ridge.clone();
+        broken.scaler.std[0] = f64::INFINITY;
+        let e = SavedModel::of(&broken).unwrap_err().to_string();
+        assert!(e.contains("model.std[0] is not finite"), "{e}");
+        // 2^32 × 2^32 wraps to 0 entries in 64 bits: still refused, not allocated.
+        let huge = Matrix {
+            rows: 1 << 32,
+            cols: 1 << 32,
+            data: vec![],
+        };
+        assert!(huge.to_mat("w").is_err());
+        let wide = SavedModel::Ridge {
+            n_x: usize::MAX,
+            n_u: 2,
+            mean: vec![0.0],
+            std: vec![1.0],
+            weights: huge,
+        };
+        assert!(wide.build().is_err());
     }
 
     #[test]

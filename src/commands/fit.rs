@@ -18,7 +18,7 @@ use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
 use crate::data::Trajectory;
 use crate::learn::{FitError, Model};
-use crate::model_file::ModelFile;
+use crate::model_file::{ModelFile, ModelFileError};
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::System;
@@ -120,8 +120,15 @@ impl StateProjection {
     /// # Errors
     /// A message when the config does not parse or names a projection that does not fit.
     pub fn of_saved(config: &str, n: usize) -> Result<Self, String> {
-        let cfg = toml::from_str::<FitConfig>(config)
-            .map_err(|e| format!("its config does not parse: {e}"))?;
+        let cfg = toml::from_str::<FitConfig>(config).map_err(|e| {
+            // One line: where in the embedded config, and the parser's first line.
+            let line = e.span().map_or(0, |sp| {
+                let before = &config.as_bytes()[..sp.start.min(config.len())];
+                1 + before.iter().filter(|&&b| b == b'\n').count()
+            });
+            let msg = e.message().lines().next().unwrap_or("invalid").trim();
+            format!("its config does not parse (line {line} of `config`): {msg}")
+        })?;
         let p = Self::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}"))?;
         p.check(n)?;
         Ok(p)
@@ -480,17 +487,20 @@ pub struct FitArgs {
 /// Runs `dad fit`.
 ///
 /// # Errors
-/// Exit 2 for bad settings, data or an occupied output folder (nothing written); exit 1
-/// when the learner fails or the files cannot be written.
+/// Exit 2 for bad settings, data the learner cannot fit, or an occupied output folder
+/// (nothing written); exit 1 when the files cannot be written (the folder then reads as
+/// incomplete: no `done`).
 pub fn run(args: FitArgs) -> Result<(), CliError> {
     let (cfg, resolved) = FitConfig::load(args.learner.as_deref(), &args.set)?;
     let file = args.data.read(None)?;
     let label = args.data.data.display().to_string();
+    // The learner failing on the data (non-finite pairs, a singular fit) is bad input too.
     let outcome = fit(&file, &cfg, &label).map_err(|e| match e {
         FitCommandError::NoTraining(_) | FitCommandError::Projection(_) => {
             CliError::Usage(e.to_string())
         }
-        _ => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+        FitCommandError::Fit(_) => CliError::Usage(format!("{label}: {e}")),
+        FitCommandError::Save(_) => CliError::Run(anyhow::anyhow!("{label}: {e}")),
     })?;
     let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {
         ModelFile::new(
@@ -504,7 +514,13 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
             &resolved,
         )
         .map(|f| f.to_json())
-        .map_err(|e| CliError::Run(anyhow::anyhow!("{e}")))
+        .map_err(|e| match e {
+            // Finite data near the largest floats can still give a model that is not.
+            ModelFileError::Invalid { msg, .. } => CliError::Usage(format!(
+                "{label}: the fitted {method} model cannot be saved: {msg}"
+            )),
+            e => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+        })
     };
     let initial_err = outcome
         .dad
