@@ -14,7 +14,11 @@ pub fn demo_data(
     py: Python<'_>,
     seed: u64,
     test: usize,
-) -> (Bound<'_, PyArray3<f64>>, Bound<'_, PyArray3<f64>>, Vec<&'static str>) {
+) -> (
+    Bound<'_, PyArray3<f64>>,
+    Bound<'_, PyArray3<f64>>,
+    Vec<&'static str>,
+) {
     let file = dad::demo::file_with_test(seed, test);
     let k = file.trajectories.len();
     let t = file.trajectories.first().map_or(0, |l| l.trajectory.len());
