@@ -52,3 +52,18 @@ def test_bad_environments_and_arguments():
         dad.gym.log("Pendulum-v1", trajectories=2, steps=5, split={"validation": 1, "test": 1})
     with pytest.raises(ValueError, match=r"^policy: 'greedy'"):
         dad.gym.log("Pendulum-v1", trajectories=1, steps=5, policy="greedy")
+
+
+def test_mountain_car_continuous_log_reads_back_with_dad_fit(tmp_path, dad_bin):
+    log = dad.gym.log("MountainCarContinuous-v0", trajectories=6, steps=80, policy="smoothed", seed=2)
+    assert log.states.shape == (6, 81, 2) and log.controls.shape == (6, 80, 1)
+    assert np.all(np.abs(log.controls) <= 1.0)
+    again = dad.gym.log("MountainCarContinuous-v0", trajectories=6, steps=80, policy="smoothed", seed=2)
+    np.testing.assert_array_equal(log.controls, again.controls)
+    np.testing.assert_array_equal(log.states, again.states)
+    log.write_csv(tmp_path / "m.csv")
+    code, _, err = run(dad_bin, "fit", "--data", tmp_path / "m.csv", "--out", tmp_path / "f", "--quiet")
+    assert code == 0, err
+    fit = dad.fit(log.states, log.controls)
+    cli = read_csv(tmp_path / "f" / "summary.csv")
+    np.testing.assert_array_equal(fit._summary["error"], np.array(cli["error"], dtype=float))
