@@ -14,5 +14,5 @@ rm -rf "$venv"
 python3 -m venv "$venv"
 "$venv/bin/pip" install --quiet --upgrade pip
 "$venv/bin/pip" install --quiet "./python[test]"
-cd python
-"$venv/bin/python" -m pytest -q -p no:cacheprovider
+# From the repository root, so `import dad` is the installed package, not python/dad/.
+"$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
