@@ -54,19 +54,43 @@ pub fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
 pub fn run(spec: &ExperimentSpec, bar: &ProgressBar, keep_trajectories: bool) -> RunResult {
     faer::set_global_parallelism(faer::Par::Seq);
     let e = &spec.config.experiment;
-    let shared = Shared::build(spec);
-    let trials: Vec<TrialData> = (0..e.trials as u32)
-        .into_par_iter()
-        .map(|t| TrialData::build(spec, &shared, t))
-        .collect();
+    let tick = || bar.inc(1);
+    // One task per trial; inside it the methods advance in lockstep (fits in parallel) and
+    // share the iterations where their models are bit-identical.
+    let loops = |shared: &Shared| {
+        (0..e.trials as u32)
+            .into_par_iter()
+            .map(|t| {
+                let data = TrialData::build_data(spec, shared, t);
+                let runs = dagger::run_methods(spec, shared, &data, &e.methods, &tick).runs;
+                (data, runs)
+            })
+            .collect::<Vec<_>>()
+    };
+    // When only the reference rows need the expert, it is built alongside the loops (its
+    // serial forward passes no longer hold up the trials).
+    let (shared, done) = if Shared::loops_need_expert(spec) {
+        let shared = Shared::build(spec);
+        let done = loops(&shared);
+        (shared, done)
+    } else {
+        let early = Shared::without_expert(spec);
+        rayon::join(|| Shared::build(spec), || loops(&early))
+    };
+    let (mut trials, per_trial_runs): (Vec<TrialData>, Vec<_>) = done.into_iter().unzip();
+    trials.par_iter_mut().for_each(|d| {
+        d.references = crate::trial::reference_results(spec, &shared, d.trial);
+    });
     let jobs: Vec<(usize, usize)> = (0..trials.len())
         .flat_map(|t| (0..e.methods.len()).map(move |m| (t, m)))
         .collect();
-    let tick = || bar.inc(1);
-    let runs: Vec<_> = jobs
-        .par_iter()
-        .map(|&(t, m)| dagger::run_collecting(spec, &shared, &trials[t], e.methods[m], &tick))
-        .collect();
+    let runs = per_trial_runs.into_iter().flatten().map(|(rows, got)| {
+        let got: Vec<(usize, crate::data::Trajectory)> = got
+            .into_iter()
+            .map(|c| (c.iteration, c.trajectory))
+            .collect();
+        (rows, got)
+    });
     // What was collected on the true system (`dad run --save-trajectories`): per trial,
     // the shared initial and test data, then each method's roll-outs.
     // Moved, not copied: only `--save-trajectories` keeps them.

@@ -115,6 +115,37 @@ fn build_expert(spec: &ExperimentSpec) -> BuiltExpert {
 }
 
 impl Shared {
+    /// True when the trials' data or DAgger loops use the expert: expert or noisy-expert
+    /// exploration, initial expert roll-outs, expert test trajectories. Otherwise only the
+    /// `expert` reference rows need it, and a run builds it alongside the trials
+    /// ([`Shared::without_expert`]).
+    pub fn loops_need_expert(spec: &ExperimentSpec) -> bool {
+        use crate::control::explore::ExplorationConfig;
+        let e = &spec.config.experiment;
+        matches!(
+            spec.config.exploration,
+            ExplorationConfig::Expert(_) | ExplorationConfig::ExpertNoisy(_)
+        ) || e.initial_expert_rollouts > 0
+            || e.test_policy == TestPolicy::Expert
+    }
+
+    /// The exploration and random policies, the expert not built (an error saying so):
+    /// for the trials of a spec whose loops do not need it ([`Shared::loops_need_expert`]),
+    /// which then give the same data and rows as with it.
+    pub fn without_expert(spec: &ExperimentSpec) -> Shared {
+        let explore = spec
+            .config
+            .exploration
+            .build(spec.system.clone(), None, None);
+        let random = random_policy(spec.system.clone(), spec.config.exploration.std());
+        Shared {
+            expert: Err("the expert is not built for the trials' loops".into()),
+            expert_note: None,
+            explore,
+            random,
+        }
+    }
+
     /// Builds the expert (the configured controller on the noise-free true system, see
     /// [`crate::control::Controller::expert`]) once.
     pub fn build(spec: &ExperimentSpec) -> Shared {
@@ -171,6 +202,13 @@ pub const TEST_ROLLOUTS: usize = 5;
 impl TrialData {
     /// Collects the initial data and test trajectories, and evaluates the references.
     pub fn build(spec: &ExperimentSpec, shared: &Shared, trial: u32) -> TrialData {
+        let mut data = TrialData::build_data(spec, shared, trial);
+        data.references = reference_results(spec, shared, trial);
+        data
+    }
+
+    /// [`TrialData::build`] without the references (left empty): the data the loops use.
+    pub fn build_data(spec: &ExperimentSpec, shared: &Shared, trial: u32) -> TrialData {
         let e = &spec.config.experiment;
         let (sys, task, seed) = (spec.system.as_ref(), &spec.task, e.seed);
         let explore = shared.explore.as_ref().unwrap_or(&shared.random);
@@ -220,39 +258,48 @@ impl TrialData {
             Purpose::Test,
             0,
         );
-        let references = e
-            .references
-            .iter()
-            .map(|&reference| {
-                let zero = ZeroPolicy { system: sys };
-                let policy: Option<&dyn Policy> = match reference {
-                    Reference::Expert => shared.expert.as_ref().ok().map(|p| p.as_ref()),
-                    Reference::Zero => Some(&zero),
-                };
-                let n = e.eval_rollouts;
-                let (cost, failed, fresh_cost) = match policy {
-                    Some(p) => {
-                        let (cost, failed) = evaluate(sys, p, task, n, seed, trial, Purpose::Eval);
-                        let fresh = evaluate(sys, p, task, n, seed, trial, Purpose::FreshEval);
-                        (cost, failed, fresh.0)
-                    }
-                    None => (f64::NAN, 0, f64::NAN),
-                };
-                ReferenceResult {
-                    reference,
-                    cost,
-                    failed,
-                    fresh_cost,
-                }
-            })
-            .collect();
         TrialData {
             trial,
             initial,
             test,
-            references,
+            references: Vec::new(),
         }
     }
+}
+
+/// The reference policies' results on `trial`'s evaluation and fresh roll-outs.
+pub fn reference_results(
+    spec: &ExperimentSpec,
+    shared: &Shared,
+    trial: u32,
+) -> Vec<ReferenceResult> {
+    let e = &spec.config.experiment;
+    let (sys, task, seed) = (spec.system.as_ref(), &spec.task, e.seed);
+    e.references
+        .iter()
+        .map(|&reference| {
+            let zero = ZeroPolicy { system: sys };
+            let policy: Option<&dyn Policy> = match reference {
+                Reference::Expert => shared.expert.as_ref().ok().map(|p| p.as_ref()),
+                Reference::Zero => Some(&zero),
+            };
+            let n = e.eval_rollouts;
+            let (cost, failed, fresh_cost) = match policy {
+                Some(p) => {
+                    let (cost, failed) = evaluate(sys, p, task, n, seed, trial, Purpose::Eval);
+                    let fresh = evaluate(sys, p, task, n, seed, trial, Purpose::FreshEval);
+                    (cost, failed, fresh.0)
+                }
+                None => (f64::NAN, 0, f64::NAN),
+            };
+            ReferenceResult {
+                reference,
+                cost,
+                failed,
+                fresh_cost,
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

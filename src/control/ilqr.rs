@@ -273,11 +273,13 @@ impl Ilqr {
         cost.is_finite().then_some(Plan { xs, vs, us, cost })
     }
 
-    /// Backward pass; returns (k_t, K_t, expected decrease) or None if Q_uu is not SPD.
+    /// Backward pass with the model's Jacobians `jac` along `plan`
+    /// ([`Model::jacobians_along`]); returns (k_t, K_t, expected decrease) or None if Q_uu
+    /// is not SPD.
     #[allow(non_snake_case)]
     fn backward(
         &self,
-        model: &dyn Model,
+        jac: &[(Mat<f64>, Mat<f64>)],
         task: &Task,
         squash: &Squash,
         plan: &Plan,
@@ -303,7 +305,7 @@ impl Ilqr {
         let p = self.saturation_penalty;
         for t in (0..horizon).rev() {
             let (u, du) = squash.apply(&plan.vs[t]);
-            let (A, B) = model.jacobians(plan.xs[t].as_ref(), u.as_ref());
+            let (A, B) = &jac[t];
             let Bv = Mat::from_fn(n, m, |i, j| B[(i, j)] * du[j]);
             let e = err(t, &plan.xs[t]);
             let lx = Col::from_fn(n, |i| 2.0 * task.q[i] * e[i]);
@@ -319,7 +321,7 @@ impl Ilqr {
             });
             let Qx = &lx + A.transpose() * &Vx;
             let Qu = &lv + Bv.transpose() * &Vx;
-            let VxxA = &Vxx * &A;
+            let VxxA = &Vxx * A;
             let Qxx = diag(&task.q) + A.transpose() * &VxxA;
             let Qux = Bv.transpose() * &VxxA;
             let mut Quu = &lvv + Bv.transpose() * (&Vxx * &Bv);
@@ -387,10 +389,14 @@ impl Ilqr {
         let mut have_gains = false;
         let (mut iterations, mut accepted_steps, mut last_rel) = (0, 0, f64::NAN);
         let mut stop = IlqrStop::IterationCap;
+        // The Jacobians along the current plan: recomputed only when a step is accepted (a
+        // raised µ or a failed line search keeps the plan, and so its Jacobians).
+        let along = |plan: &Plan| model.jacobians_along(&plan.xs[..task.horizon], &plan.us);
+        let mut jac: Option<Vec<(Mat<f64>, Mat<f64>)>> = None;
         for _ in 0..self.max_iterations {
             iterations += 1;
-            let Some((ks, ks_gain, expected)) = self.backward(model, task, &squash, &plan, mu)
-            else {
+            let j = jac.get_or_insert_with(|| along(&plan));
+            let Some((ks, ks_gain, expected)) = self.backward(j, task, &squash, &plan, mu) else {
                 mu = (mu * 10.0).max(1e-6);
                 if mu > self.mu_max {
                     stop = IlqrStop::NoDescent;
@@ -425,6 +431,7 @@ impl Ilqr {
                 Some(p) => {
                     let rel = (plan.cost - p.cost) / plan.cost.abs().max(1e-300);
                     plan = p;
+                    jac = None;
                     gains = ks_gain;
                     have_gains = true;
                     mu = (mu / 10.0).max(self.mu_init);
@@ -448,7 +455,13 @@ impl Ilqr {
             // No accepted step: recompute the gains about the initial plan so the policy still
             // has feedback; fail only if even that is impossible.
             let (_, g, _) = self
-                .backward(model, task, &squash, &plan, self.mu_max)
+                .backward(
+                    jac.get_or_insert_with(|| along(&plan)),
+                    task,
+                    &squash,
+                    &plan,
+                    self.mu_max,
+                )
                 .ok_or_else(|| {
                     ControlError::NoConvergence("no positive-definite backward pass".into())
                 })?;

@@ -67,6 +67,15 @@ pub trait Model: Send + Sync {
     fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         out.copy_from(self.predict(x, u));
     }
+    /// [`Model::jacobians`] at every (x_t, u_t) of `xs` and `us` (the same length), in
+    /// order. Sequential by default; a model whose Jacobians are expensive (the true
+    /// dynamics) computes them in parallel, each with the bits of a single call.
+    fn jacobians_along(&self, xs: &[Col<f64>], us: &[Col<f64>]) -> Vec<(Mat<f64>, Mat<f64>)> {
+        xs.iter()
+            .zip(us)
+            .map(|(x, u)| self.jacobians(x.as_ref(), u.as_ref()))
+            .collect()
+    }
     /// [`Model::predict_to`] for a batch of B pairs stored back to back: `x` and `out` hold
     /// B states of n, `u` B controls of m. The same bits as B calls of `predict_to`; models
     /// override it to avoid a call and its checks per pair (DaD's roll-outs advance every
@@ -89,6 +98,13 @@ pub trait Model: Send + Sync {
     /// cannot be saved (the true dynamics, test doubles).
     fn as_any(&self) -> Option<&dyn std::any::Any> {
         None
+    }
+    /// True when `other` is the same kind of model with bit-identical parameters, so every
+    /// prediction and Jacobian of the two agree bit for bit (a DAgger iteration of one
+    /// method can then reuse another's plan and evaluations). False by default: a model
+    /// that cannot tell is never taken for another.
+    fn bit_identical(&self, _other: &dyn Model) -> bool {
+        false
     }
 
     /// Eq. 3 along `us`: x̂_0 = x0, x̂_{t+1} = predict(x̂_t, u_t). Returns `us.len() + 1`
@@ -186,10 +202,27 @@ impl Standardizer {
             .collect();
         Self { mean, std }
     }
+    /// True when both hold the same bits (NaN payloads included).
+    pub fn bit_identical(&self, other: &Standardizer) -> bool {
+        same_bits(&self.mean, &other.mean) && same_bits(&self.std, &other.std)
+    }
     /// Writes (z − μ) / σ into `out`.
     pub fn apply(&self, z: &[f64], out: &mut [f64]) {
         for (((o, v), m), s) in out.iter_mut().zip(z).zip(&self.mean).zip(&self.std) {
             *o = (v - m) / s;
         }
     }
+}
+
+/// True when `a` and `b` have the same length and the same bits entry by entry.
+pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// True when `a` and `b` have the same shape and the same bits entry by entry.
+pub fn same_mat_bits(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> bool {
+    a.nrows() == b.nrows()
+        && a.ncols() == b.ncols()
+        && (0..a.ncols())
+            .all(|j| (0..a.nrows()).all(|i| a[(i, j)].to_bits() == b[(i, j)].to_bits()))
 }

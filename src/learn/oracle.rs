@@ -94,6 +94,16 @@ impl Model for TrueModel<'_> {
             .step_jacobians(x, u)
             .unwrap_or_else(|| self.central_jacobians(x, u))
     }
+    /// In parallel over the time steps (rayon): a simulator's Jacobians cost whole
+    /// control periods, and each is computed alone, so the result does not depend on the
+    /// number of threads.
+    fn jacobians_along(&self, xs: &[Col<f64>], us: &[Col<f64>]) -> Vec<(Mat<f64>, Mat<f64>)> {
+        use rayon::prelude::*;
+        xs.par_iter()
+            .zip(us)
+            .map(|(x, u)| self.jacobians(x.as_ref(), u.as_ref()))
+            .collect()
+    }
 }
 
 #[cfg(test)]

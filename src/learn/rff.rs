@@ -594,6 +594,19 @@ impl Model for RffModel {
     fn as_any(&self) -> Option<&dyn std::any::Any> {
         Some(self)
     }
+    /// Every parameter: features (Ω, b, σ), standardisation, weights, layout.
+    fn bit_identical(&self, other: &dyn Model) -> bool {
+        let Some(o) = other.as_any().and_then(|a| a.downcast_ref::<RffModel>()) else {
+            return false;
+        };
+        let (f, g) = (&self.features, &o.features);
+        (self.n_x, self.n_u, self.include_linear) == (o.n_x, o.n_u, o.include_linear)
+            && f.sigma.to_bits() == g.sigma.to_bits()
+            && super::same_bits(&f.phase, &g.phase)
+            && super::same_mat_bits(f.omega.as_ref(), g.omega.as_ref())
+            && self.scaler.bit_identical(&o.scaler)
+            && super::same_mat_bits(self.weights.as_ref(), o.weights.as_ref())
+    }
 }
 
 #[cfg(test)]

@@ -475,6 +475,15 @@ impl Model for RidgeModel {
     fn as_any(&self) -> Option<&dyn std::any::Any> {
         Some(self)
     }
+    /// The weights, the standardisation and the dimensions (the rest is derived from them).
+    fn bit_identical(&self, other: &dyn Model) -> bool {
+        let Some(o) = other.as_any().and_then(|a| a.downcast_ref::<RidgeModel>()) else {
+            return false;
+        };
+        (self.n_x, self.n_u) == (o.n_x, o.n_u)
+            && super::same_mat_bits(self.weights.as_ref(), o.weights.as_ref())
+            && self.scaler.bit_identical(&o.scaler)
+    }
 }
 
 #[cfg(test)]
