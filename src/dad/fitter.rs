@@ -348,4 +348,46 @@ mod tests {
         let mut rng = stream(3, 1, Purpose::Dad, 0);
         assert_eq!(holdout_split(1, 0.5, &mut rng), (vec![0], vec![0]));
     }
+
+    #[test]
+    fn validation_on_the_training_set_reuses_its_rollouts_with_the_same_bits() {
+        // The linear system with a nonlinear wobble, so the linear model errs and DaD keeps
+        // pairs.
+        let mut data = trajectories(7);
+        for tr in &mut data {
+            for x in &mut tr.states {
+                x[0] += 0.3 * (3.0 * x[1]).sin();
+            }
+        }
+        let copy = data.clone();
+        let ridge = crate::learn::ridge::Ridge::default();
+        for preset in [super::super::Preset::Authors, super::super::Preset::Aligned] {
+            let dad = Dad {
+                preset,
+                validation: Some(Validation::Train),
+                iterations: 4,
+                ..Dad::default()
+            };
+            let run = |validation: &[Trajectory]| {
+                let mut rng = stream(0, 0, Purpose::Dad, 0);
+                let p = &super::super::no_projection;
+                dad.run(&ridge, &data, validation, p, 0, &mut rng).unwrap()
+            };
+            // The same slice: the validation roll-outs are taken over; a copy: recomputed.
+            let (shared, alone) = (run(&data), run(&copy));
+            let key = |r: &DadResult| {
+                let its: Vec<_> = r
+                    .iterations
+                    .iter()
+                    .map(|i| {
+                        let e = (i.validation_error, i.validation_aligned_error);
+                        (i.kept, i.dataset_size, e.0.to_bits(), e.1.to_bits())
+                    })
+                    .collect();
+                (r.best_iteration, r.validation_error.to_bits(), its)
+            };
+            assert_eq!(key(&shared), key(&alone), "{preset:?}");
+            assert!(shared.iterations.iter().any(|i| i.kept > 0));
+        }
+    }
 }

@@ -412,9 +412,18 @@ impl Dad {
         data.reserve(
             (per_iteration * self.iterations).min(self.max_pairs.saturating_sub(data.len())),
         );
+        // With validation on the training trajectories themselves (whole ones, every one a
+        // source) the validation roll-out of a model is the next iteration's training
+        // roll-out of it: the same model, trajectories and projection. It is taken over
+        // rather than recomputed.
+        let same_set = std::ptr::eq(validation, segments) && !validation.is_empty();
         for n in 1..=self.iterations {
             // Alg. 1 lines 4–8: roll f̂ out along every training segment.
-            rollouts.run(model.as_ref(), segments, project);
+            if same_set {
+                std::mem::swap(&mut rollouts, &mut val_buf);
+            } else {
+                rollouts.run(model.as_ref(), segments, project);
+            }
             let errors: Vec<f64> = segments
                 .iter()
                 .enumerate()

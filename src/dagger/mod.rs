@@ -285,3 +285,55 @@ impl Loop {
         (self.records, collected)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{load_str, validate::validate};
+
+    /// Rows without the timing column, bit for bit.
+    fn bits(rows: &[IterationRecord]) -> Vec<(String, Vec<u64>, usize, String)> {
+        rows.iter()
+            .map(|r| {
+                let v = [
+                    r.cost,
+                    r.best_cost,
+                    r.fresh_cost,
+                    r.stable_fraction,
+                    r.validation_error,
+                    r.test_error,
+                ];
+                let v = v.iter().map(|x| x.to_bits()).collect();
+                (r.method.clone(), v, r.dataset_size, r.status.clone())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn lockstep_methods_share_iterations_and_give_the_bits_of_each_method_alone() {
+        // A small cartpole (coarse sub-steps, short horizon): DaD often returns its initial
+        // model there, which is `dagger_half`'s.
+        let text = "[experiment]\ntrials = 1\niterations = 4\neval_rollouts = 2\n\
+                    initial_rollouts = 4\nmethods = [\"dagger\", \"dagger_half\", \"dagger+dad\"]\n\
+                    [system.cartpole]\nmax_substep = 0.01\n[task]\nhorizon = 20\n\
+                    nominal = { swing_steps = 10 }\n[controller.ilqr]\nmax_iterations = 5\n\
+                    expert_max_iterations = 5\n[dad]\niterations = 3\n";
+        let (config, source) = load_str("t.toml", text, &[]).unwrap();
+        let spec = validate(config, &source).unwrap();
+        let shared = Shared::build(&spec);
+        let data = TrialData::build(&spec, &shared, 0);
+        let methods = spec.config.experiment.methods.clone();
+        let together = run_methods(&spec, &shared, &data, &methods, &|| ());
+        assert!(together.reused > 0, "no iteration was shared");
+        for (m, (rows, collected)) in methods.iter().zip(&together.runs) {
+            let (alone, alone_collected) = run_labelled(&spec, &shared, &data, *m, &|| ());
+            assert_eq!(bits(rows), bits(&alone), "{m:?}");
+            let trs = |c: &[Collected]| {
+                c.iter()
+                    .map(|c| (c.iteration, c.closed_loop, c.trajectory.clone()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(trs(collected), trs(&alone_collected), "{m:?}");
+        }
+    }
+}
