@@ -43,6 +43,7 @@ pub mod report;
 pub mod rng;
 pub mod rollout;
 pub mod runner;
+pub mod simd;
 pub mod stats;
 pub mod store;
 pub mod sweep;

@@ -1,0 +1,197 @@
+//! sin and cos on lanes, accurate to about one ulp, with the bits of the scalar code on
+//! every vector width ([`super`]).
+//!
+//! x = q·π/2 + r with q = round(2x/π) and |r| ≤ π/4: r by three fused multiply-adds with
+//! π/2 split in three doubles (p₁ + p₂ + p₃ = π/2 to ~160 bits), then the Taylor series of
+//! sin r to r¹⁷ and of cos r to r¹⁶ (truncation below 1e-19 on |r| ≤ π/4) by Horner's rule,
+//! and the quadrant q mod 4 picks and signs them. Arguments beyond ±[`REDUCED_LIMIT`], and
+//! NaN or infinite ones, go to the standard library lane by lane (rare: a diverging
+//! model's features).
+
+use super::lanes::Lanes;
+
+/// Largest |x| reduced by the three-constant rule; beyond it the library functions run.
+pub const REDUCED_LIMIT: f64 = 1e6;
+
+const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
+/// π/2 = P1 + P2 + P3: P1 is π/2 rounded, P2 the rounded remainder, P3 the next one.
+const P1: f64 = std::f64::consts::FRAC_PI_2;
+const P2: f64 = 6.123_233_995_736_766e-17;
+const P3: f64 = -1.497_384_904_859_169_8e-33;
+
+/// sin r = r + r·w·S(w), w = r², S's coefficients (−1)^k/(2k+1)! for k = 1..8.
+const SIN: [f64; 8] = [
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+];
+/// cos r = 1 + w·C(w), C's coefficients (−1)^k/(2k)! for k = 1..8.
+const COS: [f64; 8] = [
+    -1.0 / 2.0,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+];
+
+/// Horner's rule for Σ c_k w^k, highest coefficient first.
+#[inline(always)]
+fn horner<V: Lanes>(w: V, c: &[f64; 8]) -> V {
+    let mut acc = V::splat(c[7]);
+    for k in (0..7).rev() {
+        acc = acc.mul_add(w, V::splat(c[k]));
+    }
+    acc
+}
+
+/// (sin x, cos x) lane by lane for |x| ≤ [`REDUCED_LIMIT`], branch-free (garbage beyond).
+#[inline(always)]
+pub fn sin_cos_reduced<V: Lanes>(x: V) -> (V, V) {
+    let q = x.mul(V::splat(FRAC_2_PI)).round_even();
+    let nq = q.neg();
+    let r = nq.mul_add(V::splat(P1), x);
+    let r = nq.mul_add(V::splat(P2), r);
+    let r = nq.mul_add(V::splat(P3), r);
+    let w = r.mul(r);
+    let s = r.mul(w).mul_add(horner(w, &SIN), r);
+    let c = w.mul_add(horner(w, &COS), V::splat(1.0));
+    // The quadrant n = q mod 4 in {0, 1, 2, 3}, exact for |q| < 2⁵².
+    let n = q.sub(V::splat(4.0).mul(q.mul(V::splat(0.25)).floor()));
+    let (one, two, three) = (V::splat(1.0), V::splat(2.0), V::splat(3.0));
+    let odd = V::or(n.eq(one), n.eq(three));
+    let (sv, cv) = (V::select(odd, c, s), V::select(odd, s, c));
+    let sv = V::select(two.le(n), sv.neg(), sv);
+    let cv = V::select(V::or(n.eq(one), n.eq(two)), cv.neg(), cv);
+    (sv, cv)
+}
+
+/// (sin x, cos x) of every lane, the library's value on lanes beyond ±[`REDUCED_LIMIT`] or
+/// not finite. A lane kernel: inline it into a dispatched function.
+#[inline(always)]
+pub fn sin_cos<V: Lanes>(x: V) -> (V, V) {
+    let (s, c) = sin_cos_reduced(x);
+    if V::all(x.abs().le(V::splat(REDUCED_LIMIT))) {
+        return (s, c);
+    }
+    wild_lanes(x, s, c)
+}
+
+/// [`sin_cos`]'s slow path (rare).
+#[inline(always)]
+fn wild_lanes<V: Lanes>(x: V, s: V, c: V) -> (V, V) {
+    let (mut xs, mut ss, mut cs) = ([0.0; 8], [0.0; 8], [0.0; 8]);
+    x.store(&mut xs);
+    s.store(&mut ss);
+    c.store(&mut cs);
+    for l in 0..V::LANES {
+        if !(xs[l].abs() <= REDUCED_LIMIT) {
+            (ss[l], cs[l]) = xs[l].sin_cos();
+        }
+    }
+    (V::load(&ss), V::load(&cs))
+}
+
+/// cos of every lane (the cos half of [`sin_cos`], the same bits).
+#[inline(always)]
+pub fn cos<V: Lanes>(x: V) -> V {
+    sin_cos(x).1
+}
+
+/// (sin, cos) of every element of `x` into `sin` and `cos` (the same lengths), on full
+/// lanes: the tail is padded, not computed apart.
+#[inline(always)]
+fn sin_cos_slice_kernel<V: Lanes>(x: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    let n = x.len().min(sin.len()).min(cos.len());
+    let w = V::LANES;
+    let mut i = 0;
+    while i < n {
+        let k = (n - i).min(w);
+        let mut lane = [0.0; 8];
+        lane[..k].copy_from_slice(&x[i..i + k]);
+        let (s, c) = sin_cos(V::load(&lane));
+        let (mut so, mut co) = ([0.0; 8], [0.0; 8]);
+        s.store(&mut so);
+        c.store(&mut co);
+        sin[i..i + k].copy_from_slice(&so[..k]);
+        cos[i..i + k].copy_from_slice(&co[..k]);
+        i += k;
+    }
+}
+
+crate::simd::lane_dispatch! {
+    /// (sin, cos) of every element of `x`, written into `sin` and `cos` (as many as the
+    /// shortest of the three), with the bits of [`sin_cos`] on one `f64` element by element
+    /// whatever `isa`.
+    pub fn sin_cos_slice(x: &[f64], sin: &mut [f64], cos: &mut [f64]) => sin_cos_slice_kernel
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::Isa;
+
+    /// Arguments over the cartpole's and the features' ranges, edges included.
+    fn arguments() -> Vec<f64> {
+        let mut x: Vec<f64> = (0..20_001).map(|i| -40.0 + i as f64 * 0.004).collect();
+        let quarter = std::f64::consts::FRAC_PI_4;
+        for k in -50..=50 {
+            let c = k as f64 * quarter;
+            x.extend([c, c.next_up(), c.next_down()]);
+        }
+        x.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            3e5,
+            -7.7e5,
+            1e7,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+        ]);
+        x
+    }
+
+    #[test]
+    fn sin_cos_is_within_an_ulp_or_so_of_libm() {
+        let mut worst = 0.0f64;
+        for &x in &arguments() {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            if !x.is_finite() {
+                assert!(s.is_nan() && c.is_nan());
+                continue;
+            }
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        // libm is within 1 ulp; two results within 2.3e-16 of each other are within ~2 ulp
+        // of 1 (results of smaller magnitude are closer still).
+        assert!(worst <= 2.3e-16, "max |Δ| = {worst:e}");
+    }
+
+    #[test]
+    fn every_isa_gives_the_same_bits() {
+        let x = arguments();
+        let run = |isa| {
+            let (mut s, mut c) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+            sin_cos_slice(isa, &x, &mut s, &mut c);
+            let bits = |v: &[f64]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+            (bits(&s), bits(&c))
+        };
+        let want = run(Isa::Portable);
+        for isa in Isa::supported() {
+            assert_eq!(run(isa), want, "{isa:?}");
+        }
+        // And one lane at a time (the scalar code) agrees.
+        let (s1, _) = sin_cos(x[123]);
+        assert_eq!(s1.to_bits(), want.0[123]);
+    }
+}
