@@ -92,7 +92,7 @@ fn wild_lanes<V: Lanes>(x: V, s: V, c: V) -> (V, V) {
     s.store(&mut ss);
     c.store(&mut cs);
     for l in 0..V::LANES {
-        if !(xs[l].abs() <= REDUCED_LIMIT) {
+        if xs[l].is_nan() || xs[l].abs() > REDUCED_LIMIT {
             (ss[l], cs[l]) = xs[l].sin_cos();
         }
     }

@@ -161,9 +161,9 @@ impl PredictLayout {
         let mut intercept = vec![0.0; n_pad];
         let mut linear = vec![0.0; chunks * d * OUTPUT_CHUNK];
         let mut weights = vec![0.0; chunks * rows.padded * OUTPUT_CHUNK];
-        for i in 0..n {
+        for (i, bi) in intercept.iter_mut().enumerate().take(n) {
             let (o, c) = (i / OUTPUT_CHUNK, i % OUTPUT_CHUNK);
-            intercept[i] = b(i);
+            *bi = b(i);
             for j in 0..d {
                 linear[(o * d + j) * OUTPUT_CHUNK + c] = lin(j, i);
             }
@@ -189,7 +189,7 @@ impl PredictLayout {
 fn predict_kernel<V: Lanes>(p: &PredictLayout, x: &[f64], u: &[f64], out: &mut [f64]) {
     let (n, d, w) = (p.n, p.rows.dim, V::LANES);
     let m = d - n;
-    let states = if n == 0 { 0 } else { x.len() / n };
+    let states = x.len().checked_div(n).unwrap_or(0);
     let mut zl = vec![V::splat(0.0); d];
     let mut cs = vec![V::splat(0.0); p.rows.padded];
     let feature_w = p.rows.padded * OUTPUT_CHUNK;

@@ -155,7 +155,7 @@ impl Model for RffModel {
 
     /// Every state of the batch at once on lanes ([`super::block::predict`]).
     fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
-        let b = if self.n_x == 0 { 0 } else { x.len() / self.n_x };
+        let b = x.len().checked_div(self.n_x).unwrap_or(0);
         assert!(
             x.len() == b * self.n_x && u.len() == b * self.n_u && out.len() == x.len(),
             "rff batch of {} states: {} controls and {} outputs",
