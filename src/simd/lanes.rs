@@ -390,3 +390,71 @@ impl Lanes for Avx512x8 {
         m == 0xff
     }
 }
+
+/// `+ − × ÷` and negation as operators (and `+ f64`, `× f64` with the constant splatted), so
+/// generic dynamics ([`crate::system::dual::Real`]) run on lanes unchanged.
+macro_rules! lane_ops {
+    ($t:ty) => {
+        impl std::ops::Add for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn add(self, b: $t) -> $t {
+                Lanes::add(self, b)
+            }
+        }
+        impl std::ops::Sub for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn sub(self, b: $t) -> $t {
+                Lanes::sub(self, b)
+            }
+        }
+        impl std::ops::Mul for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn mul(self, b: $t) -> $t {
+                Lanes::mul(self, b)
+            }
+        }
+        impl std::ops::Div for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn div(self, b: $t) -> $t {
+                Lanes::div(self, b)
+            }
+        }
+        impl std::ops::Neg for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn neg(self) -> $t {
+                Lanes::neg(self)
+            }
+        }
+        impl std::ops::Add<f64> for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn add(self, c: f64) -> $t {
+                Lanes::add(self, <$t as Lanes>::splat(c))
+            }
+        }
+        impl std::ops::Mul<f64> for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn mul(self, c: f64) -> $t {
+                Lanes::mul(self, <$t as Lanes>::splat(c))
+            }
+        }
+        impl crate::system::dual::Real for $t {
+            #[inline(always)]
+            fn sin_cos(self) -> ($t, $t) {
+                crate::simd::trig::sin_cos(self)
+            }
+        }
+    };
+}
+
+lane_ops!(Portable4);
+#[cfg(target_arch = "x86_64")]
+lane_ops!(Avx2x4);
+#[cfg(target_arch = "x86_64")]
+lane_ops!(Avx512x8);

@@ -17,6 +17,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::dual::{Dual, Real};
+use crate::simd::lanes::Lanes;
 use super::System;
 use crate::rng::TrialRng;
 
@@ -116,6 +117,7 @@ impl Cartpole {
     /// on [`Dual`] numbers. The parameter products are formed first and every product and
     /// sum is written so that the `f64` instance rounds exactly as the formula in the module
     /// docs read left to right (IEEE `+` and `×` commute exactly).
+    #[inline(always)]
     pub fn derivative<T: Real>(&self, s: [T; 4], u: T) -> [T; 4] {
         let (big_m, m, l, f, g) = (
             self.cart_mass,
@@ -136,18 +138,20 @@ impl Cartpole {
 
     /// Noise-free RK4 integration of one control period with force `u` (not clipped here),
     /// on `f64` or on [`Dual`] numbers.
+    #[inline(always)]
     pub fn integrate<T: Real>(&self, s: [T; 4], u: T) -> [T; 4] {
         let n = (self.dt / self.max_substep).ceil().max(1.0) as usize;
         let h = self.dt / n as f64;
         let mut s = s;
-        let add = |a: [T; 4], b: [T; 4], k: f64| {
+        #[inline(always)]
+        fn add<T: Real>(a: [T; 4], b: [T; 4], k: f64) -> [T; 4] {
             [
                 a[0] + b[0] * k,
                 a[1] + b[1] * k,
                 a[2] + b[2] * k,
                 a[3] + b[3] * k,
             ]
-        };
+        }
         for _ in 0..n {
             let k1 = self.derivative(s, u);
             let k2 = self.derivative(add(s, k1, h / 2.0), u);
@@ -180,6 +184,44 @@ impl Cartpole {
         let B = Mat::from_fn(4, 1, |i, _| out[i].g[4]);
         (out.map(|d| d.v), A, B)
     }
+}
+
+/// [`Cartpole::integrate`] of every state of `s` (B × 4, back to back, advanced in place)
+/// under its force `u` (B), on lanes of `V`: groups of `V::LANES` states in lockstep, the
+/// last group padded with its last state.
+#[inline(always)]
+fn integrate_kernel<V: Lanes + Real>(c: &Cartpole, s: &mut [f64], u: &[f64]) {
+    let b = u.len().min(s.len() / 4);
+    let w = V::LANES;
+    let mut lane = [[0.0; 8]; 5];
+    let mut k0 = 0;
+    while k0 < b {
+        let k = (b - k0).min(w);
+        for l in 0..w {
+            let src = k0 + l.min(k - 1);
+            for i in 0..4 {
+                lane[i][l] = s[src * 4 + i];
+            }
+            lane[4][l] = u[src];
+        }
+        let x: [V; 4] = std::array::from_fn(|i| V::load(&lane[i]));
+        let out = c.integrate(x, V::load(&lane[4]));
+        for (i, o) in out.iter().enumerate() {
+            o.store(&mut lane[i]);
+        }
+        for l in 0..k {
+            for i in 0..4 {
+                s[(k0 + l) * 4 + i] = lane[i][l];
+            }
+        }
+        k0 += k;
+    }
+}
+
+crate::simd::lane_dispatch! {
+    /// The noise-free control period of B states at once (`s`: B × 4 in place, `u`: B
+    /// clipped forces), each with the bits of [`Cartpole::integrate`] on `f64` whatever `isa`.
+    pub fn integrate_batch(c: &Cartpole, s: &mut [f64], u: &[f64]) => integrate_kernel
 }
 
 /// Shape of the nominal swing-up trajectory θ̄_t from π to 0 (x̄ = 0, velocities 0).
@@ -287,6 +329,31 @@ impl System for Cartpole {
                     let z: f64 = StandardNormal.sample(rng);
                     s[i] + self.transition_noise_std[i] * z
                 })
+            }
+        }
+    }
+    /// Lanes = states: the noise of lane k drawn from `rngs[k]` in [`System::step`]'s order
+    /// (the actuation noise, then the transition noise), the integration on lanes.
+    fn step_batch(&self, x: &mut [f64], u: &[f64], mut rngs: Option<&mut [&mut TrialRng]>) {
+        let b = x.len() / 4;
+        let mut force: Vec<f64> = (0..b)
+            .map(|k| u[k].clamp(-self.force_limit, self.force_limit))
+            .collect();
+        if let Some(rngs) = rngs.as_deref_mut() {
+            if self.actuation_noise_std > 0.0 {
+                for (f, rng) in force.iter_mut().zip(rngs.iter_mut()) {
+                    let z: f64 = StandardNormal.sample(*rng);
+                    *f += self.actuation_noise_std * z;
+                }
+            }
+        }
+        integrate_batch(crate::simd::isa(), self, x, &force);
+        if let Some(rngs) = rngs {
+            for (s, rng) in x.chunks_exact_mut(4).zip(rngs.iter_mut()) {
+                for (v, sd) in s.iter_mut().zip(&self.transition_noise_std) {
+                    let z: f64 = StandardNormal.sample(*rng);
+                    *v += sd * z;
+                }
             }
         }
     }

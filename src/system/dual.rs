@@ -8,7 +8,10 @@
 //! that iLQR needs about the true dynamics).
 //!
 //! The value part performs exactly the `f64` operations of the generic code, so the value of
-//! a dual evaluation equals the `f64` evaluation bit for bit.
+//! a dual evaluation equals the `f64` evaluation bit for bit. The same generic code runs on
+//! lanes of f64 ([`crate::simd::lanes`]: several trajectories advanced in lockstep), again
+//! with the bits of `f64` in every lane. `sin_cos` is [`crate::simd::trig::sin_cos`] for all
+//! of them (not libm's, which has no lane version), so the three agree.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -24,20 +27,14 @@ pub trait Real:
     + Add<f64, Output = Self>
     + Mul<f64, Output = Self>
 {
-    /// (sin x, cos x).
+    /// (sin x, cos x), by [`crate::simd::trig::sin_cos`].
     fn sin_cos(self) -> (Self, Self);
-    /// The plain value.
-    fn value(self) -> f64;
 }
 
 impl Real for f64 {
-    #[inline]
+    #[inline(always)]
     fn sin_cos(self) -> (f64, f64) {
-        f64::sin_cos(self)
-    }
-    #[inline]
-    fn value(self) -> f64 {
-        self
+        crate::simd::trig::sin_cos(self)
     }
 }
 
@@ -149,12 +146,8 @@ impl<const N: usize> Mul<f64> for Dual<N> {
 impl<const N: usize> Real for Dual<N> {
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.v.sin_cos();
+        let (s, c) = crate::simd::trig::sin_cos(self.v);
         (self.map(s, |x| x * c), self.map(c, |x| -x * s))
-    }
-    #[inline]
-    fn value(self) -> f64 {
-        self.v
     }
 }
 

@@ -55,6 +55,26 @@ pub trait System: Send + Sync {
     /// noise-free.
     fn step(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, rng: Option<&mut TrialRng>) -> Col<f64>;
 
+    /// [`System::step`] of B simulator states at once: `x` holds them back to back (B ×
+    /// `state_dim`) and is advanced in place under `u` (B × `control_dim`); with `rngs`, state
+    /// k draws its noise from `rngs[k]` (B generators) exactly as `step` would, without it the
+    /// step is noise-free. The same bits as B calls of `step`; systems override it to advance
+    /// the states on lanes (lockstep roll-outs).
+    fn step_batch(&self, x: &mut [f64], u: &[f64], mut rngs: Option<&mut [&mut TrialRng]>) {
+        let (n, m) = (self.state_dim(), self.control_dim());
+        if n == 0 {
+            return;
+        }
+        for (k, s) in x.chunks_exact_mut(n).enumerate() {
+            let uk = ColRef::from_slice(&u[k * m..(k + 1) * m]);
+            let rng = rngs.as_deref_mut().map(|r| &mut *r[k]);
+            let next = self.step(ColRef::from_slice(s), uk, rng);
+            for (o, v) in s.iter_mut().zip(next.iter()) {
+                *o = *v;
+            }
+        }
+    }
+
     /// Number of observed coordinates n: the state the learner, the cost and the policies
     /// see. Defaults to [`System::state_dim`].
     fn observed_dim(&self) -> usize {
