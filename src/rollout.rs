@@ -2,7 +2,7 @@
 //! the evaluation of a policy over the trial's fixed evaluation roll-outs. The loop holds the
 //! simulator state; everything else sees its observation (`System::observe`).
 
-use faer::Col;
+use faer::{Col, ColRef};
 
 use crate::control::Policy;
 use crate::data::Trajectory;
@@ -70,24 +70,124 @@ pub fn rollout(
     }
 }
 
+/// Roll-outs of `policy` from the simulator states `s0` advanced in lockstep, roll-out k
+/// drawing its noise from `rngs[k]`: at each step every roll-out still running acts and is
+/// costed on its own, then one [`System::step_batch`] advances them all. Each roll-out gets
+/// the bits of [`rollout`] alone: the same draws from its generator in the same order, and
+/// `step_batch` has the bits of `step`.
+pub fn rollouts(
+    system: &dyn System,
+    policy: &dyn Policy,
+    task: &Task,
+    s0: Vec<Col<f64>>,
+    rngs: &mut [TrialRng],
+) -> Vec<Rollout> {
+    let (ns, m) = (system.state_dim(), system.control_dim());
+    let b = s0.len().min(rngs.len());
+    let mut sims: Vec<f64> = Vec::with_capacity(b * ns);
+    let mut out: Vec<Rollout> = Vec::with_capacity(b);
+    for s in s0.iter().take(b) {
+        sims.extend(s.iter().copied());
+        let mut states = Vec::with_capacity(task.horizon + 1);
+        states.push(system.observe(s.as_ref()));
+        out.push(Rollout {
+            trajectory: Trajectory {
+                states,
+                controls: Vec::with_capacity(task.horizon),
+            },
+            cost: 0.0,
+            failed: false,
+        });
+    }
+    // Roll-outs still running; their simulator states, commands and generators gathered.
+    let mut active: Vec<usize> = (0..b).collect();
+    let mut x = Vec::with_capacity(b * ns);
+    let mut u = Vec::with_capacity(b * m);
+    let mut commands: Vec<Col<f64>> = Vec::with_capacity(b);
+    for t in 0..task.horizon {
+        if active.is_empty() {
+            break;
+        }
+        x.clear();
+        u.clear();
+        commands.clear();
+        for &k in &active {
+            let ro = &mut out[k];
+            let xt = &ro.trajectory.states[t];
+            let uk = policy.act(t, xt.as_ref(), &mut rngs[k]);
+            ro.cost += task.stage_cost(system, t, xt.as_ref(), uk.as_ref());
+            x.extend_from_slice(&sims[k * ns..(k + 1) * ns]);
+            u.extend(uk.iter().copied());
+            commands.push(uk);
+        }
+        {
+            let mut gens: Vec<&mut TrialRng> = Vec::with_capacity(active.len());
+            let mut rest: &mut [TrialRng] = rngs;
+            let mut at = 0;
+            for &k in &active {
+                let (_, tail) = std::mem::take(&mut rest).split_at_mut(k - at);
+                let (one, tail) = tail.split_at_mut(1);
+                gens.push(&mut one[0]);
+                rest = tail;
+                at = k + 1;
+            }
+            system.step_batch(&mut x, &u, Some(&mut gens));
+        }
+        let mut still = Vec::with_capacity(active.len());
+        for (j, (&k, uk)) in active.iter().zip(commands.drain(..)).enumerate() {
+            let next = &x[j * ns..(j + 1) * ns];
+            let ro = &mut out[k];
+            let next_col = ColRef::from_slice(next);
+            let finite = next.iter().all(|v| v.is_finite()) && uk.iter().all(|v| v.is_finite());
+            if !finite || system.is_failed(next_col) || !ro.cost.is_finite() {
+                ro.failed = true;
+                if finite {
+                    ro.trajectory.controls.push(uk);
+                    ro.trajectory.states.push(system.observe(next_col));
+                }
+                continue;
+            }
+            ro.trajectory.controls.push(uk);
+            ro.trajectory.states.push(system.observe(next_col));
+            sims[k * ns..(k + 1) * ns].copy_from_slice(next);
+            still.push(k);
+        }
+        active = still;
+    }
+    for ro in &mut out {
+        if !ro.failed {
+            ro.cost += task.terminal_cost(system, ro.trajectory.states[task.horizon].as_ref());
+        }
+        ro.cost = if ro.failed || !ro.cost.is_finite() {
+            task.cost_cap
+        } else {
+            ro.cost.min(task.cost_cap)
+        };
+    }
+    out
+}
+
 /// `n` roll-outs of `policy`, roll-out r drawing its initial state and noise from stream
-/// (seed, trial, purpose, base + r).
+/// (seed, trial, purpose, base + r), in lockstep ([`rollouts`]).
 #[allow(clippy::too_many_arguments)]
-fn seeded_rollouts<'a>(
-    system: &'a dyn System,
-    policy: &'a dyn Policy,
-    task: &'a Task,
+fn seeded_rollouts(
+    system: &dyn System,
+    policy: &dyn Policy,
+    task: &Task,
     n: usize,
     seed: u64,
     trial: u32,
     purpose: Purpose,
     base: u32,
-) -> impl Iterator<Item = Rollout> + 'a {
-    (0..n).map(move |r| {
-        let mut rng = stream(seed, trial, purpose, base + r as u32);
-        let x0 = system.sample_initial_state(&mut rng);
-        rollout(system, policy, task, x0, &mut rng)
-    })
+) -> Vec<Rollout> {
+    let mut rngs: Vec<TrialRng> = (0..n)
+        .map(|r| stream(seed, trial, purpose, base + r as u32))
+        .collect();
+    let s0 = rngs
+        .iter_mut()
+        .map(|rng| system.sample_initial_state(rng))
+        .collect();
+    rollouts(system, policy, task, s0, &mut rngs)
 }
 
 /// Mean cost of `policy` over the trial's `n` roll-outs of `purpose` (roll-out r: initial
@@ -105,6 +205,7 @@ pub fn evaluate(
     purpose: Purpose,
 ) -> (f64, usize) {
     let (total, failures) = seeded_rollouts(system, policy, task, n, seed, trial, purpose, 0)
+        .into_iter()
         .fold((0.0, 0), |(c, f), ro| (c + ro.cost, f + ro.failed as usize));
     (total / n as f64, failures)
 }
@@ -122,6 +223,7 @@ pub fn collect(
     base: u32,
 ) -> Vec<Trajectory> {
     seeded_rollouts(system, policy, task, n, seed, trial, purpose, base)
+        .into_iter()
         .map(|ro| ro.trajectory)
         .filter(|t| !t.is_empty())
         .collect()
@@ -166,5 +268,89 @@ mod tests {
         // 0.3 m/s for 2 s would move it, but it did move.
         let travelled = tr.states[20][0].hypot(tr.states[20][1]);
         assert!(travelled > 0.3 && travelled < 0.6, "{travelled}");
+    }
+}
+
+#[cfg(test)]
+mod lockstep_tests {
+    use super::*;
+    use crate::control::explore::random_policy;
+    use crate::system::cartpole::Cartpole;
+    use std::sync::Arc;
+
+    /// Roll-outs one at a time against lockstep, bit for bit, for `system` under random
+    /// commands of size `std`.
+    fn compare(system: Arc<dyn System>, std: f64, horizon: usize) -> usize {
+        let std = vec![std; system.control_dim()];
+        let policy = random_policy(system.clone(), Some(&std));
+        let mut task = crate::task::Task {
+            horizon,
+            q: vec![1.0; system.observed_dim()],
+            r: vec![0.01; system.control_dim()],
+            qf: vec![1.0; system.observed_dim()],
+            reference: vec![Col::zeros(system.observed_dim()); horizon + 1],
+            cost_cap: 1e6,
+        };
+        task.cost_cap = 1e6;
+        let n = 11;
+        let alone: Vec<Rollout> = (0..n)
+            .map(|r| {
+                let mut rng = stream(3, 1, Purpose::Eval, r);
+                let s0 = system.sample_initial_state(&mut rng);
+                rollout(system.as_ref(), policy.as_ref(), &task, s0, &mut rng)
+            })
+            .collect();
+        let together = seeded_rollouts(
+            system.as_ref(),
+            policy.as_ref(),
+            &task,
+            n as usize,
+            3,
+            1,
+            Purpose::Eval,
+            0,
+        );
+        let bits = |r: &Rollout| {
+            let t = &r.trajectory;
+            let xs: Vec<u64> = t
+                .states
+                .iter()
+                .flat_map(|x| x.iter().map(|v| v.to_bits()))
+                .collect();
+            let us: Vec<u64> = t
+                .controls
+                .iter()
+                .flat_map(|x| x.iter().map(|v| v.to_bits()))
+                .collect();
+            (xs, us, r.cost.to_bits(), r.failed)
+        };
+        for (a, b) in alone.iter().zip(&together) {
+            assert_eq!(bits(a), bits(b));
+        }
+        together.iter().filter(|r| r.failed).count()
+    }
+
+    #[test]
+    fn lockstep_rollouts_give_the_bits_of_single_ones() {
+        // The cartpole on lanes (with actuation noise), the Erratic by the default batch.
+        let cart = Cartpole {
+            actuation_noise_std: 0.5,
+            max_substep: 0.005,
+            ..Cartpole::default()
+        };
+        compare(Arc::new(cart), 5.0, 30);
+        compare(
+            Arc::new(crate::system::erratic::Erratic::default()),
+            0.5,
+            30,
+        );
+        // Wild commands make some cartpole roll-outs fail early (|x| ≥ 1e6): lanes drop out.
+        let wild = Cartpole {
+            force_limit: 1e9,
+            max_substep: 0.01,
+            ..Cartpole::default()
+        };
+        let failed = compare(Arc::new(wild), 3e4, 40);
+        assert!(failed > 0 && failed < 11, "{failed} failed");
     }
 }

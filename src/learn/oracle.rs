@@ -94,11 +94,19 @@ impl Model for TrueModel<'_> {
             .step_jacobians(x, u)
             .unwrap_or_else(|| self.central_jacobians(x, u))
     }
+    /// The noise-free [`System::step_batch`]: every state on lanes at once.
+    fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(x);
+        self.system.step_batch(out, u, None);
+    }
     /// In parallel over the time steps (rayon): a simulator's Jacobians cost whole
     /// control periods, and each is computed alone, so the result does not depend on the
     /// number of threads.
     fn jacobians_along(&self, xs: &[Col<f64>], us: &[Col<f64>]) -> Vec<(Mat<f64>, Mat<f64>)> {
         use rayon::prelude::*;
+        if let Some(exact) = self.system.step_jacobians_along(xs, us) {
+            return exact;
+        }
         xs.par_iter()
             .zip(us)
             .map(|(x, u)| self.jacobians(x.as_ref(), u.as_ref()))

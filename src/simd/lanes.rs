@@ -449,6 +449,10 @@ macro_rules! lane_ops {
             fn sin_cos(self) -> ($t, $t) {
                 crate::simd::trig::sin_cos(self)
             }
+            #[inline(always)]
+            fn from_f64(c: f64) -> $t {
+                <$t as Lanes>::splat(c)
+            }
         }
     };
 }

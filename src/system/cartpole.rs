@@ -17,9 +17,9 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::dual::{Dual, Real};
-use crate::simd::lanes::Lanes;
 use super::System;
 use crate::rng::TrialRng;
+use crate::simd::lanes::Lanes;
 
 /// Cartpole parameters.
 ///
@@ -169,21 +169,84 @@ impl Cartpole {
     /// seeded with (s, u). Inside the force limits (the limits included) the clip passes
     /// the derivative through; beyond them ∂s'/∂u = 0. The value equals `step(s, u, None)`
     /// bit for bit.
-    #[allow(non_snake_case)]
     pub fn step_with_jacobians(&self, s: [f64; 4], u: f64) -> ([f64; 4], Mat<f64>, Mat<f64>) {
-        let limit = self.force_limit;
-        let force = u.clamp(-limit, limit);
-        let u_dual = if (-limit..=limit).contains(&u) {
-            Dual::<5>::variable(force, 4)
-        } else {
-            Dual::<5>::constant(force)
-        };
-        let s_dual = std::array::from_fn(|i| Dual::<5>::variable(s[i], i));
-        let out = self.integrate(s_dual, u_dual);
-        let A = Mat::from_fn(4, 4, |i, j| out[i].g[j]);
-        let B = Mat::from_fn(4, 1, |i, _| out[i].g[4]);
-        (out.map(|d| d.v), A, B)
+        let mut out = [0.0; JACOBIAN_WIDTH];
+        jacobians_batch(crate::simd::isa(), self, &s, &[u], &mut out);
+        unpack_jacobians(&out)
     }
+
+    /// [`Cartpole::integrate`] of one state under the force `u`, through the lane kernel
+    /// (so that FMA and rounding are instructions, not library calls).
+    fn integrate_one(&self, s: [f64; 4], u: f64) -> [f64; 4] {
+        let mut s = s;
+        integrate_batch(crate::simd::isa(), self, &mut s, &[u]);
+        s
+    }
+}
+
+/// Numbers per state of [`jacobians_batch`]: s' (4), ∂s'/∂s (16, row-major), ∂s'/∂u (4).
+pub const JACOBIAN_WIDTH: usize = 24;
+
+/// (s', A, B) from one state's [`JACOBIAN_WIDTH`] numbers.
+#[allow(non_snake_case)]
+fn unpack_jacobians(o: &[f64]) -> ([f64; 4], Mat<f64>, Mat<f64>) {
+    let A = Mat::from_fn(4, 4, |i, j| o[4 + i * 4 + j]);
+    let B = Mat::from_fn(4, 1, |i, _| o[20 + i]);
+    ([o[0], o[1], o[2], o[3]], A, B)
+}
+
+/// [`Cartpole::step_with_jacobians`] of every state of `s` (B × 4) under its command `u` (B,
+/// not clipped) on lanes of dual numbers: lane k's gradient seed of u is 1 inside the force
+/// limits and 0 beyond them (the scalar version's variable or constant).
+#[inline(always)]
+fn jacobians_kernel<V: Lanes + Real>(c: &Cartpole, s: &[f64], u: &[f64], out: &mut [f64]) {
+    let b = u.len().min(s.len() / 4);
+    let w = V::LANES;
+    let limit = c.force_limit;
+    let mut lane = [[0.0; 8]; 6];
+    let mut k0 = 0;
+    while k0 < b {
+        let k = (b - k0).min(w);
+        for l in 0..w {
+            let src = k0 + l.min(k - 1);
+            for i in 0..4 {
+                lane[i][l] = s[src * 4 + i];
+            }
+            let uk = u[src];
+            lane[4][l] = uk.clamp(-limit, limit);
+            lane[5][l] = if (-limit..=limit).contains(&uk) {
+                1.0
+            } else {
+                0.0
+            };
+        }
+        let x: [Dual<5, V>; 4] =
+            std::array::from_fn(|i| Dual::<5, V>::variable(V::load(&lane[i]), i));
+        let mut uf = Dual::<5, V>::constant(V::load(&lane[4]));
+        uf.g[4] = V::load(&lane[5]);
+        let r = c.integrate(x, uf);
+        let mut put = |at: usize, v: V| {
+            let mut tmp = [0.0; 8];
+            v.store(&mut tmp);
+            for l in 0..k {
+                out[(k0 + l) * JACOBIAN_WIDTH + at] = tmp[l];
+            }
+        };
+        for i in 0..4 {
+            put(i, r[i].v);
+            for j in 0..4 {
+                put(4 + i * 4 + j, r[i].g[j]);
+            }
+            put(20 + i, r[i].g[4]);
+        }
+        k0 += k;
+    }
+}
+
+crate::simd::lane_dispatch! {
+    /// [`Cartpole::step_with_jacobians`] of B states at once: `s` (B × 4) under `u` (B), into
+    /// `out` (B × [`JACOBIAN_WIDTH`]), each with the bits of a single call whatever `isa`.
+    pub fn jacobians_batch(c: &Cartpole, s: &[f64], u: &[f64], out: &mut [f64]) => jacobians_kernel
 }
 
 /// [`Cartpole::integrate`] of every state of `s` (B × 4, back to back, advanced in place)
@@ -316,7 +379,7 @@ impl System for Cartpole {
         let s = [x[0], x[1], x[2], x[3]];
         match rng {
             None => {
-                let s = self.integrate(s, force);
+                let s = self.integrate_one(s, force);
                 Col::from_fn(4, |i| s[i])
             }
             Some(rng) => {
@@ -324,7 +387,7 @@ impl System for Cartpole {
                     let z: f64 = StandardNormal.sample(rng);
                     force += self.actuation_noise_std * z;
                 }
-                let s = self.integrate(s, force);
+                let s = self.integrate_one(s, force);
                 Col::from_fn(4, |i| {
                     let z: f64 = StandardNormal.sample(rng);
                     s[i] + self.transition_noise_std[i] * z
@@ -374,6 +437,31 @@ impl System for Cartpole {
     ) -> Option<(Mat<f64>, Mat<f64>)> {
         let (_, a, b) = self.step_with_jacobians([x[0], x[1], x[2], x[3]], u[0]);
         Some((a, b))
+    }
+    /// On lanes of dual numbers (lanes = time steps), groups of 16 steps in parallel.
+    fn step_jacobians_along(
+        &self,
+        xs: &[Col<f64>],
+        us: &[Col<f64>],
+    ) -> Option<Vec<(Mat<f64>, Mat<f64>)>> {
+        use rayon::prelude::*;
+        let s: Vec<f64> = xs.iter().flat_map(|x| (0..4).map(move |i| x[i])).collect();
+        let u: Vec<f64> = us.iter().map(|u| u[0]).collect();
+        let mut out = vec![0.0; u.len() * JACOBIAN_WIDTH];
+        // 16 steps a task: two groups of 8 lanes, enough work to be worth a steal.
+        const STEPS: usize = 16;
+        out.par_chunks_mut(STEPS * JACOBIAN_WIDTH)
+            .zip(s.par_chunks(STEPS * 4))
+            .zip(u.par_chunks(STEPS))
+            .for_each(|((o, s), u)| jacobians_batch(crate::simd::isa(), self, s, u, o));
+        Some(
+            out.chunks_exact(JACOBIAN_WIDTH)
+                .map(|o| {
+                    let (_, a, b) = unpack_jacobians(o);
+                    (a, b)
+                })
+                .collect(),
+        )
     }
 }
 

@@ -29,6 +29,8 @@ pub trait Real:
 {
     /// (sin x, cos x), by [`crate::simd::trig::sin_cos`].
     fn sin_cos(self) -> (Self, Self);
+    /// The constant `c` (in every lane).
+    fn from_f64(c: f64) -> Self;
 }
 
 impl Real for f64 {
@@ -36,40 +38,47 @@ impl Real for f64 {
     fn sin_cos(self) -> (f64, f64) {
         crate::simd::trig::sin_cos(self)
     }
+    #[inline(always)]
+    fn from_f64(c: f64) -> f64 {
+        c
+    }
 }
 
-/// A value and its gradient with respect to N inputs.
+/// A value and its gradient with respect to N inputs, on `f64` or on lanes of f64 (T).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Dual<const N: usize> {
+pub struct Dual<const N: usize, T = f64> {
     /// The value.
-    pub v: f64,
+    pub v: T,
     /// ∂v/∂z_j, j < N.
-    pub g: [f64; N],
+    pub g: [T; N],
 }
 
-impl<const N: usize> Dual<N> {
+impl<const N: usize, T: Real> Dual<N, T> {
     /// A constant: zero gradient.
-    #[inline]
-    pub fn constant(v: f64) -> Self {
-        Self { v, g: [0.0; N] }
+    #[inline(always)]
+    pub fn constant(v: T) -> Self {
+        Self {
+            v,
+            g: [T::from_f64(0.0); N],
+        }
     }
     /// Input number `j` with value `v`: gradient e_j.
-    #[inline]
-    pub fn variable(v: f64, j: usize) -> Self {
-        let mut g = [0.0; N];
-        g[j] = 1.0;
+    #[inline(always)]
+    pub fn variable(v: T, j: usize) -> Self {
+        let mut g = [T::from_f64(0.0); N];
+        g[j] = T::from_f64(1.0);
         Self { v, g }
     }
-    #[inline]
-    fn map(self, v: f64, mut f: impl FnMut(f64) -> f64) -> Self {
+    #[inline(always)]
+    fn map(self, v: T, mut f: impl FnMut(T) -> T) -> Self {
         Self {
             v,
             g: self.g.map(&mut f),
         }
     }
-    #[inline]
-    fn zip(v: f64, a: [f64; N], b: [f64; N], f: impl Fn(f64, f64) -> f64) -> Self {
-        let mut g = [0.0; N];
+    #[inline(always)]
+    fn zip(v: T, a: [T; N], b: [T; N], f: impl Fn(T, T) -> T) -> Self {
+        let mut g = a;
         for j in 0..N {
             g[j] = f(a[j], b[j]);
         }
@@ -77,26 +86,26 @@ impl<const N: usize> Dual<N> {
     }
 }
 
-impl<const N: usize> Add for Dual<N> {
+impl<const N: usize, T: Real> Add for Dual<N, T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(self, b: Self) -> Self {
         Self::zip(self.v + b.v, self.g, b.g, |x, y| x + y)
     }
 }
 
-impl<const N: usize> Sub for Dual<N> {
+impl<const N: usize, T: Real> Sub for Dual<N, T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn sub(self, b: Self) -> Self {
         Self::zip(self.v - b.v, self.g, b.g, |x, y| x - y)
     }
 }
 
-impl<const N: usize> Mul for Dual<N> {
+impl<const N: usize, T: Real> Mul for Dual<N, T> {
     type Output = Self;
     /// (ab)' = a'b + ab'.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::suspicious_arithmetic_impl)] // the product rule
     fn mul(self, b: Self) -> Self {
         let (av, bv) = (self.v, b.v);
@@ -104,10 +113,10 @@ impl<const N: usize> Mul for Dual<N> {
     }
 }
 
-impl<const N: usize> Div for Dual<N> {
+impl<const N: usize, T: Real> Div for Dual<N, T> {
     type Output = Self;
     /// (a/b)' = (a' − (a/b)·b') / b.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::suspicious_arithmetic_impl)] // the quotient rule
     fn div(self, b: Self) -> Self {
         let q = self.v / b.v;
@@ -116,17 +125,17 @@ impl<const N: usize> Div for Dual<N> {
     }
 }
 
-impl<const N: usize> Neg for Dual<N> {
+impl<const N: usize, T: Real> Neg for Dual<N, T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn neg(self) -> Self {
         self.map(-self.v, |x| -x)
     }
 }
 
-impl<const N: usize> Add<f64> for Dual<N> {
+impl<const N: usize, T: Real> Add<f64> for Dual<N, T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn add(self, c: f64) -> Self {
         Self {
             v: self.v + c,
@@ -135,19 +144,23 @@ impl<const N: usize> Add<f64> for Dual<N> {
     }
 }
 
-impl<const N: usize> Mul<f64> for Dual<N> {
+impl<const N: usize, T: Real> Mul<f64> for Dual<N, T> {
     type Output = Self;
-    #[inline]
+    #[inline(always)]
     fn mul(self, c: f64) -> Self {
         self.map(self.v * c, |x| x * c)
     }
 }
 
-impl<const N: usize> Real for Dual<N> {
-    #[inline]
+impl<const N: usize, T: Real> Real for Dual<N, T> {
+    #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = crate::simd::trig::sin_cos(self.v);
+        let (s, c) = self.v.sin_cos();
         (self.map(s, |x| x * c), self.map(c, |x| -x * s))
+    }
+    #[inline(always)]
+    fn from_f64(c: f64) -> Self {
+        Self::constant(T::from_f64(c))
     }
 }
 

@@ -139,6 +139,19 @@ pub trait System: Send + Sync {
     ) -> Option<(Mat<f64>, Mat<f64>)> {
         None
     }
+    /// [`System::step_jacobians`] at every (s_t, u_t) of `xs` and `us`, in order, each with
+    /// the bits of a single call; `None` when the system has no exact Jacobians. Systems
+    /// override it to compute them on lanes.
+    fn step_jacobians_along(
+        &self,
+        xs: &[Col<f64>],
+        us: &[Col<f64>],
+    ) -> Option<Vec<(Mat<f64>, Mat<f64>)>> {
+        xs.iter()
+            .zip(us)
+            .map(|(x, u)| self.step_jacobians(x.as_ref(), u.as_ref()))
+            .collect()
+    }
     /// Maps a predicted observation back onto the state manifold (e.g. renormalises a
     /// quaternion); `x` holds its n entries. Identity by default.
     fn project(&self, _x: &mut [f64]) {}
