@@ -3,7 +3,7 @@
 //!
 //! x = q·π/2 + r with q = round(2x/π) and |r| ≤ π/4: r by three fused multiply-adds with
 //! π/2 split in three doubles (p₁ + p₂ + p₃ = π/2 to ~160 bits), then the Taylor series of
-//! sin r to r¹⁷ and of cos r to r¹⁶ (truncation below 1e-19 on |r| ≤ π/4) by Horner's rule,
+//! sin r to r¹⁷ and of cos r to r¹⁶ (truncation below 1e-19 on |r| ≤ π/4) by Estrin's scheme,
 //! and the quadrant q mod 4 picks and signs them. Arguments beyond ±[`REDUCED_LIMIT`], and
 //! NaN or infinite ones, go to the standard library lane by lane (rare: a diverging
 //! model's features).
@@ -42,14 +42,17 @@ const COS: [f64; 8] = [
     1.0 / 20_922_789_888_000.0,
 ];
 
-/// Horner's rule for Σ c_k w^k, highest coefficient first.
+/// Σ c_k w^k, k < 8, by Estrin's scheme: pairs c_{2i} + c_{2i+1}·w, then pairs of pairs
+/// in w², then the halves in w⁴ — a dependency chain of four multiply-adds instead of
+/// Horner's seven (the dynamics call sin and cos inside a chain of dependent steps).
 #[inline(always)]
-fn horner<V: Lanes>(w: V, c: &[f64; 8]) -> V {
-    let mut acc = V::splat(c[7]);
-    for k in (0..7).rev() {
-        acc = acc.mul_add(w, V::splat(c[k]));
-    }
-    acc
+fn poly8<V: Lanes>(w: V, c: &[f64; 8]) -> V {
+    let w2 = w.mul(w);
+    let w4 = w2.mul(w2);
+    let p = |i: usize| V::splat(c[i + 1]).mul_add(w, V::splat(c[i]));
+    let lo = p(2).mul_add(w2, p(0));
+    let hi = p(6).mul_add(w2, p(4));
+    hi.mul_add(w4, lo)
 }
 
 /// (sin x, cos x) lane by lane for |x| ≤ [`REDUCED_LIMIT`], branch-free (garbage beyond).
@@ -61,8 +64,8 @@ pub fn sin_cos_reduced<V: Lanes>(x: V) -> (V, V) {
     let r = nq.mul_add(V::splat(P2), r);
     let r = nq.mul_add(V::splat(P3), r);
     let w = r.mul(r);
-    let s = r.mul(w).mul_add(horner(w, &SIN), r);
-    let c = w.mul_add(horner(w, &COS), V::splat(1.0));
+    let s = r.mul(w).mul_add(poly8(w, &SIN), r);
+    let c = w.mul_add(poly8(w, &COS), V::splat(1.0));
     // The quadrant n = q mod 4 in {0, 1, 2, 3}, exact for |q| < 2⁵².
     let n = q.sub(V::splat(4.0).mul(q.mul(V::splat(0.25)).floor()));
     let (one, two, three) = (V::splat(1.0), V::splat(2.0), V::splat(3.0));

@@ -175,12 +175,24 @@ impl Cartpole {
         unpack_jacobians(&out)
     }
 
-    /// [`Cartpole::integrate`] of one state under the force `u`, through the lane kernel
-    /// (so that FMA and rounding are instructions, not library calls).
+    /// [`Cartpole::integrate`] of one state under the force `u` on one lane, compiled with
+    /// FMA where the processor has it (so `mul_add` and rounding are instructions, not
+    /// library calls); the bits of any lane of [`integrate_batch`]. A single trajectory
+    /// (the expert's forward pass) is a chain of dependent operations: scalar instructions
+    /// have the shortest latencies.
     fn integrate_one(&self, s: [f64; 4], u: f64) -> [f64; 4] {
-        let mut s = s;
-        integrate_batch(crate::simd::isa(), self, &mut s, &[u]);
-        s
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx2,fma")]
+            unsafe fn with_fma(c: &Cartpole, s: [f64; 4], u: f64) -> [f64; 4] {
+                c.integrate(s, u)
+            }
+            if crate::simd::isa() >= crate::simd::Isa::Avx2 {
+                // SAFETY: `isa()` only returns instruction sets the processor supports.
+                return unsafe { with_fma(self, s, u) };
+            }
+        }
+        self.integrate(s, u)
     }
 }
 
