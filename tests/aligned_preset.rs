@@ -7,6 +7,10 @@
 //! form), and `dad fit` with `dad.validation = "holdout"` (that binary's fit default) must
 //! give the same fit.csv columns and summary.csv.
 //!
+//! Since the lane kernels (sin and cos by a polynomial, RFF predictions and features on
+//! lanes) the cartpole and helicopter cases match to a relative tolerance, stated at
+//! [`CARTPOLE_TOL`]; the Erratic and `dad fit` cases still match to the bit.
+//!
 //! The cartpole cases leave out the `expert` rows: the expert (iLQR on the true dynamics) now
 //! runs to convergence under its own `expert_max_iterations`/`expert_tolerance` on exact
 //! dual-number Jacobians, so its cost is lower than that binary's capped one by design.
@@ -21,6 +25,16 @@ use std::path::Path;
 use common::{dad, FAST};
 
 const FIXTURES: &str = "tests/fixtures/before_presets";
+
+/// The cartpole's sin and cos are the lane polynomial now (within ~1 ulp of libm's), and
+/// the RFF model's predictions and features run on lanes (fused multiply-adds, the same
+/// polynomial cos, the Gram in full blocks): those runs match the old binary to round-off
+/// carried through their few iterations, not to the bit. Measured: 1.6e-14 (cartpole),
+/// 1.7e-14 (cartpole, holdout), 4.8e-5 (helicopter: multi-step errors of a 21-state RFF
+/// model and an LQR on it amplify round-off).
+const CARTPOLE_TOL: f64 = 1e-12;
+/// See [`CARTPOLE_TOL`].
+const RFF_TOL: f64 = 2e-4;
 
 /// `--set` arguments for `key=value` overrides.
 fn sets(overrides: &[&str]) -> Vec<String> {
@@ -86,6 +100,24 @@ fn comparable(text: &str) -> Vec<Vec<String>> {
 /// Runs `case` and compares its trials.csv with the fixture, leaving out the rows of the
 /// methods in `skip`.
 fn run_matches(case: &str, config: &str, args: &[String], skip: &[&str]) {
+    run_close(case, config, args, skip, 0.0);
+}
+
+/// The relative difference of two cells that both parse as numbers (0 when they are equal,
+/// NaN and infinities included), or `None` when they are text and differ.
+fn cell_difference(g: &str, w: &str) -> Option<f64> {
+    if g == w {
+        return Some(0.0);
+    }
+    let (a, b) = (g.parse::<f64>().ok()?, w.parse::<f64>().ok()?);
+    if a == b || (a.is_nan() && b.is_nan()) {
+        return Some(0.0);
+    }
+    Some((a - b).abs() / a.abs().max(b.abs()))
+}
+
+/// [`run_matches`] with floats equal to a relative `tol` (0: to the last bit) and text equal.
+fn run_close(case: &str, config: &str, args: &[String], skip: &[&str], tol: f64) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join(case);
     dad()
@@ -110,36 +142,48 @@ fn run_matches(case: &str, config: &str, args: &[String], skip: &[&str]) {
         got.iter().any(|r| r[1] == "dagger+dad"),
         "{case}: no learned rows"
     );
+    let mut worst = 0.0f64;
     for (g, w) in got.iter().zip(&want) {
-        assert_eq!(g, w, "{case}");
+        for (a, b) in g.iter().zip(w) {
+            let d = cell_difference(a, b);
+            assert!(d.is_some(), "{case}: {g:?} vs {w:?}");
+            worst = worst.max(d.unwrap_or(0.0));
+        }
     }
+    eprintln!("{case}: largest relative difference {worst:e}");
+    assert!(
+        worst <= tol,
+        "{case}: largest relative difference {worst:e} > {tol:e}"
+    );
 }
 
 #[test]
-fn aligned_preset_reproduces_the_cartpole_run_bit_for_bit() {
-    run_matches(
+fn aligned_preset_reproduces_the_cartpole_run_to_round_off() {
+    run_close(
         "cartpole",
         "configs/cartpole.toml",
         &cartpole(&[]),
         &["expert"],
+        CARTPOLE_TOL,
     );
 }
 
 #[test]
-fn aligned_preset_with_holdout_reproduces_the_split_bit_for_bit() {
+fn aligned_preset_with_holdout_reproduces_the_split_to_round_off() {
     let args = cartpole(&["dad.validation=\"holdout\""]);
-    run_matches(
+    run_close(
         "cartpole_holdout",
         "configs/cartpole.toml",
         &args,
         &["expert"],
+        CARTPOLE_TOL,
     );
 }
 
 #[test]
-fn aligned_preset_reproduces_the_rff_helicopter_bit_for_bit() {
+fn aligned_preset_reproduces_the_rff_helicopter_to_round_off() {
     let args = small(&["task.horizon=30", "learner.rff.features=50"]);
-    run_matches("helicopter", "configs/helicopter.toml", &args, &[]);
+    run_close("helicopter", "configs/helicopter.toml", &args, &[], RFF_TOL);
 }
 
 #[test]

@@ -1,0 +1,133 @@
+//! The lane kernels and the Gram update: the cartpole's batched control period per lane
+//! (each instruction set), RFF predictions of a block of states against one at a time, and
+//! the RFF Gram update in GFLOP/s (criterion's `elem/s` is FLOP/s there: the flops of the
+//! lower triangle of ΨᵀΨ and of ΨᵀY). `cargo bench --bench kernels`.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use dad::data::PairSet;
+use dad::learn::rff::{Rff, BLOCK_ROWS};
+use dad::learn::Learner;
+use dad::simd::Isa;
+use dad::system::cartpole::{integrate_batch, Cartpole};
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::{Accum, Col, Mat, Par};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Helicopter-sized pairs: n = 21, m = 4, smooth targets.
+fn pairs(rows: usize, seed: u64) -> PairSet {
+    let (nx, nu) = (21, 4);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut p = PairSet::new(nx, nu);
+    for _ in 0..rows {
+        let x = Col::from_fn(nx, |_| rng.random_range(-1.0..1.0f64));
+        let u = Col::from_fn(nu, |_| rng.random_range(-1.0..1.0f64));
+        let next = Col::from_fn(nx, |i| x[i] + 0.1 * (x[(i + 1) % nx] + u[i % nu]).sin());
+        p.push(&x, &u, &next);
+    }
+    p
+}
+
+fn cartpole_step(c: &mut Criterion) {
+    let sys = Cartpole::default();
+    let lanes = 64;
+    let s0: Vec<f64> = (0..lanes)
+        .flat_map(|k| [0.01 * k as f64, 0.0, 3.0 - 0.01 * k as f64, 0.1])
+        .collect();
+    let u: Vec<f64> = (0..lanes).map(|k| (k % 7) as f64 - 3.0).collect();
+    let mut g = c.benchmark_group("cartpole_step");
+    g.measurement_time(Duration::from_secs(3));
+    g.throughput(Throughput::Elements(lanes as u64));
+    for isa in Isa::supported() {
+        let id = format!("batch/lanes={lanes}/substeps=500/isa={}", isa.name());
+        g.bench_function(id, |b| {
+            b.iter(|| {
+                let mut s = s0.clone();
+                integrate_batch(isa, &sys, black_box(&mut s), black_box(&u));
+                s
+            })
+        });
+    }
+    g.finish();
+}
+
+fn rff_predict(c: &mut Criterion) {
+    let learner = Rff {
+        features: 500,
+        ..Rff::default()
+    };
+    let model = learner.fit(&pairs(2000, 1), 3).expect("fit");
+    let states = 64;
+    let data = pairs(states, 2);
+    let x: Vec<f64> = (0..states)
+        .flat_map(|r| data.input(r)[..21].to_vec())
+        .collect();
+    let u: Vec<f64> = (0..states)
+        .flat_map(|r| data.input(r)[21..].to_vec())
+        .collect();
+    let mut out = vec![0.0; x.len()];
+    let mut g = c.benchmark_group("rff_predict");
+    g.measurement_time(Duration::from_secs(3));
+    g.throughput(Throughput::Elements(states as u64));
+    g.bench_function(format!("block/states={states}/features=500/n=21"), |b| {
+        b.iter(|| model.predict_batch(black_box(&x), black_box(&u), &mut out))
+    });
+    let (x0, u0) = (Col::from_fn(21, |i| x[i]), Col::from_fn(4, |i| u[i]));
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("single/features=500/n=21", |b| {
+        b.iter(|| model.predict(black_box(x0.as_ref()), black_box(u0.as_ref())))
+    });
+    g.finish();
+}
+
+fn gram_update(c: &mut Criterion) {
+    // ψ = [φ (500); z (25); 1]: p = 526 columns, one full block of rows.
+    let (rows, p, n) = (BLOCK_ROWS, 526, 21);
+    let psi = Mat::<f64>::from_fn(rows, p, |i, j| ((i * 31 + j * 17) % 97) as f64 * 0.01 - 0.5);
+    let mut gram = Mat::<f64>::zeros(p, p);
+    let lower = (rows * p * (p + 1)) as u64;
+    let mut g = c.benchmark_group("rff_gram");
+    g.measurement_time(Duration::from_secs(3));
+    g.throughput(Throughput::Elements(lower));
+    g.bench_function(format!("lower_update/rows={rows}/p={p}"), |b| {
+        b.iter(|| {
+            triangular::matmul(
+                &mut gram,
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                psi.transpose(),
+                BlockStructure::Rectangular,
+                black_box(&psi),
+                BlockStructure::Rectangular,
+                1.0,
+                Par::Seq,
+            )
+        })
+    });
+    // The fit's whole block: features on lanes, the Gram's lower triangle and ΨᵀY.
+    let learner = Rff {
+        features: 500,
+        ..Rff::default()
+    };
+    let first = pairs(rows, 4);
+    let block = pairs(rows, 5);
+    let fit = learner.start(&first, 3).expect("start");
+    g.throughput(Throughput::Elements(lower + (2 * rows * p * n) as u64));
+    g.bench_function(format!("fit_add/rows={rows}/features=500/n={n}"), |b| {
+        b.iter_batched(
+            || fit.boxed_clone(),
+            |mut f| {
+                f.add(black_box(&block));
+                f
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, cartpole_step, rff_predict, gram_update);
+criterion_main!(benches);
