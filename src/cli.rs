@@ -220,6 +220,9 @@ fn run(args: RunArgs) -> Result<(), CliError> {
     );
     let result = pool.install(|| runner::run(&spec, &bar, args.save_trajectories));
     write_results(&out, &spec, &result).map_err(CliError::Run)?;
+    if let Some(line) = crate::profile::report() {
+        eprint!("{line}");
+    }
     if args.save_trajectories {
         let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());
         let text = crate::trajio::from_run(n, m, &result.trajectories).to_csv();

@@ -38,6 +38,7 @@ pub mod lock;
 pub mod model_file;
 pub mod output;
 pub mod plot;
+pub mod profile;
 pub mod registry;
 pub mod report;
 pub mod rng;

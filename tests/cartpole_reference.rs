@@ -13,7 +13,7 @@ use faer::Col;
 fn forces(case: usize, t: usize) -> f64 {
     match case {
         0 => 0.0,
-        1 => 3.0 * if t % 2 == 0 { 1.0 } else { -1.0 },
+        1 => 3.0 * if t.is_multiple_of(2) { 1.0 } else { -1.0 },
         2 => t as f64 - 8.0,
         _ => [12.5, -7.25][t % 2],
     }

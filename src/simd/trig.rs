@@ -5,13 +5,17 @@
 //! π/2 split in three doubles (p₁ + p₂ + p₃ = π/2 to ~160 bits), then the Taylor series of
 //! sin r to r¹⁷ and of cos r to r¹⁶ (truncation below 1e-19 on |r| ≤ π/4) by Estrin's scheme,
 //! and the quadrant q mod 4 picks and signs them. Arguments beyond ±[`REDUCED_LIMIT`], and
-//! NaN or infinite ones, go to the standard library lane by lane (rare: a diverging
-//! model's features).
+//! NaN or infinite ones, go to the standard library lane by lane, and beyond ±[`HUGE`] to
+//! an fmod reduction (rare: a diverging model's features).
 
 use super::lanes::Lanes;
 
 /// Largest |x| reduced by the three-constant rule; beyond it the library functions run.
 pub const REDUCED_LIMIT: f64 = 1e6;
+/// Beyond 2²⁷ (where libm switches to its slow exact reduction) a finite argument is reduced
+/// by fmod with the double nearest 2π instead: deterministic and bounded, but with an
+/// absolute error up to |x|·4e-17. Only a diverging model's features get there.
+pub const HUGE: f64 = 134_217_728.0;
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// π/2 = P1 + P2 + P3: P1 is π/2 rounded, P2 the rounded remainder, P3 the next one.
@@ -95,8 +99,13 @@ fn wild_lanes<V: Lanes>(x: V, s: V, c: V) -> (V, V) {
     s.store(&mut ss);
     c.store(&mut cs);
     for l in 0..V::LANES {
-        if xs[l].is_nan() || xs[l].abs() > REDUCED_LIMIT {
-            (ss[l], cs[l]) = xs[l].sin_cos();
+        let x = xs[l];
+        if x.abs() > HUGE {
+            // fmod is exact; the remainder is of x modulo 2π as rounded, not of the true 2π.
+            let (s, c) = sin_cos_reduced(x % std::f64::consts::TAU);
+            (ss[l], cs[l]) = (s, c);
+        } else if x.is_nan() || x.abs() > REDUCED_LIMIT {
+            (ss[l], cs[l]) = x.sin_cos();
         }
     }
     (V::load(&ss), V::load(&cs))
@@ -173,11 +182,26 @@ mod tests {
                 assert!(s.is_nan() && c.is_nan());
                 continue;
             }
-            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+            if x.abs() > HUGE {
+                continue; // the fmod reduction: see `huge_arguments_give_bounded_...`
+            }
+            let d = (s - s0).abs().max((c - c0).abs());
+            assert!(d <= 2.3e-16, "x = {x:e}: {s} {c} vs {s0} {c0}");
+            worst = worst.max(d);
         }
         // libm is within 1 ulp; two results within 2.3e-16 of each other are within ~2 ulp
         // of 1 (results of smaller magnitude are closer still).
         assert!(worst <= 2.3e-16, "max |Δ| = {worst:e}");
+    }
+
+    #[test]
+    fn huge_arguments_give_bounded_deterministic_values() {
+        for x in [2e8, -3.3e12, 1e300, f64::MAX] {
+            let (s, c) = sin_cos(x);
+            assert!(s.abs() <= 1.0 && c.abs() <= 1.0 && (s * s + c * c - 1.0).abs() < 1e-15);
+            let (s0, _) = sin_cos_reduced(x % std::f64::consts::TAU);
+            assert_eq!(s.to_bits(), s0.to_bits());
+        }
     }
 
     #[test]

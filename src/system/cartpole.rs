@@ -211,6 +211,7 @@ fn unpack_jacobians(o: &[f64]) -> ([f64; 4], Mat<f64>, Mat<f64>) {
 /// not clipped) on lanes of dual numbers: lane k's gradient seed of u is 1 inside the force
 /// limits and 0 beyond them (the scalar version's variable or constant).
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lanes gathered and scattered by index
 fn jacobians_kernel<V: Lanes + Real>(c: &Cartpole, s: &[f64], u: &[f64], out: &mut [f64]) {
     let b = u.len().min(s.len() / 4);
     let w = V::LANES;
@@ -265,6 +266,7 @@ crate::simd::lane_dispatch! {
 /// under its force `u` (B), on lanes of `V`: groups of `V::LANES` states in lockstep, the
 /// last group padded with its last state.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lanes gathered and scattered by index
 fn integrate_kernel<V: Lanes + Real>(c: &Cartpole, s: &mut [f64], u: &[f64]) {
     let b = u.len().min(s.len() / 4);
     let w = V::LANES;

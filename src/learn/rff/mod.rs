@@ -356,18 +356,22 @@ impl RffFit {
         buf[(p - 1) * rows..].fill(1.0);
         let psi = MatRef::from_column_major_slice(&buf, rows, p);
         let ym = MatRef::from_row_major_slice(y, rows, n);
-        triangular::matmul(
-            gram,
-            BlockStructure::TriangularLower,
-            Accum::Add,
-            psi.transpose(),
-            BlockStructure::Rectangular,
-            psi,
-            BlockStructure::Rectangular,
-            1.0,
-            Par::Seq,
-        );
-        matmul(cross, Accum::Add, psi.transpose(), ym, 1.0, Par::Seq);
+        // Flops done: the lower triangle (diagonal included) and the cross product.
+        let flops = (rows * p * (p + 1) + 2 * rows * p * n) as u64;
+        crate::profile::GRAM.time(flops, || {
+            triangular::matmul(
+                &mut *gram,
+                BlockStructure::TriangularLower,
+                Accum::Add,
+                psi.transpose(),
+                BlockStructure::Rectangular,
+                psi,
+                BlockStructure::Rectangular,
+                1.0,
+                Par::Seq,
+            );
+            matmul(&mut *cross, Accum::Add, psi.transpose(), ym, 1.0, Par::Seq);
+        });
         // The products leave the AVX state dirty; libm calls would crawl (NUMERICS §4.1).
         clear_avx_upper();
     }

@@ -1,0 +1,83 @@
+//! Opt-in counters for measuring kernels inside a real run: with the environment variable
+//! `DAD_PROFILE=1`, `dad run` prints to stderr, at the end, the time and the flops of the
+//! RFF Gram updates (the lower triangle of ΨᵀΨ and ΨᵀY, one full block of rows a call) and
+//! their rate. Off, a counter costs one relaxed load per call.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+use std::time::Instant;
+
+/// True when `DAD_PROFILE` is set to `1` (read once per process).
+pub fn enabled() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var("DAD_PROFILE").is_ok_and(|v| v.trim() == "1"))
+}
+
+/// Calls, nanoseconds and floating-point operations of one kernel, summed over threads.
+#[derive(Default)]
+pub struct Counter {
+    calls: AtomicU64,
+    nanos: AtomicU64,
+    flops: AtomicU64,
+}
+
+/// The RFF Gram update (`RffFit`'s block accumulation, features excluded).
+pub static GRAM: Counter = Counter::new();
+
+impl Counter {
+    /// A zero counter.
+    pub const fn new() -> Counter {
+        Counter {
+            calls: AtomicU64::new(0),
+            nanos: AtomicU64::new(0),
+            flops: AtomicU64::new(0),
+        }
+    }
+
+    /// Runs `f`, adding its wall time and `flops` when profiling is on.
+    pub fn time<R>(&self, flops: u64, f: impl FnOnce() -> R) -> R {
+        if !enabled() {
+            return f();
+        }
+        let t = Instant::now();
+        let r = f();
+        let ns = t.elapsed().as_nanos() as u64;
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.nanos.fetch_add(ns, Ordering::Relaxed);
+        self.flops.fetch_add(flops, Ordering::Relaxed);
+        r
+    }
+
+    /// (calls, seconds, GFLOP/s) so far.
+    pub fn read(&self) -> (u64, f64, f64) {
+        let s = self.nanos.load(Ordering::Relaxed) as f64 * 1e-9;
+        let f = self.flops.load(Ordering::Relaxed) as f64;
+        let rate = if s > 0.0 { f / s * 1e-9 } else { f64::NAN };
+        (self.calls.load(Ordering::Relaxed), s, rate)
+    }
+}
+
+/// The report line(s) when profiling is on, else `None`.
+pub fn report() -> Option<String> {
+    if !enabled() {
+        return None;
+    }
+    let (calls, s, rate) = GRAM.read();
+    Some(format!(
+        "profile: rff gram update: {calls} blocks, {s:.3} s, {rate:.1} GFLOP/s (per thread)\n"
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_counter_adds_calls_and_flops_when_on() {
+        let c = Counter::new();
+        let v = c.time(10, || 3);
+        assert_eq!(v, 3);
+        let (calls, _, _) = c.read();
+        assert_eq!(calls, u64::from(enabled()));
+    }
+}
