@@ -1,7 +1,9 @@
 //! Opt-in counters for measuring kernels inside a real run: with the environment variable
 //! `DAD_PROFILE=1`, `dad run` prints to stderr, at the end, the time and the flops of the
 //! RFF Gram updates (the lower triangle of ΨᵀΨ and ΨᵀY, one full block of rows a call) and
-//! their rate. Off, a counter costs one relaxed load per call.
+//! their rate, and the counts of the work (true-system steps, model predictions, fit rows
+//! and solves, iLQR passes, syntheses) that `scripts/bench_reference.py` repeats. Off, a
+//! counter costs one relaxed load per call.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
@@ -57,15 +59,68 @@ impl Counter {
     }
 }
 
-/// The report line(s) when profiling is on, else `None`.
+/// A count of events and of their items (calls and rows, steps and lanes).
+pub struct Tally {
+    name: &'static str,
+    events: AtomicU64,
+    items: AtomicU64,
+}
+
+impl Tally {
+    const fn new(name: &'static str) -> Tally {
+        Tally {
+            name,
+            events: AtomicU64::new(0),
+            items: AtomicU64::new(0),
+        }
+    }
+    /// Adds one event of `items` items when profiling is on.
+    #[inline]
+    pub fn add(&self, items: usize) {
+        if enabled() {
+            self.events.fetch_add(1, Ordering::Relaxed);
+            self.items.fetch_add(items as u64, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Lockstep steps of roll-outs on the true system (items: trajectories advanced).
+pub static SIM_STEPS: Tally = Tally::new("true-system steps (lockstep calls, trajectory-steps)");
+/// Batched model predictions of DaD's roll-outs, validation and test errors (items: states).
+pub static PREDICTIONS: Tally = Tally::new("model roll-out steps (batched calls, predictions)");
+/// Rows added to a learner's sufficient statistics (events: `add` calls).
+pub static FIT_ROWS: Tally = Tally::new("fit rows added (add calls, rows)");
+/// Solves of a learner's normal equations (items: feature width p).
+pub static SOLVES: Tally = Tally::new("fit solves (solves, sum of widths)");
+/// iLQR backward passes (the expert's included).
+pub static ILQR: Tally = Tally::new("ilqr backward passes (passes, -)");
+/// Controller syntheses on a learned model (LQR, iLQR, open loop).
+pub static SYNTHESES: Tally = Tally::new("syntheses (calls, -)");
+
+/// The report lines when profiling is on, else `None`.
 pub fn report() -> Option<String> {
     if !enabled() {
         return None;
     }
     let (calls, s, rate) = GRAM.read();
-    Some(format!(
+    let mut out = format!(
         "profile: rff gram update: {calls} blocks, {s:.3} s, {rate:.1} GFLOP/s (per thread)\n"
-    ))
+    );
+    for t in [
+        &SIM_STEPS,
+        &PREDICTIONS,
+        &FIT_ROWS,
+        &SOLVES,
+        &ILQR,
+        &SYNTHESES,
+    ] {
+        let (e, i) = (
+            t.events.load(Ordering::Relaxed),
+            t.items.load(Ordering::Relaxed),
+        );
+        out.push_str(&format!("profile: {}: {e} {i}\n", t.name));
+    }
+    Some(out)
 }
 
 #[cfg(test)]

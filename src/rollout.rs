@@ -131,6 +131,7 @@ pub fn rollouts(
                 rest = tail;
                 at = k + 1;
             }
+            crate::profile::SIM_STEPS.add(active.len());
             system.step_batch(&mut x, &u, Some(&mut gens));
         }
         let mut still = Vec::with_capacity(active.len());

@@ -396,6 +396,7 @@ impl Ilqr {
         for _ in 0..self.max_iterations {
             iterations += 1;
             let j = jac.get_or_insert_with(|| along(&plan));
+            crate::profile::ILQR.add(0);
             let Some((ks, ks_gain, expected)) = self.backward(j, task, &squash, &plan, mu) else {
                 mu = (mu * 10.0).max(1e-6);
                 if mu > self.mu_max {
@@ -517,6 +518,7 @@ impl Controller for Ilqr {
         system: &dyn System,
         task: &Task,
     ) -> Result<Box<dyn Policy>, ControlError> {
+        crate::profile::SYNTHESES.add(0);
         let x0 = system.observe(system.nominal_initial_state().as_ref());
         let (policy, _) = self.plan(model, system, task, &x0)?;
         Ok(Box::new(policy))

@@ -350,6 +350,7 @@ impl Controller for Lqr {
         system: &dyn System,
         task: &Task,
     ) -> Result<Box<dyn Policy>, ControlError> {
+        crate::profile::SYNTHESES.add(0);
         Ok(Box::new(self.solve(model, system, task)?))
     }
 }

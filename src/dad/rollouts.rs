@@ -147,6 +147,7 @@ impl Rollouts {
             if self.active.is_empty() {
                 break;
             }
+            crate::profile::PREDICTIONS.add(self.active.len());
             let (done, rest) = self.states.split_at_mut((t + 1) * b * n);
             let (x, next) = (&done[t * b * n..], &mut rest[..b * n]);
             if self.active.len() == b {

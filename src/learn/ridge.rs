@@ -125,6 +125,7 @@ pub struct RidgeFit {
 
 impl Fit for RidgeFit {
     fn add(&mut self, pairs: &PairSet) {
+        crate::profile::FIT_ROWS.add(pairs.len());
         let d = pairs.input_dim();
         let p = d + 1;
         let mut phi = Mat::<f64>::zeros(BLOCK_ROWS, p);
@@ -175,6 +176,7 @@ impl Fit for RidgeFit {
     }
 
     fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+        crate::profile::SOLVES.add(self.gram.nrows());
         let w = solve_penalized(&self.gram, &self.cross, &self.penalty, true)?;
         Ok(Box::new(RidgeModel::new(
             w,

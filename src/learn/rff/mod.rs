@@ -386,6 +386,7 @@ impl RffFit {
 
 impl Fit for RffFit {
     fn add(&mut self, pairs: &PairSet) {
+        crate::profile::FIT_ROWS.add(pairs.len());
         assert!(
             pairs.n_x == self.n_x && pairs.n_u == self.n_u,
             "rff fit started with (n, m) = ({}, {}) got pairs of ({}, {})",
@@ -420,6 +421,7 @@ impl Fit for RffFit {
     }
 
     fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+        crate::profile::SOLVES.add(self.width());
         if self.rows == 0 {
             return Err(FitError::Empty);
         }
