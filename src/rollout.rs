@@ -70,20 +70,20 @@ pub fn rollout(
     }
 }
 
-/// Roll-outs of `policy` from the simulator states `s0` advanced in lockstep, roll-out k
-/// drawing its noise from `rngs[k]`: at each step every roll-out still running acts and is
+/// Roll-outs from the simulator states `s0` advanced in lockstep, roll-out k driven by
+/// `policies[k]` and drawing its noise from `rngs[k]`: at each step every roll-out still running acts and is
 /// costed on its own, then one [`System::step_batch`] advances them all. Each roll-out gets
 /// the bits of [`rollout`] alone: the same draws from its generator in the same order, and
 /// `step_batch` has the bits of `step`.
 pub fn rollouts(
     system: &dyn System,
-    policy: &dyn Policy,
+    policies: &[&dyn Policy],
     task: &Task,
     s0: Vec<Col<f64>>,
     rngs: &mut [TrialRng],
 ) -> Vec<Rollout> {
     let (ns, m) = (system.state_dim(), system.control_dim());
-    let b = s0.len().min(rngs.len());
+    let b = s0.len().min(rngs.len()).min(policies.len());
     let mut sims: Vec<f64> = Vec::with_capacity(b * ns);
     let mut out: Vec<Rollout> = Vec::with_capacity(b);
     for s in s0.iter().take(b) {
@@ -114,7 +114,7 @@ pub fn rollouts(
         for &k in &active {
             let ro = &mut out[k];
             let xt = &ro.trajectory.states[t];
-            let uk = policy.act(t, xt.as_ref(), &mut rngs[k]);
+            let uk = policies[k].act(t, xt.as_ref(), &mut rngs[k]);
             ro.cost += task.stage_cost(system, t, xt.as_ref(), uk.as_ref());
             x.extend_from_slice(&sims[k * ns..(k + 1) * ns]);
             u.extend(uk.iter().copied());
@@ -168,6 +168,69 @@ pub fn rollouts(
     out
 }
 
+/// Roll-outs to run together in lockstep, of any policies: each with its generator, which
+/// gives its initial state and then its noise.
+#[derive(Default)]
+pub struct Batch<'a> {
+    policies: Vec<&'a dyn Policy>,
+    rngs: Vec<TrialRng>,
+}
+
+impl<'a> Batch<'a> {
+    /// An empty batch.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `n` roll-outs of `policy`, roll-out r on stream (seed, trial, purpose, base + r);
+    /// returns their indices in [`Batch::run`]'s result.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add(
+        &mut self,
+        policy: &'a dyn Policy,
+        n: usize,
+        seed: u64,
+        trial: u32,
+        purpose: Purpose,
+        base: u32,
+    ) -> std::ops::Range<usize> {
+        let start = self.rngs.len();
+        for r in 0..n {
+            self.policies.push(policy);
+            self.rngs
+                .push(stream(seed, trial, purpose, base + r as u32));
+        }
+        start..self.rngs.len()
+    }
+
+    /// Runs every roll-out ([`rollouts`]), in the order added.
+    pub fn run(mut self, system: &dyn System, task: &Task) -> Vec<Rollout> {
+        let s0 = self
+            .rngs
+            .iter_mut()
+            .map(|rng| system.sample_initial_state(rng))
+            .collect();
+        rollouts(system, &self.policies, task, s0, &mut self.rngs)
+    }
+}
+
+/// The mean cost and the failures of `rollouts`.
+pub fn score(rollouts: &[Rollout]) -> (f64, usize) {
+    let (total, failures) = rollouts
+        .iter()
+        .fold((0.0, 0), |(c, f), ro| (c + ro.cost, f + ro.failed as usize));
+    (total / rollouts.len() as f64, failures)
+}
+
+/// The non-empty trajectories of `rollouts` (what [`collect`] keeps).
+pub fn trajectories(rollouts: Vec<Rollout>) -> Vec<Trajectory> {
+    rollouts
+        .into_iter()
+        .map(|ro| ro.trajectory)
+        .filter(|t| !t.is_empty())
+        .collect()
+}
+
 /// `n` roll-outs of `policy`, roll-out r drawing its initial state and noise from stream
 /// (seed, trial, purpose, base + r), in lockstep ([`rollouts`]).
 #[allow(clippy::too_many_arguments)]
@@ -181,14 +244,9 @@ fn seeded_rollouts(
     purpose: Purpose,
     base: u32,
 ) -> Vec<Rollout> {
-    let mut rngs: Vec<TrialRng> = (0..n)
-        .map(|r| stream(seed, trial, purpose, base + r as u32))
-        .collect();
-    let s0 = rngs
-        .iter_mut()
-        .map(|rng| system.sample_initial_state(rng))
-        .collect();
-    rollouts(system, policy, task, s0, &mut rngs)
+    let mut b = Batch::new();
+    b.add(policy, n, seed, trial, purpose, base);
+    b.run(system, task)
 }
 
 /// Mean cost of `policy` over the trial's `n` roll-outs of `purpose` (roll-out r: initial
@@ -205,10 +263,9 @@ pub fn evaluate(
     trial: u32,
     purpose: Purpose,
 ) -> (f64, usize) {
-    let (total, failures) = seeded_rollouts(system, policy, task, n, seed, trial, purpose, 0)
-        .into_iter()
-        .fold((0.0, 0), |(c, f), ro| (c + ro.cost, f + ro.failed as usize));
-    (total / n as f64, failures)
+    score(&seeded_rollouts(
+        system, policy, task, n, seed, trial, purpose, 0,
+    ))
 }
 
 /// `n` roll-outs of `policy`, roll-out r drawing from stream (seed, trial, purpose, base + r).
@@ -223,11 +280,9 @@ pub fn collect(
     purpose: Purpose,
     base: u32,
 ) -> Vec<Trajectory> {
-    seeded_rollouts(system, policy, task, n, seed, trial, purpose, base)
-        .into_iter()
-        .map(|ro| ro.trajectory)
-        .filter(|t| !t.is_empty())
-        .collect()
+    trajectories(seeded_rollouts(
+        system, policy, task, n, seed, trial, purpose, base,
+    ))
 }
 
 #[cfg(test)]

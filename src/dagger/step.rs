@@ -12,7 +12,7 @@ use crate::dad::{learner_seed, multistep_error, ErrorMetric, Fitter, Validation}
 use crate::data::Trajectory;
 use crate::learn::Model;
 use crate::rng::{stream, Purpose};
-use crate::rollout::{collect, evaluate};
+use crate::rollout::{evaluate, score, trajectories, Batch};
 use crate::trial::Shared;
 
 /// What every iteration of a trial's loops reads.
@@ -126,7 +126,9 @@ impl Context<'_> {
     }
 
     /// DAgger steps (4), (5) and the aggregation (1, 2) at iteration `k` from `state` with
-    /// `fit`; the multi-step error on the loop's trajectories only when `plain_error`.
+    /// `fit`; the multi-step error on the loop's trajectories only when `plain_error`. The
+    /// evaluation roll-outs and the aggregated ones run as one lockstep batch (their streams
+    /// are their own, so each has the bits it has alone).
     pub fn step(&self, k: usize, state: &State<'_>, fit: &Fitted, plain_error: bool) -> Step {
         let spec = self.spec;
         let e = &spec.config.experiment;
@@ -154,51 +156,84 @@ impl Context<'_> {
                 match spec.controller.synthesize(model.as_ref(), sys, task) {
                     Err(ControlError::Diverged(_)) => s.status = "diverged".to_string(),
                     Err(other) => s.status = other.to_string(),
-                    Ok(policy) => {
-                        let policy: Arc<dyn Policy> = Arc::from(policy);
-                        let score = |purpose| {
-                            evaluate(sys, policy.as_ref(), task, n_eval, seed, trial, purpose)
-                        };
-                        let (cost, failures) = score(Purpose::Eval);
-                        // A new best-so-far policy (ties keep the earlier one; any policy
-                        // beats none): score it on the fresh roll-outs.
-                        if cost < state.best || (state.returned.is_none() && cost <= state.best) {
-                            s.fresh = Some(score(Purpose::FreshEval).0);
-                        }
-                        s.cost = cost;
-                        s.status = if failures > 0 { "crashed" } else { "ok" }.to_string();
-                        s.stable = (n_eval - failures) as f64 / n_eval as f64;
-                        s.policy = Some(policy);
-                    }
+                    Ok(policy) => s.policy = Some(Arc::from(policy)),
                 }
             }
         }
-        if k + 1 < e.iterations {
-            let current = s.policy.as_ref().or(state.current);
-            s.collected = self.aggregate(k, current);
+        let current = s.policy.as_ref().or(state.current);
+        let aggregation = (k + 1 < e.iterations).then(|| self.aggregation_policies(current));
+        let mut batch = Batch::new();
+        let eval = s
+            .policy
+            .as_ref()
+            .map(|p| batch.add(p.as_ref(), n_eval, seed, trial, Purpose::Eval, 0));
+        let base = (k as u32) * 1000;
+        let lanes = aggregation.as_ref().map(|((p, _), (x, _))| {
+            (
+                batch.add(
+                    p.as_ref(),
+                    e.policy_rollouts,
+                    seed,
+                    trial,
+                    Purpose::Collect,
+                    base,
+                ),
+                batch.add(
+                    x.as_ref(),
+                    e.explore_rollouts,
+                    seed,
+                    trial,
+                    Purpose::Explore,
+                    base,
+                ),
+            )
+        });
+        let mut results = batch.run(sys, task);
+        if let Some(((_, learned), (_, explore_learned))) = aggregation {
+            if let Some((own, explore)) = lanes {
+                let more = trajectories(results.drain(explore).collect());
+                let mine = trajectories(results.drain(own).collect());
+                s.collected = mine.into_iter().map(|t| (t, learned)).collect();
+                s.collected
+                    .extend(more.into_iter().map(|t| (t, explore_learned)));
+            }
+        }
+        if let (Some(range), Some(policy)) = (eval, &s.policy) {
+            let (cost, failures) = score(&results[range]);
+            // A new best-so-far policy (ties keep the earlier one; any policy beats none):
+            // score it on the fresh roll-outs.
+            if cost < state.best || (state.returned.is_none() && cost <= state.best) {
+                let fresh = evaluate(
+                    sys,
+                    policy.as_ref(),
+                    task,
+                    n_eval,
+                    seed,
+                    trial,
+                    Purpose::FreshEval,
+                );
+                s.fresh = Some(fresh.0);
+            }
+            s.cost = cost;
+            s.status = if failures > 0 { "crashed" } else { "ok" }.to_string();
+            s.stable = (n_eval - failures) as f64 / n_eval as f64;
         }
         s
     }
 
-    /// Roll-outs of the new policy (`current`, the fallback exploration policy before
-    /// there is one), plus the constant share of exploration, each with its closed-loop
-    /// label.
-    fn aggregate(&self, k: usize, current: Option<&Arc<dyn Policy>>) -> Vec<(Trajectory, bool)> {
+    /// The policies of the aggregation with their closed-loop labels: the new policy
+    /// (`current`; the fallback exploration policy before there is one) for its own
+    /// roll-outs, and the exploration policy (the policy itself without exploration).
+    #[allow(clippy::type_complexity)]
+    fn aggregation_policies(
+        &self,
+        current: Option<&Arc<dyn Policy>>,
+    ) -> ((Arc<dyn Policy>, bool), (Arc<dyn Policy>, bool)) {
         let spec = self.spec;
-        let e = &spec.config.experiment;
-        let (sys, task, seed, trial) = (spec.system.as_ref(), &spec.task, e.seed, self.trial);
         let shared = self.shared;
-        let base = (k as u32) * 1000;
         let fallback = shared.explore.as_ref().unwrap_or(&shared.random);
-        let policy = current.unwrap_or(fallback);
-        let run = |p: &Arc<dyn Policy>, n, purpose| {
-            collect(sys, p.as_ref(), task, n, seed, trial, purpose, base)
-        };
+        let policy = current.unwrap_or(fallback).clone();
         let learned = current.is_some();
-        let mut out: Vec<(Trajectory, bool)> = run(policy, e.policy_rollouts, Purpose::Collect)
-            .into_iter()
-            .map(|t| (t, learned))
-            .collect();
         let (explore, explore_learned) = match &spec.config.exploration {
             ExplorationConfig::EpsRandom(_) => (
                 spec.config.exploration.build(
@@ -217,8 +252,6 @@ impl Context<'_> {
             learned
         };
         let explore = explore.unwrap_or_else(|| policy.clone());
-        let more = run(&explore, e.explore_rollouts, Purpose::Explore);
-        out.extend(more.into_iter().map(|t| (t, explore_learned)));
-        out
+        ((policy, learned), (explore, explore_learned))
     }
 }
