@@ -15,7 +15,7 @@ use crate::control::explore::random_policy;
 use crate::control::{Policy, ZeroPolicy};
 use crate::data::Trajectory;
 use crate::rng::Purpose;
-use crate::rollout::{collect, evaluate};
+use crate::rollout::{evaluate, trajectories, Batch};
 
 /// Policies fixed for the whole experiment: the expert and the exploration policy.
 pub struct Shared {
@@ -212,52 +212,38 @@ impl TrialData {
         let e = &spec.config.experiment;
         let (sys, task, seed) = (spec.system.as_ref(), &spec.task, e.seed);
         let explore = shared.explore.as_ref().unwrap_or(&shared.random);
-        let mut initial = collect(
-            sys,
-            explore.as_ref(),
-            task,
-            e.initial_rollouts,
-            seed,
-            trial,
-            Purpose::InitialData,
-            0,
-        );
-        initial.extend(collect(
-            sys,
-            shared.random.as_ref(),
-            task,
-            e.initial_random_rollouts,
-            seed,
-            trial,
-            Purpose::InitialData,
-            1000,
-        ));
-        if let Ok(expert) = &shared.expert {
-            initial.extend(collect(
-                sys,
-                expert.as_ref(),
-                task,
-                e.initial_expert_rollouts,
-                seed,
-                trial,
-                Purpose::InitialData,
-                2000,
-            ));
-        }
         let test_policy = match (e.test_policy, &shared.expert) {
             (TestPolicy::Expert, Ok(expert)) => expert,
             _ => explore,
         };
-        let test = collect(
-            sys,
+        // One lockstep batch: the initial data (exploration, random, expert roll-outs) and
+        // the test trajectories, each on its own stream.
+        let mut batch = Batch::new();
+        let (ns, p) = (seed, Purpose::InitialData);
+        batch.add(explore.as_ref(), e.initial_rollouts, ns, trial, p, 0);
+        let random = shared.random.as_ref();
+        batch.add(random, e.initial_random_rollouts, ns, trial, p, 1000);
+        if let Ok(expert) = &shared.expert {
+            batch.add(
+                expert.as_ref(),
+                e.initial_expert_rollouts,
+                ns,
+                trial,
+                p,
+                2000,
+            );
+        }
+        let test_lanes = batch.add(
             test_policy.as_ref(),
-            task,
             TEST_ROLLOUTS,
-            seed,
+            ns,
             trial,
             Purpose::Test,
             0,
         );
+        let mut results = batch.run(sys, task);
+        let test = trajectories(results.drain(test_lanes).collect());
+        let initial = trajectories(results);
         TrialData {
             trial,
             initial,
