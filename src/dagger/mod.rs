@@ -1,6 +1,6 @@
 //! DAgger system identification (§2.2, Fig. 1 left) for one trial of one method:
 //! (1) execute the latest policy, (2) aggregate its trajectories plus a constant number of
-//! exploration roll-outs, (3) learn a model through the one [`Fitter`] — plain (`dagger`),
+//! exploration roll-outs, (3) learn a model through the one [`crate::dad::Fitter`] — plain (`dagger`),
 //! plain on DaD's training share (`dagger_half`, the split's null control) or with DaD
 //! (`dagger+dad`), (4) optimise a new policy on it, (5) evaluate it on the true system and
 //! track the best; the best-so-far policy is also scored on fresh roll-outs that no

@@ -215,7 +215,7 @@ impl Lanes for Portable4 {
 }
 
 /// Four lanes in an AVX2 register. Only kernels dispatched after checking AVX2 and FMA
-/// ([`crate::lane_dispatch`]) create values of it, which every `unsafe` block below relies on.
+/// (`lane_dispatch!`, [`crate::simd`]) create values of it, which every `unsafe` block below relies on.
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 pub struct Avx2x4(__m256d);
@@ -302,7 +302,7 @@ impl Lanes for Avx2x4 {
 }
 
 /// Eight lanes in an AVX-512 register. Only kernels dispatched after checking AVX-512 F/DQ
-/// ([`crate::lane_dispatch`]) create values of it, which every `unsafe` block relies on.
+/// (`lane_dispatch!`, [`crate::simd`]) create values of it, which every `unsafe` block relies on.
 #[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 pub struct Avx512x8(__m512d);

@@ -9,7 +9,7 @@
 //!
 //! The value part performs exactly the `f64` operations of the generic code, so the value of
 //! a dual evaluation equals the `f64` evaluation bit for bit. The same generic code runs on
-//! lanes of f64 ([`crate::simd::lanes`]: several trajectories advanced in lockstep), again
+//! lanes of f64 (`simd::lanes`: several trajectories advanced in lockstep), again
 //! with the bits of `f64` in every lane. `sin_cos` is [`crate::simd::trig::sin_cos`] for all
 //! of them (not libm's, which has no lane version), so the three agree.
 

@@ -153,7 +153,7 @@ impl Model for RffModel {
         }
     }
 
-    /// Every state of the batch at once on lanes ([`super::block::predict`]).
+    /// Every state of the batch at once on lanes (`block::predict`).
     fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         let b = x.len().checked_div(self.n_x).unwrap_or(0);
         assert!(
