@@ -223,19 +223,33 @@ pub fn solve_penalized(
     penalty: &[f64],
     last_free: bool,
 ) -> Result<Mat<f64>, FitError> {
+    solve_penalized_owned(gram.clone(), cross, penalty, last_free)
+}
+
+/// [`solve_penalized`] on a G the caller gives up (no copy of it is made; its diagonal is
+/// restored between attempts, so each attempt factors exactly G + diag(penalty)).
+///
+/// # Errors
+/// As [`solve_penalized`].
+pub fn solve_penalized_owned(
+    mut gram: Mat<f64>,
+    cross: &Mat<f64>,
+    penalty: &[f64],
+    last_free: bool,
+) -> Result<Mat<f64>, FitError> {
     let p = gram.nrows();
     if !gram.is_all_finite() || !cross.is_all_finite() || !penalty.iter().all(|v| v.is_finite()) {
         return Err(FitError::NonFinite("sufficient statistics"));
     }
     let penalised = if last_free { p.saturating_sub(1) } else { p };
     let trace: f64 = (0..p).map(|i| gram[(i, i)]).sum::<f64>() / p as f64;
+    let diagonal: Vec<f64> = (0..p).map(|i| gram[(i, i)]).collect();
     let mut lam = penalty.to_vec();
     for _ in 0..5 {
-        let mut a = gram.clone();
         for (i, l) in lam.iter().enumerate().take(penalised) {
-            a[(i, i)] += l;
+            gram[(i, i)] = diagonal[i] + l;
         }
-        if let Ok(llt) = a.llt(Side::Lower) {
+        if let Ok(llt) = gram.llt(Side::Lower) {
             let w = llt.solve(cross);
             if w.is_all_finite() {
                 return Ok(w);

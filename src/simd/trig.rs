@@ -5,8 +5,8 @@
 //! π/2 split in three doubles (p₁ + p₂ + p₃ = π/2 to ~160 bits), then the Taylor series of
 //! sin r to r¹⁷ and of cos r to r¹⁶ (truncation below 1e-19 on |r| ≤ π/4) by Estrin's scheme,
 //! and the quadrant q mod 4 picks and signs them. Arguments beyond ±[`REDUCED_LIMIT`], and
-//! NaN or infinite ones, go to the standard library lane by lane, and beyond ±[`HUGE`] to
-//! an fmod reduction (rare: a diverging model's features).
+//! NaN or infinite ones, go to the standard library lane by lane, beyond ±[`HUGE`] to an
+//! fmod reduction and beyond ±[`PHASELESS`] to (0, 1) (rare: a diverging model's features).
 
 use super::lanes::Lanes;
 
@@ -16,6 +16,9 @@ pub const REDUCED_LIMIT: f64 = 1e6;
 /// by fmod with the double nearest 2π instead: deterministic and bounded, but with an
 /// absolute error up to |x|·4e-17. Only a diverging model's features get there.
 pub const HUGE: f64 = 134_217_728.0;
+/// From 2⁵³ on, neighbouring doubles are at least 2 apart (a third of a turn): the phase is
+/// lost, and sin, cos are taken as 0, 1 (finite arguments; NaN and ∞ give NaN).
+pub const PHASELESS: f64 = 9_007_199_254_740_992.0;
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// π/2 = P1 + P2 + P3: P1 is π/2 rounded, P2 the rounded remainder, P3 the next one.
@@ -100,7 +103,10 @@ fn wild_lanes<V: Lanes>(x: V, s: V, c: V) -> (V, V) {
     c.store(&mut cs);
     for l in 0..V::LANES {
         let x = xs[l];
-        if x.abs() > HUGE {
+        if x.is_finite() && x.abs() >= PHASELESS {
+            // Neighbouring doubles are ≥ 2 apart: no phase is left to compute.
+            (ss[l], cs[l]) = (0.0, 1.0);
+        } else if x.is_finite() && x.abs() > HUGE {
             // fmod is exact; the remainder is of x modulo 2π as rounded, not of the true 2π.
             let (s, c) = sin_cos_reduced(x % std::f64::consts::TAU);
             (ss[l], cs[l]) = (s, c);
@@ -196,12 +202,16 @@ mod tests {
 
     #[test]
     fn huge_arguments_give_bounded_deterministic_values() {
-        for x in [2e8, -3.3e12, 1e300, f64::MAX] {
+        for x in [2e8, -3.3e12, 8e15] {
             let (s, c) = sin_cos(x);
             assert!(s.abs() <= 1.0 && c.abs() <= 1.0 && (s * s + c * c - 1.0).abs() < 1e-15);
             let (s0, _) = sin_cos_reduced(x % std::f64::consts::TAU);
             assert_eq!(s.to_bits(), s0.to_bits());
         }
+        for x in [PHASELESS, -1e300, f64::MAX] {
+            assert_eq!(sin_cos(x), (0.0, 1.0));
+        }
+        assert!(sin_cos(f64::INFINITY).0.is_nan());
     }
 
     #[test]

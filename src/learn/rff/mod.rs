@@ -23,7 +23,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use super::features::clear_avx_upper;
-use super::ridge::solve_ridge;
+use super::ridge::solve_penalized_owned;
 use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
 use crate::config::check::{self, Invalid};
 use crate::data::PairSet;
@@ -427,7 +427,8 @@ impl Fit for RffFit {
         }
         let lambda = self.alpha * self.rows as f64;
         let (gram, cross) = self.statistics();
-        let weights = solve_ridge(&gram, &cross, lambda, true);
+        let penalty = vec![lambda; gram.nrows()];
+        let weights = solve_penalized_owned(gram, &cross, &penalty, true);
         // The factorisation's products may leave the AVX state dirty for the caller.
         clear_avx_upper();
         Ok(Box::new(RffModel::new(

@@ -1,6 +1,6 @@
 //! Tests of the RFF learner, its fit and its model.
 use super::*;
-use crate::learn::ridge::Ridge;
+use crate::learn::ridge::{solve_ridge, Ridge};
 
 /// Σ aᵢbᵢ with eight independent partial sums (so the loop vectorises without reordering
 /// a single sum).
