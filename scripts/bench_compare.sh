@@ -18,6 +18,7 @@ export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 dad_seconds() { # config, extra --set...
     local cfg=$1; shift
     local t0 t1
+    rm -rf "${OUT:?}/$cfg"
     t0=$(date +%s.%N)
     "$DAD" run "configs/$cfg.toml" --set experiment.trials=1 "$@" --threads 1 --quiet --force \
         --out "$OUT/$cfg" >/dev/null

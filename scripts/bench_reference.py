@@ -16,7 +16,8 @@ in the counts `dad` reports for the same trial with `DAD_PROFILE=1`:
         --quiet --force --out /tmp/y
 
 (the cartpole's expert is left out: its 370 serial iLQR iterations are reported apart; the
-cartpole loops do not use it). The counts below are those lines, measured on commit
+cartpole loops do not use it). The RFF bandwidth heuristic of the 30 fits started (a median
+of ~2e5 pairwise distances each) is left out: it is below 1 % of either side. The counts below are those lines, measured on commit
 `issue12`; they do not depend on the machine. `--scale S` runs the fraction S of every
 count and prints the time scaled back to the whole trial (the cartpole's 5.7e4 lockstep
 RK4 calls of 500 sub-steps take numpy minutes). Prints `seconds <t>` last.
@@ -31,9 +32,9 @@ import scipy.linalg as sla
 COUNTS = {
     # lockstep sim calls, trajectory-steps; batched prediction calls, predictions;
     # fit add calls, rows; solves; iLQR backward passes; syntheses
-    "cartpole": dict(sim=(10600, 56900), pred=(56000, 547000), fit=(270, 229371),
+    "cartpole": dict(sim=(5100, 56900), pred=(56000, 547000), fit=(270, 229371),
                      solves=270, ilqr=124, synth=30),
-    "helicopter": dict(sim=(10055, 27026), pred=(26000, 148070), fit=(120, 59677),
+    "helicopter": dict(sim=(4838, 27026), pred=(26000, 148070), fit=(120, 59677),
                        solves=120, ilqr=0, synth=31),
 }
 

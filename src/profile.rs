@@ -90,6 +90,8 @@ pub static SIM_STEPS: Tally = Tally::new("true-system steps (lockstep calls, tra
 pub static PREDICTIONS: Tally = Tally::new("model roll-out steps (batched calls, predictions)");
 /// Rows added to a learner's sufficient statistics (events: `add` calls).
 pub static FIT_ROWS: Tally = Tally::new("fit rows added (add calls, rows)");
+/// RFF fits started (items: the rows of the bandwidth heuristic's pairwise distances).
+pub static STARTS: Tally = Tally::new("rff starts (starts, bandwidth sample rows)");
 /// Solves of a learner's normal equations (items: feature width p).
 pub static SOLVES: Tally = Tally::new("fit solves (solves, sum of widths)");
 /// iLQR backward passes (the expert's included).
@@ -110,6 +112,7 @@ pub fn report() -> Option<String> {
         &SIM_STEPS,
         &PREDICTIONS,
         &FIT_ROWS,
+        &STARTS,
         &SOLVES,
         &ILQR,
         &SYNTHESES,

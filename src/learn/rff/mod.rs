@@ -108,6 +108,7 @@ impl Rff {
 
     /// The fit of `first`, concretely typed (see [`Learner::start`]).
     fn start_fit(&self, first: &PairSet, seed: u64) -> Result<RffFit, FitError> {
+        crate::profile::STARTS.add(first.len().min(BANDWIDTH_SAMPLE));
         check_pairs(first)?;
         let scaler = Standardizer::from_pairs(first);
         let sigma = self.bandwidth * median_distance(first, &scaler, seed);
