@@ -226,6 +226,9 @@ fn run(args: RunArgs) -> Result<(), CliError> {
     store::prepare(&out).map_err(|e| CliError::Run(e.into()))?;
     store::write(&out, &spec, &result, args.save_trajectories)
         .map_err(|e| CliError::Run(e.into()))?;
+    if let Some(line) = crate::profile::report() {
+        eprint!("{line}");
+    }
     if !args.quiet {
         print!("{}", output::summary(&result, &spec.config.experiment.name));
         println!("results in {}", out.display());

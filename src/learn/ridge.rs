@@ -125,6 +125,7 @@ pub struct RidgeFit {
 
 impl Fit for RidgeFit {
     fn add(&mut self, pairs: &PairSet) {
+        crate::profile::FIT_ROWS.add(pairs.len());
         let d = pairs.input_dim();
         let p = d + 1;
         let mut phi = Mat::<f64>::zeros(BLOCK_ROWS, p);
@@ -175,6 +176,7 @@ impl Fit for RidgeFit {
     }
 
     fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+        crate::profile::SOLVES.add(self.gram.nrows());
         let w = solve_penalized(&self.gram, &self.cross, &self.penalty, true)?;
         Ok(Box::new(RidgeModel::new(
             w,
@@ -221,19 +223,33 @@ pub fn solve_penalized(
     penalty: &[f64],
     last_free: bool,
 ) -> Result<Mat<f64>, FitError> {
+    solve_penalized_owned(gram.clone(), cross, penalty, last_free)
+}
+
+/// [`solve_penalized`] on a G the caller gives up (no copy of it is made; its diagonal is
+/// restored between attempts, so each attempt factors exactly G + diag(penalty)).
+///
+/// # Errors
+/// As [`solve_penalized`].
+pub fn solve_penalized_owned(
+    mut gram: Mat<f64>,
+    cross: &Mat<f64>,
+    penalty: &[f64],
+    last_free: bool,
+) -> Result<Mat<f64>, FitError> {
     let p = gram.nrows();
     if !gram.is_all_finite() || !cross.is_all_finite() || !penalty.iter().all(|v| v.is_finite()) {
         return Err(FitError::NonFinite("sufficient statistics"));
     }
     let penalised = if last_free { p.saturating_sub(1) } else { p };
     let trace: f64 = (0..p).map(|i| gram[(i, i)]).sum::<f64>() / p as f64;
+    let diagonal: Vec<f64> = (0..p).map(|i| gram[(i, i)]).collect();
     let mut lam = penalty.to_vec();
     for _ in 0..5 {
-        let mut a = gram.clone();
         for (i, l) in lam.iter().enumerate().take(penalised) {
-            a[(i, i)] += l;
+            gram[(i, i)] = diagonal[i] + l;
         }
-        if let Ok(llt) = a.llt(Side::Lower) {
+        if let Ok(llt) = gram.llt(Side::Lower) {
             let w = llt.solve(cross);
             if w.is_all_finite() {
                 return Ok(w);
@@ -474,6 +490,15 @@ impl Model for RidgeModel {
     }
     fn as_any(&self) -> Option<&dyn std::any::Any> {
         Some(self)
+    }
+    /// The weights, the standardisation and the dimensions (the rest is derived from them).
+    fn bit_identical(&self, other: &dyn Model) -> bool {
+        let Some(o) = other.as_any().and_then(|a| a.downcast_ref::<RidgeModel>()) else {
+            return false;
+        };
+        (self.n_x, self.n_u) == (o.n_x, o.n_u)
+            && super::same_mat_bits(self.weights.as_ref(), o.weights.as_ref())
+            && self.scaler.bit_identical(&o.scaler)
     }
 }
 
