@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::arrays::trajectories;
+use crate::guard::released;
 use crate::model::{Provenance, PyModel};
 use crate::settings::{config_error, overrides};
 
@@ -53,12 +54,10 @@ pub fn fit<'py>(
         }
     }
     let file = file_of(sets);
-    let outcome = py
-        .detach(|| fit_file(&file, &cfg, DATA_LABEL))
-        .map_err(|e| match e {
-            FitCommandError::Fit(_) => PyRuntimeError::new_err(e.to_string()),
-            _ => PyValueError::new_err(e.to_string()),
-        })?;
+    let outcome = released(py, || fit_file(&file, &cfg, DATA_LABEL))?.map_err(|e| match e {
+        FitCommandError::Fit(_) => PyRuntimeError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    })?;
     let projection =
         StateProjection::of_saved(&resolved, file.state_dim()).map_err(PyValueError::new_err)?;
     let wrap = |model: &Arc<dyn dad::learn::Model>, method: &str, it: usize, err: f64| {

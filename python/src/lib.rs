@@ -6,6 +6,7 @@
 mod arrays;
 mod demo;
 mod fit;
+mod guard;
 mod model;
 mod settings;
 

@@ -17,6 +17,7 @@ use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::arrays::{check_finite, shape, trajectories, value_error};
+use crate::guard::released;
 
 /// What a saved model file records besides the map.
 #[derive(Clone)]
@@ -163,11 +164,11 @@ impl PyModel {
         let (xv, uv) = (contiguous(&x), contiguous(&u));
         let n = self.model.state_dim();
         let model = self.model.clone();
-        let out = py.detach(move || {
+        let out = released(py, move || {
             let mut out = vec![0.0; rows * n];
             model.predict_batch(&xv, &uv, &mut out);
             out
-        });
+        })?;
         Array2::from_shape_vec((rows, n), out)
             .map_err(|e| value_error(e.to_string()))
             .map(|a| a.into_pyarray(py))
@@ -208,10 +209,10 @@ impl PyModel {
             .collect();
         let t = us.len();
         let (model, projection) = (self.model.clone(), self.projection.clone());
-        let states = py.detach(move || {
+        let states = released(py, move || {
             let project = |x: &mut [f64]| projection.apply(x);
             rollout(model.as_ref(), &start, &us, &project)
-        });
+        })?;
         let mut out = Array2::from_elem((t + 1, n), f64::NAN);
         for (k, s) in states.iter().enumerate() {
             for (j, v) in values(s).iter().enumerate() {
@@ -234,7 +235,7 @@ impl PyModel {
         let (n, m) = self.dims();
         let (xv, uv) = (contiguous(&x), contiguous(&u));
         let model = self.model.clone();
-        let (a, b) = py.detach(move || {
+        let (a, b) = released(py, move || {
             let mut a = Array3::zeros((rows, n, n));
             let mut b = Array3::zeros((rows, n, m));
             for k in 0..rows {
@@ -251,7 +252,7 @@ impl PyModel {
                 }
             }
             (a, b)
-        });
+        })?;
         Ok((a.into_pyarray(py), b.into_pyarray(py)))
     }
 
@@ -271,10 +272,10 @@ impl PyModel {
             Some(self.dims()),
         )?;
         let (model, projection) = (self.model.clone(), self.projection.clone());
-        Ok(py.detach(move || {
+        released(py, move || {
             let project = |x: &mut [f64]| projection.apply(x);
             multistep_error(model.as_ref(), &trajs, &project)
-        }))
+        })
     }
 
     /// Writes the model in the CLI's format (`dad eval --model PATH` reads it).

@@ -70,3 +70,33 @@ def test_settings_resolve_like_the_cli(dad_bin):
     assert 'selection_error = "aligned"' in resolved
     # The authors' preset is the default.
     assert 'selection_error = "offset"' in dad.defaults()
+
+
+def test_a_rust_panic_is_a_runtime_error_and_the_interpreter_carries_on(monkeypatch, data):
+    # DAD_PYTHON_TEST_PANIC makes the engine panic inside every GIL-released section
+    # (python/src/guard.rs): the panic must surface as RuntimeError, catchable by
+    # `except Exception`, and leave the module usable.
+    xs, us = data
+    fit = dad.fit(xs, us)
+    model = fit.dad
+    x, u = xs[0][:-1], us[0]
+    monkeypatch.setenv("DAD_PYTHON_TEST_PANIC", "1")
+    calls = {
+        "fit": lambda: dad.fit(xs, us),
+        "predict": lambda: model.predict(x, u),
+        "rollout": lambda: model.rollout(xs[0][0], us[0]),
+        "jacobians": lambda: model.jacobians(x, u),
+        "multistep_error": lambda: model.multistep_error(list(xs[:2]), list(us[:2])),
+    }
+    for name, call in calls.items():
+        try:
+            call()
+        except Exception as e:  # noqa: BLE001 - the point: an ordinary Exception
+            assert isinstance(e, RuntimeError), name
+            assert "dad: internal error (please report): DAD_PYTHON_TEST_PANIC is set" in str(e), name
+        else:
+            raise AssertionError(f"{name}: no exception with the panic hook set")
+    monkeypatch.delenv("DAD_PYTHON_TEST_PANIC")
+    again = dad.fit(xs, us)
+    assert again.error("dad", "validation") == fit.error("dad", "validation")
+    np.testing.assert_array_equal(again.dad.predict(x, u), model.predict(x, u))
