@@ -14,8 +14,13 @@ after=${2:?usage: compare_outputs.sh BEFORE AFTER [WORKDIR]}
 work=${3:-$(mktemp -d)}
 repo=$(cd "$(dirname "$0")/.." && pwd)
 mkdir -p "$work"
-before=$(realpath "$before")
-after=$(realpath "$after")
+# Both run as `dad` (clap's usage lines name the binary).
+for side in before after; do
+    mkdir -p "$work/bin-$side"
+    cp "${!side}" "$work/bin-$side/dad"
+done
+before=$work/bin-before/dad
+after=$work/bin-after/dad
 
 # The same demo data set for both (the authors' 50 trajectories, seed 0, 20 test ones),
 # written once per WORKDIR by the `demo_data` example ($DEMO_DATA: a built one).

@@ -295,15 +295,25 @@ pub fn render(header: &str, rows: &[Diagnosis]) -> String {
     s
 }
 
-/// `dad diagnose` arguments.
-#[derive(Debug, clap::Args)]
+/// Runs `dad diagnose`: loads the config and returns the rendered table.
+///
+/// # Errors
+/// [`crate::Error::Config`] for a bad config, [`crate::Error::Input`] for one `dad diagnose`
+/// cannot study (not LQR) or fits that fail.
+pub fn run(args: &DiagnoseArgs) -> Result<String, crate::Error> {
+    let spec = crate::experiment::load_spec(Some(&args.config), &args.set)?;
+    let (header, rows) = diagnose(&spec, args.iteration)
+        .map_err(|e| crate::Error::Input(format!("{}: {e}", args.config.display())))?;
+    Ok(render(&header, &rows))
+}
+
+/// `dad diagnose` settings.
+#[derive(Debug, Clone, Default)]
 pub struct DiagnoseArgs {
     /// An experiment config whose controller is `lqr` (helicopter, Baxter).
     pub config: std::path::PathBuf,
     /// The DAgger iteration whose data sets are fitted (0 = the initial data).
-    #[arg(long, default_value_t = 0)]
     pub iteration: usize,
     /// Override a key: `--set experiment.trials=2` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }

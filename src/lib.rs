@@ -23,7 +23,6 @@
 //! DaD demo data set.
 #![warn(missing_docs)]
 
-pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod control;
@@ -32,6 +31,8 @@ pub mod dagger;
 pub mod data;
 pub mod demo;
 pub mod diagnose;
+pub mod error;
+pub mod experiment;
 pub mod interrupt;
 pub mod learn;
 pub mod lock;
@@ -52,3 +53,5 @@ pub mod system;
 pub mod task;
 pub mod trajio;
 pub mod trial;
+
+pub use error::Error;

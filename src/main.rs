@@ -1,13 +1,15 @@
-//! The `dad` binary: parse the command line, dispatch, map errors to exit codes
-//! (0 success, 2 bad input, 1 a failure while running).
+//! The `dad` binary: parse the command line, dispatch to the library, map its error to the
+//! exit code (0 success, 2 bad input, 1 a failure while running): [`cli`].
+
+mod cli;
 
 use clap::Parser;
 
 fn main() {
-    let cli = dad::cli::Cli::parse();
-    if let Err(e) = dad::cli::dispatch(cli) {
+    let parsed = cli::Cli::parse();
+    if let Err(e) = cli::dispatch(parsed) {
         let msg = e.to_string();
         eprintln!("error: {}", msg.lines().next().unwrap_or("unknown error"));
-        std::process::exit(e.exit_code());
+        std::process::exit(cli::exit_code(&e));
     }
 }

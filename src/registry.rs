@@ -199,6 +199,18 @@ fn entry<T: Serialize>(
     }
 }
 
+/// `dad list`: one line per entry (kind, name, what it is), then its defaults indented.
+pub fn list_text() -> String {
+    let mut s = String::new();
+    for e in entries() {
+        s.push_str(&format!("{:<12} {:<14} {}\n", e.kind, e.name, e.about));
+        for line in e.defaults.lines() {
+            s.push_str(&format!("    {line}\n"));
+        }
+    }
+    s
+}
+
 /// Every registered component with its defaults, for `dad list`.
 pub fn entries() -> Vec<Entry> {
     use crate::control::explore::*;

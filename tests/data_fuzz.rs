@@ -519,14 +519,14 @@ fn model_case(model: &Path, data: &Path, pred: Option<PathBuf>) -> Result<Outcom
         state_columns: None,
         control_columns: None,
     };
-    let checked = |r: Result<(), dad::cli::CliError>| -> Result<Outcome, String> {
+    let checked = |r: Result<String, dad::Error>| -> Result<Outcome, String> {
         match r {
-            Ok(()) => Ok(Outcome::Accepted),
-            Err(e) if e.exit_code() == 2 => {
+            Ok(_) => Ok(Outcome::Accepted),
+            Err(e) if e.is_input() => {
                 one_line(&e.to_string(), "")?;
                 Ok(Outcome::Rejected)
             }
-            Err(e) => Err(format!("exit {}: {e}", e.exit_code())),
+            Err(e) => Err(format!("a failure while running (exit 1): {e}")),
         }
     };
     let evaluated = checked(eval::run(EvalArgs {

@@ -628,9 +628,3 @@ fn bad_settings_and_an_occupied_folder_exit_2() {
         .assert()
         .success();
 }
-
-#[test]
-fn command_line_definition_is_consistent() {
-    use clap::CommandFactory;
-    dad::cli::Cli::command().debug_assert();
-}

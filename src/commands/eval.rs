@@ -7,9 +7,9 @@ use std::path::PathBuf;
 
 use super::fit::{model_columns, StateProjection};
 use super::{num, write_folder, DataArgs};
-use crate::cli::CliError;
 use crate::dad::{multistep_error, rollout, trajectory_error, Projection};
 use crate::data::Trajectory;
+use crate::error::Error;
 use crate::learn::Model;
 use crate::model_file::ModelFile;
 use crate::trajio::{Logged, Split, TrajectoryFile};
@@ -97,22 +97,17 @@ pub fn horizon_csv(curve: &[HorizonPoint]) -> String {
 }
 
 /// `dad eval` arguments.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct EvalArgs {
     /// A model saved by `dad fit` (`dad.model.json`, `initial.model.json`).
-    #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
     /// The data file and its columns (default: the columns the model was fitted on).
-    #[command(flatten)]
     pub data: DataArgs,
     /// Only the trajectories of this split (`train`, `validation`, `test`).
-    #[arg(long, value_name = "SPLIT")]
     pub split: Option<String>,
     /// Write `summary.csv`, `trajectories.csv` and `horizon.csv` into this folder.
-    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Overwrite earlier files in `--out`.
-    #[arg(long)]
     pub force: bool,
 }
 
@@ -121,18 +116,18 @@ pub struct EvalArgs {
 /// with (`fit.projection` in its config).
 ///
 /// # Errors
-/// [`CliError::Usage`] (exit 2) for a bad model file, bad data, an unknown split or a
+/// [`Error::Input`] (exit 2) for a bad model file, bad data, an unknown split or a
 /// dimension mismatch.
 pub fn load(
     model: &std::path::Path,
     data: &DataArgs,
     split: Option<&str>,
-) -> Result<(ModelFile, Box<dyn Model>, TrajectoryFile, StateProjection), CliError> {
-    let mf = ModelFile::read(model).map_err(|e| CliError::Usage(e.to_string()))?;
-    let m = mf.build().map_err(|e| CliError::Usage(e.to_string()))?;
+) -> Result<(ModelFile, Box<dyn Model>, TrajectoryFile, StateProjection), Error> {
+    let mf = ModelFile::read(model).map_err(|e| Error::Input(e.to_string()))?;
+    let m = mf.build().map_err(|e| Error::Input(e.to_string()))?;
     let mut file = data.read(Some(&model_columns(&mf)))?;
     if file.state_dim() != m.state_dim() || file.control_dim() != m.control_dim() {
-        return Err(CliError::Usage(format!(
+        return Err(Error::Input(format!(
             "{}: {} states and {} controls, but the model {} has {} and {}",
             data.data.display(),
             file.state_dim(),
@@ -143,14 +138,14 @@ pub fn load(
         )));
     }
     let projection = StateProjection::of_saved(&mf.config, m.state_dim())
-        .map_err(|e| CliError::Usage(format!("{}: {e}", model.display())))?;
+        .map_err(|e| Error::Input(format!("{}: {e}", model.display())))?;
     if let Some(s) = split {
         let s = Split::parse(s).ok_or_else(|| {
-            CliError::Usage(format!("--split {s}: expected train, validation or test"))
+            Error::Input(format!("--split {s}: expected train, validation or test"))
         })?;
         file.trajectories.retain(|l| l.split == s);
         if file.trajectories.is_empty() {
-            return Err(CliError::Usage(format!(
+            return Err(Error::Input(format!(
                 "{}: no trajectory has split {}",
                 data.data.display(),
                 s.as_str()
@@ -163,8 +158,10 @@ pub fn load(
 /// Runs `dad eval`.
 ///
 /// # Errors
-/// Exit 2 for bad input (nothing written), 1 when files cannot be written.
-pub fn run(args: EvalArgs) -> Result<(), CliError> {
+/// [`Error::Input`] for bad input (nothing written), [`Error::Run`] when files cannot be
+/// written. Returns the text for stdout.
+pub fn run(args: EvalArgs) -> Result<String, Error> {
+    use std::fmt::Write as _;
     let (mf, model, file, projection) = load(&args.model, &args.data, args.split.as_deref())?;
     let m = model.as_ref();
     let project = |x: &mut [f64]| projection.apply(x);
@@ -203,7 +200,9 @@ pub fn run(args: EvalArgs) -> Result<(), CliError> {
             args.force,
         )?;
     }
-    println!(
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
         "dad eval {} ({}, {}, DaD iteration {}) on {}",
         args.model.display(),
         mf.model.learner(),
@@ -211,9 +210,10 @@ pub fn run(args: EvalArgs) -> Result<(), CliError> {
         mf.dad_iteration,
         args.data.data.display()
     );
-    println!("multi-step error:");
+    let _ = writeln!(text, "multi-step error:");
     for (name, trajs) in &sets {
-        println!(
+        let _ = writeln!(
+            text,
             "  {name:<12} {:>5} trajectories  {}",
             trajs.len(),
             num(multistep_error(m, trajs, &project))
@@ -226,11 +226,11 @@ pub fn run(args: EvalArgs) -> Result<(), CliError> {
         })
         .map(|p| format!("k={} {:.6}", p.horizon, p.error))
         .collect();
-    println!("k-step error: {}", marks.join(", "));
+    let _ = writeln!(text, "k-step error: {}", marks.join(", "));
     if let Some(out) = &args.out {
-        println!("files in {}", out.display());
+        let _ = writeln!(text, "files in {}", out.display());
     }
-    Ok(())
+    Ok(text)
 }
 
 /// `trajectories.csv`: `traj,split,steps,error`, one row per trajectory.

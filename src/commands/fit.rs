@@ -13,10 +13,10 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{num, write_folder, DataArgs};
-use crate::cli::CliError;
 use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
 use crate::data::Trajectory;
+use crate::error::Error;
 use crate::learn::{FitError, Model};
 use crate::model_file::{ModelFile, ModelFileError};
 use crate::registry::LearnerConfig;
@@ -462,25 +462,19 @@ fn short(v: f64) -> String {
 }
 
 /// `dad fit` arguments.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct FitArgs {
     /// The data file and its columns.
-    #[command(flatten)]
     pub data: DataArgs,
     /// Learner, at its defaults before `--set` (`ridge` or `rff`; default ridge).
-    #[arg(long, value_name = "NAME")]
     pub learner: Option<String>,
     /// Override a setting: `--set dad.iterations=10`, `--set learner.ridge.alpha=1e-3`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Output folder (default `results/fit-<data file stem>`).
-    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Overwrite the files of an earlier fit in the output folder.
-    #[arg(long)]
     pub force: bool,
     /// Print nothing on success.
-    #[arg(long)]
     pub quiet: bool,
 }
 
@@ -489,18 +483,18 @@ pub struct FitArgs {
 /// # Errors
 /// Exit 2 for bad settings, data the learner cannot fit, or an occupied output folder
 /// (nothing written); exit 1 when the files cannot be written (the folder then reads as
-/// incomplete: no `done`).
-pub fn run(args: FitArgs) -> Result<(), CliError> {
+/// incomplete: no `done`). Returns the text for stdout (the summary; empty when `quiet`).
+pub fn run(args: FitArgs) -> Result<String, Error> {
     let (cfg, resolved) = FitConfig::load(args.learner.as_deref(), &args.set)?;
     let file = args.data.read(None)?;
     let label = args.data.data.display().to_string();
     // The learner failing on the data (non-finite pairs, a singular fit) is bad input too.
     let outcome = fit(&file, &cfg, &label).map_err(|e| match e {
         FitCommandError::NoTraining(_) | FitCommandError::Projection(_) => {
-            CliError::Usage(e.to_string())
+            Error::Input(e.to_string())
         }
-        FitCommandError::Fit(_) => CliError::Usage(format!("{label}: {e}")),
-        FitCommandError::Save(_) => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+        FitCommandError::Fit(_) => Error::Input(format!("{label}: {e}")),
+        FitCommandError::Save(_) => Error::Run(format!("{label}: {e}")),
     })?;
     let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {
         ModelFile::new(
@@ -516,10 +510,10 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         .map(|f| f.to_json())
         .map_err(|e| match e {
             // Finite data near the largest floats can still give a model that is not.
-            ModelFileError::Invalid { msg, .. } => CliError::Usage(format!(
+            ModelFileError::Invalid { msg, .. } => Error::Input(format!(
                 "{label}: the fitted {method} model cannot be saved: {msg}"
             )),
-            e => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+            e => Error::Run(format!("{label}: {e}")),
         })
     };
     let initial_err = outcome
@@ -554,24 +548,21 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         PathBuf::from("results").join(format!("fit-{stem}"))
     });
     write_folder(&out, &files, args.force)?;
-    if !args.quiet {
-        print!(
-            "{}",
-            summary_text(
-                &outcome,
-                cfg.learner.name(),
-                &label,
-                file.state_dim(),
-                file.control_dim()
-            )
-        );
-        println!(
-            "models: {} and {}",
-            out.join("initial.model.json").display(),
-            out.join("dad.model.json").display()
-        );
+    if args.quiet {
+        return Ok(String::new());
     }
-    Ok(())
+    Ok(format!(
+        "{}models: {} and {}\n",
+        summary_text(
+            &outcome,
+            cfg.learner.name(),
+            &label,
+            file.state_dim(),
+            file.control_dim()
+        ),
+        out.join("initial.model.json").display(),
+        out.join("dad.model.json").display()
+    ))
 }
 
 /// The columns a saved model was fitted on, as a mapping for reading more data.

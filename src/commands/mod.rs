@@ -2,7 +2,9 @@
 //! learner with and without DaD, Alg. 1, on logged trajectories), `dad eval` (multi-step
 //! and per-horizon error of a saved model), `dad predict` (a saved model's roll-outs next to
 //! the truth) and `dad simulate` (recorded controls replayed through a simulator). The
-//! file formats are [`crate::trajio`] and [`crate::model_file`].
+//! file formats are [`crate::trajio`] and [`crate::model_file`]. Each `run` takes plain
+//! settings (the command line's are in the binary, `src/cli/`) and returns the text for
+//! stdout, or an [`Error`].
 
 pub mod eval;
 pub mod fit;
@@ -11,22 +13,19 @@ pub mod simulate;
 
 use std::path::{Path, PathBuf};
 
-use crate::cli::CliError;
+use crate::error::Error;
 use crate::store::set::{write_set, SetError};
 use crate::store::write_atomic;
 use crate::trajio::{Columns, TrajectoryFile};
 
 /// The data file and its column names, shared by every command that reads trajectories.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct DataArgs {
     /// The trajectory CSV (`traj,t,x0…,u0…[,split]`; README "Bring your own data").
-    #[arg(long, value_name = "FILE")]
     pub data: PathBuf,
-    /// Comma-separated state columns, in order (default: x0, x1, …).
-    #[arg(long, value_name = "A,B,…")]
+    /// Comma-separated state columns, in order (`None`: x0, x1, …).
     pub state_columns: Option<String>,
-    /// Comma-separated control columns, in order (default: u0, u1, …).
-    #[arg(long, value_name = "A,B,…")]
+    /// Comma-separated control columns, in order (`None`: u0, u1, …).
     pub control_columns: Option<String>,
 }
 
@@ -51,28 +50,21 @@ impl DataArgs {
     /// Reads the data file.
     ///
     /// # Errors
-    /// [`CliError::Usage`] (exit 2) with the file and line of bad data.
-    pub fn read(&self, default: Option<&Columns>) -> Result<TrajectoryFile, CliError> {
+    /// [`Error::Input`] with the file and line of bad data.
+    pub fn read(&self, default: Option<&Columns>) -> Result<TrajectoryFile, Error> {
         TrajectoryFile::read(&self.data, &self.columns(default))
-            .map_err(|e| CliError::Usage(e.to_string()))
+            .map_err(|e| Error::Input(e.to_string()))
     }
 }
 
-/// Writes `text` to the file `path` atomically, or to stdout when `path` is `None`.
+/// Writes `text` to the file `path` atomically and returns nothing to print, or, when
+/// `path` is `None`, returns `text` for stdout.
 ///
 /// # Errors
-/// [`CliError::Run`] when the file cannot be written.
-pub fn emit(path: Option<&Path>, text: &str) -> Result<(), CliError> {
+/// [`Error::Run`] when the file cannot be written.
+pub fn emit(path: Option<&Path>, text: String) -> Result<String, Error> {
     let Some(path) = path else {
-        use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
-        return match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-            // A closed pipe (`dad predict … | head`) is the reader's choice, not a failure.
-            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Run(
-                anyhow::anyhow!("cannot write to stdout: {e}"),
-            )),
-            _ => Ok(()),
-        };
+        return Ok(text);
     };
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -81,10 +73,11 @@ pub fn emit(path: Option<&Path>, text: &str) -> Result<(), CliError> {
     let name = path
         .file_name()
         .and_then(|n| n.to_str())
-        .ok_or_else(|| CliError::Usage(format!("{}: not a file name", path.display())))?;
+        .ok_or_else(|| Error::Input(format!("{}: not a file name", path.display())))?;
     std::fs::create_dir_all(dir)
         .and_then(|()| write_atomic(dir, name, text.as_bytes()))
-        .map_err(|e| CliError::Run(anyhow::anyhow!("{}: cannot write: {e}", path.display())))
+        .map_err(|e| Error::Run(format!("{}: cannot write: {e}", path.display())))?;
+    Ok(String::new())
 }
 
 /// Writes `(name, text)` files into the folder `out`, creating it, as one result: `done`
@@ -92,14 +85,14 @@ pub fn emit(path: Option<&Path>, text: &str) -> Result<(), CliError> {
 /// unless `force`, except those of an earlier write into `out` that failed or was killed.
 ///
 /// # Errors
-/// [`CliError::Usage`] for existing files or a folder in use, [`CliError::Run`] for I/O
+/// [`Error::Input`] for existing files or a folder in use, [`Error::Run`] for I/O
 /// failures (one line naming the file and the OS error; the folder then reads as
 /// incomplete, and the same command again redoes it).
-pub fn write_folder(out: &Path, files: &[(&str, String)], force: bool) -> Result<(), CliError> {
+pub fn write_folder(out: &Path, files: &[(&str, String)], force: bool) -> Result<(), Error> {
     let bytes: Vec<(&str, &[u8])> = files.iter().map(|(n, t)| (*n, t.as_bytes())).collect();
     write_set(out, &bytes, force).map_err(|e| match e {
-        SetError::Io { .. } => CliError::Run(anyhow::anyhow!("{e}")),
-        SetError::Exists { .. } | SetError::Locked(_) => CliError::Usage(e.to_string()),
+        SetError::Io { .. } => Error::Run(e.to_string()),
+        SetError::Exists { .. } | SetError::Locked(_) => Error::Input(e.to_string()),
     })
 }
 

@@ -7,23 +7,19 @@ use std::path::PathBuf;
 
 use super::eval::load;
 use super::{emit, DataArgs};
-use crate::cli::CliError;
 use crate::dad::rollout;
+use crate::error::Error;
 
 /// `dad predict` arguments.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct PredictArgs {
     /// A model saved by `dad fit`.
-    #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
     /// The data file and its columns (default: the columns the model was fitted on).
-    #[command(flatten)]
     pub data: DataArgs,
     /// Only the trajectories of this split (`train`, `validation`, `test`).
-    #[arg(long, value_name = "SPLIT")]
     pub split: Option<String>,
     /// Output file (default: stdout).
-    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 
@@ -32,7 +28,7 @@ pub struct PredictArgs {
 /// # Errors
 /// Exit 2 for bad input or a name clash of the added columns (nothing written), 1 when the
 /// file cannot be written.
-pub fn run(args: PredictArgs) -> Result<(), CliError> {
+pub fn run(args: PredictArgs) -> Result<String, Error> {
     let (_, model, file, projection) = load(&args.model, &args.data, args.split.as_deref())?;
     let mut more: Vec<String> = file
         .state_columns
@@ -47,7 +43,7 @@ pub fn run(args: PredictArgs) -> Result<(), CliError> {
         .chain(&file.extra_columns)
         .collect();
     if let Some(c) = more.iter().find(|c| taken.contains(c) || *c == "split") {
-        return Err(CliError::Usage(format!(
+        return Err(Error::Input(format!(
             "{}: already has a column `{c}`, which dad predict adds",
             args.data.data.display()
         )));
@@ -77,5 +73,5 @@ pub fn run(args: PredictArgs) -> Result<(), CliError> {
             _ => vec![f64::NAN; n + 1],
         }
     };
-    emit(args.out.as_deref(), &file.to_csv_with(&more, &value))
+    emit(args.out.as_deref(), file.to_csv_with(&more, &value))
 }

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 use serde::Deserialize;
 
 use super::{emit, DataArgs};
-use crate::cli::CliError;
 use crate::config::load::load_str_as;
+use crate::error::Error;
 use crate::registry::SystemConfig;
 use crate::rng::{stream, Purpose};
 use crate::system::System;
@@ -24,33 +24,27 @@ struct SimConfig {
 }
 
 /// `dad simulate` arguments.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct SimulateArgs {
     /// A registered system (`dad list`), e.g. `cartpole`.
-    #[arg(long, value_name = "NAME")]
     pub system: String,
     /// Override a system parameter: `--set system.dt=0.02` (or `system.NAME.dt=0.02`).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// The data file and its columns.
-    #[command(flatten)]
     pub data: DataArgs,
     /// Draw the simulator's noise (off by default).
-    #[arg(long)]
     pub noise: bool,
     /// Seed of the noise with `--noise`.
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output file (default: stdout).
-    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 
 /// Parses `--system NAME` with `--set system.KEY=VALUE` overrides into a checked system.
 ///
 /// # Errors
-/// [`CliError::Input`] naming the key at fault.
-pub fn build_system(name: &str, set: &[String]) -> Result<std::sync::Arc<dyn System>, CliError> {
+/// [`Error::Config`] naming the key at fault.
+pub fn build_system(name: &str, set: &[String]) -> Result<std::sync::Arc<dyn System>, Error> {
     let label = format!("<dad simulate --system {name}>");
     let text = format!("[system.{name}]\n");
     let overrides: Vec<String> = set
@@ -103,11 +97,11 @@ pub fn replay(
 /// # Errors
 /// Exit 2 for bad settings or data, or data whose dimensions are not the system's (nothing
 /// written); exit 1 when the file cannot be written.
-pub fn run(args: SimulateArgs) -> Result<(), CliError> {
+pub fn run(args: SimulateArgs) -> Result<String, Error> {
     let system = build_system(&args.system, &args.set)?;
     let file = args.data.read(None)?;
     if system.observed_dim() != system.state_dim() {
-        return Err(CliError::Usage(format!(
+        return Err(Error::Input(format!(
             "--system {}: its simulator state ({}) is more than it observes ({}); a logged x_0 cannot start it",
             args.system,
             system.state_dim(),
@@ -115,7 +109,7 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
         )));
     }
     if file.state_dim() != system.state_dim() || file.control_dim() != system.control_dim() {
-        return Err(CliError::Usage(format!(
+        return Err(Error::Input(format!(
             "{}: {} states and {} controls, but {} has {} and {}",
             args.data.data.display(),
             file.state_dim(),
@@ -129,5 +123,5 @@ pub fn run(args: SimulateArgs) -> Result<(), CliError> {
     for (id, t) in &stopped {
         eprintln!("warning: traj {id}: the simulated state is not finite at t = {t}; the trajectory ends at t = {}", t - 1);
     }
-    emit(args.out.as_deref(), &out.to_csv())
+    emit(args.out.as_deref(), out.to_csv())
 }

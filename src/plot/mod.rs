@@ -141,14 +141,24 @@ pub enum PlotError {
     Write(String),
 }
 
-/// `dad plot` arguments.
-#[derive(Debug, clap::Args)]
+/// Runs `dad plot` ([`run`]) and returns the written paths for stdout, one a line.
+///
+/// # Errors
+/// [`crate::Error::Run`] when a chart cannot be written, [`crate::Error::Input`] otherwise.
+pub fn run_command(args: &PlotArgs) -> Result<String, crate::Error> {
+    match run(args) {
+        Ok(paths) => Ok(paths.iter().map(|p| format!("{}\n", p.display())).collect()),
+        Err(e @ PlotError::Write(_)) => Err(crate::Error::Run(e.to_string())),
+        Err(e) => Err(crate::Error::Input(e.to_string())),
+    }
+}
+
+/// `dad plot` settings.
+#[derive(Debug, Clone, Default)]
 pub struct PlotArgs {
     /// Result folders (`dad run` outputs, or folders holding them).
-    #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
     /// The folder to write the SVG files into (default: the first DIR).
-    #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
@@ -192,7 +202,7 @@ mod tests {
     /// cost; test error NaN for the references).
     fn experiment(rows: &[(&str, usize, u32, f64)]) -> Experiment {
         let (cfg, source) =
-            crate::config::load_str("cartpole", crate::cli::DEFAULT_CONFIG, &[]).unwrap();
+            crate::config::load_str("cartpole", crate::experiment::DEFAULT_CONFIG, &[]).unwrap();
         let spec = crate::config::validate::validate(cfg, &source).unwrap();
         Experiment {
             dir: PathBuf::from("results/cartpole"),

@@ -293,14 +293,24 @@ fn section(s: &mut String, e: &Experiment) {
     }
 }
 
-/// `dad report` arguments.
-#[derive(Debug, clap::Args)]
+/// Runs `dad report` ([`run`]) and returns the line for stdout.
+///
+/// # Errors
+/// [`crate::Error::Run`] when a file cannot be written, [`crate::Error::Input`] otherwise.
+pub fn run_command(args: &ReportArgs) -> Result<String, crate::Error> {
+    match run(args) {
+        Ok(path) => Ok(format!("report: {}\n", path.display())),
+        Err(e @ ReportError::Write(_)) => Err(crate::Error::Run(e.to_string())),
+        Err(e) => Err(crate::Error::Input(e.to_string())),
+    }
+}
+
+/// `dad report` settings.
+#[derive(Debug, Clone, Default)]
 pub struct ReportArgs {
     /// Result folders (`dad run` outputs, sweep folders, or folders holding them).
-    #[arg(required = true)]
     pub dirs: Vec<std::path::PathBuf>,
     /// The Markdown file to write (default: REPORT.md in the first folder).
-    #[arg(long)]
     pub out: Option<std::path::PathBuf>,
 }
 

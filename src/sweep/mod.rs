@@ -29,7 +29,7 @@ use crate::store::{self, Status, StoreError};
 use grid::{Axis, Point};
 use manifest::{Manifest, PointEntry};
 
-/// A sweep or merge failure, with its exit code.
+/// A sweep or merge failure: bad input ([`SweepError::is_input`]) or a failure while running.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     /// Bad arguments or an unusable folder, found before any result is written (exit 2).
@@ -85,58 +85,45 @@ pub enum SweepError {
 }
 
 impl SweepError {
-    /// The process exit code: 2 for bad input or an unusable folder, 1 for a failure while
-    /// running.
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            SweepError::Io { .. } | SweepError::Failed { .. } => 1,
-            _ => 2,
-        }
+    /// Whether the input (arguments, configs, folders) was at fault rather than the run:
+    /// everything but [`SweepError::Io`] and [`SweepError::Failed`].
+    pub fn is_input(&self) -> bool {
+        !matches!(self, SweepError::Io { .. } | SweepError::Failed { .. })
     }
 }
 
-/// `dad sweep` arguments.
-#[derive(Debug, clap::Args)]
+/// `dad sweep` settings (the command line's, `src/cli/`).
+#[derive(Debug, Clone, Default)]
 pub struct SweepArgs {
     /// The base config file (with its `--set` overrides it must be valid on its own).
     pub config: PathBuf,
-    /// Seeds (experiment.seed): `A..B` is half-open like a Rust range (`0..4` runs 0, 1, 2,
-    /// 3), `A..=B` inclusive, or a list `0,5,9`. Default: the config's seed.
-    #[arg(long, value_name = "A..B")]
+    /// Seeds (experiment.seed): `A..B` half-open, `A..=B` inclusive, or a list `0,5,9`;
+    /// `None`: the config's seed.
     pub seeds: Option<String>,
-    /// A swept key and its values, `--grid dad.iterations=5,10` (repeatable; the sweep is
-    /// the product of all grids and the seeds). Values are TOML, as for `--set`.
-    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    /// Swept keys and their values, `dad.iterations=5,10` (the sweep is the product of all
+    /// grids and the seeds). Values are TOML, as for `--set`.
     pub grid: Vec<String>,
-    /// Override a key in every point: `--set experiment.trials=2` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    /// Overrides applied to every point: `experiment.trials=2`.
     pub set: Vec<String>,
-    /// Sweep folder (default `results/<experiment.name>-sweep`).
-    #[arg(long)]
+    /// Sweep folder (`None`: `results/<experiment.name>-sweep`).
     pub out: Option<PathBuf>,
-    /// Run only shard K of N (1-based; round-robin over the sorted points). Default: from
+    /// Shard `K/N` (1-based; round-robin over the sorted points); `None`: from
     /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT when set, else the whole sweep.
-    #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Worker threads shared by all points (default: all cores).
-    #[arg(long)]
+    /// Worker threads shared by all points (`None`: all cores).
     pub threads: Option<usize>,
-    /// No progress bar, no summary on stdout.
-    #[arg(long)]
+    /// No progress bar, no summary.
     pub quiet: bool,
-    /// Replace a different sweep (or point results of a different config) in the folder;
-    /// finished points whose config is unchanged are still kept.
-    #[arg(long)]
+    /// Replace a different sweep (or point results of a different config) in the folder.
     pub force: bool,
 }
 
-/// `dad merge` arguments.
-#[derive(Debug, clap::Args)]
+/// `dad merge` settings.
+#[derive(Debug, Clone, Default)]
 pub struct MergeArgs {
     /// The sweep folder (the `--out` of `dad sweep`).
     pub dir: PathBuf,
-    /// No summary on stdout.
-    #[arg(long)]
+    /// No summary.
     pub quiet: bool,
 }
 
@@ -266,11 +253,12 @@ fn write_point(
     store::write(dir, spec, result, false).map_err(io)
 }
 
-/// Runs `dad sweep`.
+/// Runs `dad sweep`; returns the text for stdout (the merged table, or the shard's note;
+/// empty when `quiet`). Progress goes to stderr.
 ///
 /// # Errors
-/// [`SweepError`] with its exit code.
-pub fn run(args: SweepArgs) -> Result<(), SweepError> {
+/// [`SweepError`]: bad input before anything is written, or a failure while running.
+pub fn run(args: SweepArgs) -> Result<String, SweepError> {
     let (shard, shard_from) = shard::resolve(args.shard.as_deref(), |k| std::env::var(k).ok())
         .map_err(SweepError::Usage)?;
     if args.threads == Some(0) {
@@ -372,54 +360,49 @@ pub fn run(args: SweepArgs) -> Result<(), SweepError> {
         });
     }
     if shard.n > 1 {
-        if !args.quiet {
-            println!(
-                "shard {shard} finished; when every shard has, run: dad merge {}",
-                out.display()
-            );
+        if args.quiet {
+            return Ok(String::new());
         }
-        return Ok(());
+        return Ok(format!(
+            "shard {shard} finished; when every shard has, run: dad merge {}\n",
+            out.display()
+        ));
     }
     let merged = merge::merge(&out)?;
     drop(lock);
-    if !args.quiet {
-        print!(
-            "{}",
-            merge::table(
-                &axes.iter().map(|a| a.key.clone()).collect::<Vec<_>>(),
-                &merged.summary
-            )
-        );
-        println!(
-            "results in {}/{{{},{}}}",
-            out.display(),
-            merge::SWEEP_CSV,
-            merge::SUMMARY_CSV
-        );
+    if args.quiet {
+        return Ok(String::new());
     }
-    Ok(())
+    let keys: Vec<String> = axes.iter().map(|a| a.key.clone()).collect();
+    Ok(format!(
+        "{}results in {}/{{{},{}}}\n",
+        merge::table(&keys, &merged.summary),
+        out.display(),
+        merge::SWEEP_CSV,
+        merge::SUMMARY_CSV
+    ))
 }
 
-/// Runs `dad merge`.
+/// Runs `dad merge`; returns the text for stdout (empty when `quiet`).
 ///
 /// # Errors
-/// [`SweepError`] with its exit code.
-pub fn merge_command(args: MergeArgs) -> Result<(), SweepError> {
+/// [`SweepError`]: an unfinished or foreign folder (bad input), or a failed write.
+pub fn merge_command(args: MergeArgs) -> Result<String, SweepError> {
     let merged = merge::merge(&args.dir)?;
-    if !args.quiet {
-        let keys = Manifest::read(&args.dir)
-            .ok()
-            .flatten()
-            .and_then(|m| m.keys.get(1..).map(<[String]>::to_vec))
-            .unwrap_or_default();
-        print!("{}", merge::table(&keys, &merged.summary));
-        println!(
-            "merged {} points into {}/{{{},{}}}",
-            merged.points,
-            args.dir.display(),
-            merge::SWEEP_CSV,
-            merge::SUMMARY_CSV
-        );
+    if args.quiet {
+        return Ok(String::new());
     }
-    Ok(())
+    let keys = Manifest::read(&args.dir)
+        .ok()
+        .flatten()
+        .and_then(|m| m.keys.get(1..).map(<[String]>::to_vec))
+        .unwrap_or_default();
+    Ok(format!(
+        "{}merged {} points into {}/{{{},{}}}\n",
+        merge::table(&keys, &merged.summary),
+        merged.points,
+        args.dir.display(),
+        merge::SWEEP_CSV,
+        merge::SUMMARY_CSV
+    ))
 }

@@ -1,0 +1,239 @@
+//! The commands' arguments (clap derive), each converted into the library's plain settings
+//! struct of the same name (fields one to one).
+
+use std::path::PathBuf;
+
+/// `impl From<clap struct> for library struct`: plain fields moved, nested ones converted.
+macro_rules! plain {
+    ($cli:ident => $lib:path { $($f:ident),* $(; $($g:ident),*)? }) => {
+        impl From<$cli> for $lib {
+            fn from(a: $cli) -> Self {
+                Self { $($f: a.$f,)* $($($g: a.$g.into(),)*)? }
+            }
+        }
+    };
+}
+
+/// The data file and its column names, shared by every command that reads trajectories.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DataArgs {
+    /// The trajectory CSV (`traj,t,x0…,u0…[,split]`; README "Bring your own data").
+    #[arg(long, value_name = "FILE")]
+    pub data: PathBuf,
+    /// Comma-separated state columns, in order (default: x0, x1, …).
+    #[arg(long, value_name = "A,B,…")]
+    pub state_columns: Option<String>,
+    /// Comma-separated control columns, in order (default: u0, u1, …).
+    #[arg(long, value_name = "A,B,…")]
+    pub control_columns: Option<String>,
+}
+
+plain!(DataArgs => dad::commands::DataArgs { data, state_columns, control_columns });
+
+/// `dad fit` arguments.
+#[derive(Debug, clap::Args)]
+pub struct FitArgs {
+    /// The data file and its columns.
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Learner, at its defaults before `--set` (`ridge` or `rff`; default ridge).
+    #[arg(long, value_name = "NAME")]
+    pub learner: Option<String>,
+    /// Override a setting: `--set dad.iterations=10`, `--set learner.ridge.alpha=1e-3`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Output folder (default `results/fit-<data file stem>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite the files of an earlier fit in the output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing on success.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+plain!(FitArgs => dad::commands::fit::FitArgs { learner, set, out, force, quiet; data });
+
+/// `dad eval` arguments.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// A model saved by `dad fit` (`dad.model.json`, `initial.model.json`).
+    #[arg(long, value_name = "FILE")]
+    pub model: PathBuf,
+    /// The data file and its columns (default: the columns the model was fitted on).
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Only the trajectories of this split (`train`, `validation`, `test`).
+    #[arg(long, value_name = "SPLIT")]
+    pub split: Option<String>,
+    /// Write `summary.csv`, `trajectories.csv` and `horizon.csv` into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Overwrite earlier files in `--out`.
+    #[arg(long)]
+    pub force: bool,
+}
+
+plain!(EvalArgs => dad::commands::eval::EvalArgs { model, split, out, force; data });
+
+/// `dad predict` arguments.
+#[derive(Debug, clap::Args)]
+pub struct PredictArgs {
+    /// A model saved by `dad fit`.
+    #[arg(long, value_name = "FILE")]
+    pub model: PathBuf,
+    /// The data file and its columns (default: the columns the model was fitted on).
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Only the trajectories of this split (`train`, `validation`, `test`).
+    #[arg(long, value_name = "SPLIT")]
+    pub split: Option<String>,
+    /// Output file (default: stdout).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+plain!(PredictArgs => dad::commands::predict::PredictArgs { model, split, out; data });
+
+/// `dad simulate` arguments.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// A registered system (`dad list`), e.g. `cartpole`.
+    #[arg(long, value_name = "NAME")]
+    pub system: String,
+    /// Override a system parameter: `--set system.dt=0.02` (or `system.NAME.dt=0.02`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// The data file and its columns.
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Draw the simulator's noise (off by default).
+    #[arg(long)]
+    pub noise: bool,
+    /// Seed of the noise with `--noise`.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output file (default: stdout).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+plain!(SimulateArgs => dad::commands::simulate::SimulateArgs { system, set, noise, seed, out; data });
+
+/// `dad diagnose` arguments.
+#[derive(Debug, clap::Args)]
+pub struct DiagnoseArgs {
+    /// An experiment config whose controller is `lqr` (helicopter, Baxter).
+    pub config: PathBuf,
+    /// The DAgger iteration whose data sets are fitted (0 = the initial data).
+    #[arg(long, default_value_t = 0)]
+    pub iteration: usize,
+    /// Override a key: `--set experiment.trials=2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+plain!(DiagnoseArgs => dad::diagnose::DiagnoseArgs { config, iteration, set });
+
+/// `dad report` arguments.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Result folders (`dad run` outputs, sweep folders, or folders holding them).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// The Markdown file to write (default: REPORT.md in the first folder).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+plain!(ReportArgs => dad::report::ReportArgs { dirs, out });
+
+/// `dad plot` arguments.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// Result folders (`dad run` outputs, or folders holding them).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// The folder to write the SVG files into (default: the first DIR).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+plain!(PlotArgs => dad::plot::PlotArgs { dirs, out });
+
+/// `dad sweep` arguments.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The base config file (with its `--set` overrides it must be valid on its own).
+    pub config: PathBuf,
+    /// Seeds (experiment.seed): `A..B` is half-open like a Rust range (`0..4` runs 0, 1, 2,
+    /// 3), `A..=B` inclusive, or a list `0,5,9`. Default: the config's seed.
+    #[arg(long, value_name = "A..B")]
+    pub seeds: Option<String>,
+    /// A swept key and its values, `--grid dad.iterations=5,10` (repeatable; the sweep is
+    /// the product of all grids and the seeds). Values are TOML, as for `--set`.
+    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    pub grid: Vec<String>,
+    /// Override a key in every point: `--set experiment.trials=2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Sweep folder (default `results/<experiment.name>-sweep`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only shard K of N (1-based; round-robin over the sorted points). Default: from
+    /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT when set, else the whole sweep.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Worker threads shared by all points (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar, no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Replace a different sweep (or point results of a different config) in the folder;
+    /// finished points whose config is unchanged are still kept.
+    #[arg(long)]
+    pub force: bool,
+}
+
+plain!(SweepArgs => dad::sweep::SweepArgs { config, seeds, grid, set, out, shard, threads, quiet, force });
+
+/// `dad merge` arguments.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The sweep folder (the `--out` of `dad sweep`).
+    pub dir: PathBuf,
+    /// No summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+plain!(MergeArgs => dad::sweep::MergeArgs { dir, quiet });
+
+/// `dad run` arguments.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The config file; omitted, the embedded cartpole experiment runs.
+    pub config: Option<PathBuf>,
+    /// Output folder (default `results/<experiment.name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a key: `--set experiment.trials=2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar, no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write into an output folder that holds results of a different config.
+    #[arg(long)]
+    pub force: bool,
+    /// Also write trajectories.csv: every trajectory collected on the true system.
+    #[arg(long)]
+    pub save_trajectories: bool,
+}
+
+plain!(RunArgs => dad::experiment::RunArgs { config, out, set, threads, quiet, force, save_trajectories });
