@@ -23,6 +23,7 @@
 //! DaD demo data set.
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod commands;
 pub mod config;
 pub mod control;

@@ -67,8 +67,7 @@ impl Default for ControllerConfig {
     }
 }
 
-/// A validation failure `(key relative to the section, reason)`.
-pub type Invalid = (String, String);
+pub use crate::check::Invalid;
 
 impl SystemConfig {
     /// Registry name (the TOML key).

@@ -13,6 +13,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{num, write_folder, DataArgs};
+use crate::check::Invalid;
 use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
 use crate::data::Trajectory;
@@ -74,7 +75,7 @@ impl StateProjection {
     ///
     /// # Errors
     /// `(key, reason)` when the name is not a registered system.
-    pub fn of(section: &FitSection) -> Result<Self, (String, String)> {
+    pub fn of(section: &FitSection) -> Result<Self, Invalid> {
         let Some(name) = &section.projection else {
             return Ok(Self::default());
         };
@@ -88,7 +89,7 @@ impl StateProjection {
                     .filter(|e| e.kind == "system")
                     .map(|e| e.name)
                     .collect();
-                Err((
+                Err(Invalid::new(
                     "projection".into(),
                     format!(
                         "unknown system {name:?}; expected one of {}",
@@ -129,7 +130,7 @@ impl StateProjection {
             let msg = e.message().lines().next().unwrap_or("invalid").trim();
             format!("its config does not parse (line {line} of `config`): {msg}")
         })?;
-        let p = Self::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}"))?;
+        let p = Self::of(&cfg.fit).map_err(|e| format!("{}", e.within("fit")))?;
         p.check(n)?;
         Ok(p)
     }
@@ -197,9 +198,7 @@ impl FitConfig {
         }
         let (mut cfg, source): (FitConfig, _) = load_str_as(label, &text, overrides)?;
         let src = &source;
-        let at = |section: String| {
-            move |(k, m): (String, String)| src.invalid(&format!("{section}.{k}"), m)
-        };
+        let at = |section: String| move |e: Invalid| src.reject(&section, e);
         cfg.learner
             .validate()
             .map_err(at(format!("learner.{}", cfg.learner.name())))?;
@@ -322,7 +321,7 @@ pub fn fit(
     let learner = cfg.learner.build();
     let n_x = file.state_dim();
     let projection = StateProjection::of(&cfg.fit)
-        .map_err(|(k, m)| FitCommandError::Projection(format!("fit.{k}: {m}")))?;
+        .map_err(|e| FitCommandError::Projection(e.within("fit").to_string()))?;
     projection
         .check(n_x)
         .map_err(|m| FitCommandError::Projection(format!("{label}: {m}")))?;

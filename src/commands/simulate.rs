@@ -59,7 +59,7 @@ pub fn build_system(name: &str, set: &[String]) -> Result<std::sync::Arc<dyn Sys
     let (cfg, source): (SimConfig, _) = load_str_as(&label, &text, &overrides)?;
     cfg.system
         .validate()
-        .map_err(|(k, m)| source.invalid(&format!("system.{name}.{k}"), m))?;
+        .map_err(|e| source.reject(&format!("system.{name}"), e))?;
     Ok(cfg.system.build())
 }
 

@@ -85,6 +85,12 @@ impl Source {
         }
     }
 
+    /// An [`ConfigError::Invalid`] for a component's failure in `section`: its field under
+    /// the section (`section.field: reason`), located in the file.
+    pub fn reject(&self, section: &str, e: crate::check::Invalid) -> ConfigError {
+        self.invalid(&format!("{section}.{}", e.field), e.reason.to_string())
+    }
+
     /// An [`ConfigError::Invalid`] for `key`.
     pub fn invalid(&self, key: &str, msg: impl Into<String>) -> ConfigError {
         ConfigError::Invalid {
@@ -122,7 +128,7 @@ fn shorten_float(msg: &str) -> String {
         Ok(v) => format!(
             "{}{}{}",
             &msg[..start],
-            super::check::show(v),
+            crate::check::show(v),
             &msg[start + len..]
         ),
         Err(_) => msg.to_string(),

@@ -4,7 +4,6 @@
 //! Components are closed enums whose TOML key picks the variant (`[learner.ridge]`), so an
 //! unknown kind or a misspelt key fails at parse time with its line and the valid names.
 
-pub mod check;
 pub mod load;
 pub mod validate;
 

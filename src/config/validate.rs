@@ -7,7 +7,9 @@ use std::sync::Arc;
 use faer::Col;
 
 use super::load::{ConfigError, Source};
-use super::{check, Config, TaskConfig};
+use super::{Config, TaskConfig};
+use crate::check;
+use crate::check::Invalid;
 use crate::control::Controller;
 use crate::learn::Learner;
 use crate::registry::SystemConfig;
@@ -75,9 +77,9 @@ fn reference(system: &SystemConfig, t: &TaskConfig, horizon: usize) -> Vec<Col<f
 }
 
 /// Prefixes a section-relative validation failure with its section.
-fn at<'a>(source: &'a Source, section: &str) -> impl Fn((String, String)) -> ConfigError + 'a {
+fn at<'a>(source: &'a Source, section: &str) -> impl Fn(Invalid) -> ConfigError + 'a {
     let section = section.to_string();
-    move |(k, m)| source.invalid(&format!("{section}.{k}"), m)
+    move |e| source.reject(&section, e)
 }
 
 /// Validates `config` and builds its components.
@@ -163,14 +165,15 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
             ));
         }
         v.iter().try_for_each(|x| {
-            check::non_negative(key, *x).map_err(|(k, msg)| source.invalid(&k, msg))
+            check::non_negative(key, *x).map_err(|e| source.invalid(&e.field, e.reason.to_string()))
         })
     };
     dim("task.q", &q, n, "states")?;
     dim("task.r", &r, m, "controls")?;
     dim("task.qf", &qf, n, "states")?;
     if let Some(goal) = &t.goal {
-        check::finite_vec("task.goal", goal, n).map_err(|(k, msg)| source.invalid(&k, msg))?;
+        check::finite_vec("task.goal", goal, n)
+            .map_err(|e| source.invalid(&e.field, e.reason.to_string()))?;
     }
     if let Some(nom) = &t.nominal {
         if nom.swing_steps == 0 {
@@ -178,7 +181,8 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         }
     }
     let cost_cap = t.cost_cap.unwrap_or(1e6);
-    check::positive("task.cost_cap", cost_cap).map_err(|(k, msg)| source.invalid(&k, msg))?;
+    check::positive("task.cost_cap", cost_cap)
+        .map_err(|e| source.invalid(&e.field, e.reason.to_string()))?;
     let task = Task {
         horizon,
         q,

@@ -11,6 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::Policy;
+use crate::check::Invalid;
 use crate::rng::TrialRng;
 use crate::system::System;
 
@@ -130,12 +131,12 @@ impl ExplorationConfig {
     ///
     /// # Errors
     /// `(key, reason)` relative to `exploration.<name>`.
-    pub fn validate(&self, m: usize) -> Result<(), (String, String)> {
+    pub fn validate(&self, m: usize) -> Result<(), Invalid> {
         if let Some(std) = self.std() {
-            crate::config::check::non_negative_vec("std", std, m)?;
+            crate::check::non_negative_vec("std", std, m)?;
         }
         if let ExplorationConfig::EpsRandom(e) = self {
-            crate::config::check::in_range("epsilon", e.epsilon, 0.0, 1.0)?;
+            crate::check::in_range("epsilon", e.epsilon, 0.0, 1.0)?;
         }
         Ok(())
     }

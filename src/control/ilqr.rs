@@ -18,6 +18,7 @@ use faer::{Col, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
 use super::{require_full_observation, ControlError, Controller, Expert, Policy};
+use crate::check::Invalid;
 use crate::learn::oracle::TrueModel;
 use crate::learn::Model;
 use crate::rng::TrialRng;
@@ -77,23 +78,29 @@ impl Ilqr {
     ///
     /// # Errors
     /// `(key, reason)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         if self.max_iterations == 0 {
-            return Err(("max_iterations".into(), "must be >= 1".into()));
+            return Err(Invalid::new("max_iterations".into(), "must be >= 1".into()));
         }
         positive("tolerance", self.tolerance)?;
         if self.expert_max_iterations == 0 {
-            return Err(("expert_max_iterations".into(), "must be >= 1".into()));
+            return Err(Invalid::new(
+                "expert_max_iterations".into(),
+                "must be >= 1".into(),
+            ));
         }
         positive("expert_tolerance", self.expert_tolerance)?;
         non_negative("mu_init", self.mu_init)?;
         positive("mu_max", self.mu_max)?;
         if self.mu_max <= self.mu_init {
-            return Err(("mu_max".into(), "must be > mu_init".into()));
+            return Err(Invalid::new("mu_max".into(), "must be > mu_init".into()));
         }
         if self.line_search_steps == 0 {
-            return Err(("line_search_steps".into(), "must be >= 1".into()));
+            return Err(Invalid::new(
+                "line_search_steps".into(),
+                "must be >= 1".into(),
+            ));
         }
         non_negative("saturation_penalty", self.saturation_penalty)
     }
@@ -630,7 +637,7 @@ mod tests {
         for (key, edit) in bad {
             let mut c = Ilqr::default();
             edit(&mut c);
-            assert_eq!(c.validate().expect_err(key).0, key);
+            assert_eq!(c.validate().expect_err(key).field, key);
         }
         let mut ok = Ilqr::default();
         (ok.expert_max_iterations, ok.expert_tolerance) = (1, 1e-15);

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dare::{self, DareOptions};
 use super::{ControlError, Controller, Policy};
+use crate::check::Invalid;
 use crate::learn::oracle::central_jacobian;
 use crate::learn::Model;
 use crate::rng::TrialRng;
@@ -206,8 +207,8 @@ impl Lqr {
     ///
     /// # Errors
     /// `(key, reason)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         non_negative("r_ridge", self.r_ridge)?;
         positive("error_map_step", self.error_map_step)?;
         in_range("error_map_step", self.error_map_step, 0.0, 1e-2)?;
@@ -592,7 +593,7 @@ mod tests {
             ),
         ];
         for (key, l) in bad {
-            assert_eq!(l.validate().unwrap_err().0, key);
+            assert_eq!(l.validate().unwrap_err().field, key);
         }
         let l: Lqr = toml::from_str("r_ridge = 0.0").unwrap();
         assert_eq!(

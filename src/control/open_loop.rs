@@ -12,6 +12,7 @@ use faer::{Col, ColRef};
 use serde::{Deserialize, Serialize};
 
 use super::{clip_to_bounds, ControlError, Controller, Policy};
+use crate::check::Invalid;
 use crate::learn::Model;
 use crate::rng::TrialRng;
 use crate::system::erratic::wrap_angle;
@@ -75,8 +76,8 @@ impl OpenLoop {
     ///
     /// # Errors
     /// `(key, message)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         non_negative("k_v", self.k_v)?;
         non_negative("k_omega", self.k_omega)?;
         positive("v_max", self.v_max)?;
@@ -382,7 +383,7 @@ mod tests {
         for (key, bad) in cases {
             let mut c = OpenLoop::default();
             bad(&mut c);
-            assert_eq!(c.validate().map_err(|(k, _)| k), Err(key.to_string()));
+            assert_eq!(c.validate().map_err(|e| e.field), Err(key.to_string()));
         }
     }
 }

@@ -23,6 +23,7 @@ use std::sync::Arc;
 use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
+use crate::check::Invalid;
 use crate::data::{values, PairSet, Trajectory};
 use crate::learn::{FitError, Learner, Model};
 use crate::rng::TrialRng;
@@ -242,27 +243,30 @@ impl Dad {
     ///
     /// # Errors
     /// `(key, reason)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         positive("power_filter", self.power_filter)?;
         positive("error_filter", self.error_filter)?;
         if self.synthetic_from() > 1 {
-            return Err((
+            return Err(Invalid::new(
                 "synthetic_from".into(),
                 format!("must be 0 or 1 (got {})", self.synthetic_from()),
             ));
         }
         if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
-            return Err((
+            return Err(Invalid::new(
                 "validation_fraction".into(),
                 format!("must be in (0, 1) (got {})", self.validation_fraction),
             ));
         }
         if self.max_train_pairs == 0 {
-            return Err(("max_train_pairs".into(), "must be >= 1".into()));
+            return Err(Invalid::new(
+                "max_train_pairs".into(),
+                "must be >= 1".into(),
+            ));
         }
         if self.max_pairs < self.max_train_pairs {
-            return Err((
+            return Err(Invalid::new(
                 "max_pairs".into(),
                 format!("must be >= max_train_pairs ({})", self.max_train_pairs),
             ));

@@ -18,6 +18,7 @@ use faer::{Accum, Col, ColMut, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
 use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
+use crate::check::Invalid;
 use crate::data::PairSet;
 
 /// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the product fast).
@@ -68,8 +69,8 @@ impl Ridge {
     ///
     /// # Errors
     /// `(key, reason)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        crate::config::check::non_negative("alpha", self.alpha)
+    pub fn validate(&self) -> Result<(), Invalid> {
+        crate::check::non_negative("alpha", self.alpha)
     }
 }
 

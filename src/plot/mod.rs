@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 pub use chart::{Chart, Point, Scale, Series};
 
-use crate::report::{Experiment, ReportError, Row};
+use crate::report::load::{Experiment, ReportError, Row};
 use crate::stats::{mean, stderr};
 
 /// The methods that are references, not learners: drawn as horizontal lines.
@@ -170,7 +170,7 @@ pub struct PlotArgs {
 /// [`PlotError::Load`] for a folder that is not a finished result or a mixed set, before
 /// anything is written; [`PlotError::Write`] when the out folder or a file cannot be written.
 pub fn run(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
-    let experiments = crate::report::find(&args.dirs)?;
+    let experiments = crate::report::load::find(&args.dirs)?;
     let out = args.out.clone().unwrap_or_else(|| args.dirs[0].clone());
     std::fs::create_dir_all(&out)
         .map_err(|e| PlotError::Write(format!("{}: {e}", out.display())))?;

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dual::{Dual, Real};
 use super::System;
+use crate::check::Invalid;
 use crate::rng::TrialRng;
 use crate::simd::lanes::Lanes;
 
@@ -90,8 +91,8 @@ impl Cartpole {
     ///
     /// # Errors
     /// `(key, message)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         positive("cart_mass", self.cart_mass)?;
         positive("pole_mass", self.pole_mass)?;
         positive("pole_length", self.pole_length)?;
@@ -105,7 +106,7 @@ impl Cartpole {
         finite_vec("initial_state", &self.initial_state, 4)?;
         non_negative_vec("initial_std", &self.initial_std, 4)?;
         if (self.dt / self.max_substep).ceil() > 1e7 {
-            return Err((
+            return Err(Invalid::new(
                 "max_substep".into(),
                 "more than 1e7 sub-steps per control period".into(),
             ));

@@ -28,6 +28,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::System;
+use crate::check::Invalid;
 use crate::rng::TrialRng;
 
 /// Erratic base parameters. Two-entry keys are (forward, turning).
@@ -91,10 +92,13 @@ impl Default for Erratic {
 }
 
 /// `v` > 0, where +∞ is allowed (it switches the limit off).
-fn positive_or_inf(key: &str, v: &[f64], n: usize) -> Result<(), (String, String)> {
-    crate::config::check::length(key, v, n)?;
+fn positive_or_inf(key: &str, v: &[f64], n: usize) -> Result<(), Invalid> {
+    crate::check::length(key, v, n)?;
     match v.iter().find(|x| x.is_nan() || **x <= 0.0) {
-        Some(x) => Err((key.into(), format!("must be > 0 or inf (got {x})"))),
+        Some(x) => Err(Invalid::new(
+            key.into(),
+            format!("must be > 0 or inf (got {x})"),
+        )),
         None => Ok(()),
     }
 }
@@ -132,11 +136,11 @@ impl Erratic {
     ///
     /// # Errors
     /// `(key, message)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         positive("dt", self.dt)?;
         if !(1..=10_000).contains(&self.substeps) {
-            return Err((
+            return Err(Invalid::new(
                 "substeps".into(),
                 format!("must be in 1..=10000 (got {})", self.substeps),
             ));
@@ -491,7 +495,7 @@ mod tests {
         for (key, bad) in cases {
             let mut e = Erratic::default();
             bad(&mut e);
-            assert_eq!(e.validate().map_err(|(k, _)| k), Err(key.to_string()));
+            assert_eq!(e.validate().map_err(|e| e.field), Err(key.to_string()));
         }
     }
 

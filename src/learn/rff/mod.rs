@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use super::features::clear_avx_upper;
 use super::ridge::solve_penalized_owned;
 use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
-use crate::config::check::{self, Invalid};
+use crate::check::{self, Invalid};
 use crate::data::PairSet;
 
 /// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the products

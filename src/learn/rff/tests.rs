@@ -335,8 +335,8 @@ fn validate_rejects_features_out_of_range() {
         }
         .validate();
         assert_eq!(r.is_ok(), ok, "features = {f}");
-        if let Err((key, _)) = r {
-            assert_eq!(key, "features");
+        if let Err(e) = r {
+            assert_eq!(e.field, "features");
         }
     }
 }
@@ -350,8 +350,8 @@ fn validate_rejects_non_positive_bandwidth() {
         }
         .validate();
         assert_eq!(r.is_ok(), ok, "bandwidth = {v}");
-        if let Err((key, _)) = r {
-            assert_eq!(key, "bandwidth");
+        if let Err(e) = r {
+            assert_eq!(e.field, "bandwidth");
         }
     }
 }
@@ -370,8 +370,8 @@ fn validate_rejects_negative_alpha() {
         }
         .validate();
         assert_eq!(r.is_ok(), ok, "alpha = {v}");
-        if let Err((key, _)) = r {
-            assert_eq!(key, "alpha");
+        if let Err(e) = r {
+            assert_eq!(e.field, "alpha");
         }
     }
 }

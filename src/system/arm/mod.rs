@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 use self::dynamics::{Chain, Joints, DOF};
 use self::params::LEFT_ARM;
 use super::System;
+use crate::check::Invalid;
 use crate::rng::TrialRng;
 
 /// The true kinematic and inertial model of the left arm, built once.
@@ -103,11 +104,11 @@ fn joints(v: &[f64]) -> Joints {
     std::array::from_fn(|i| v[i])
 }
 
-fn within_limits(key: &str, q: &[f64]) -> Result<(), (String, String)> {
-    crate::config::check::finite_vec(key, q, DOF)?;
+fn within_limits(key: &str, q: &[f64]) -> Result<(), Invalid> {
+    crate::check::finite_vec(key, q, DOF)?;
     for (v, s) in q.iter().zip(LEFT_ARM.iter()) {
         if *v < s.lower || *v > s.upper {
-            return Err((
+            return Err(Invalid::new(
                 key.into(),
                 format!("{} = {v} is outside [{}, {}]", s.joint, s.lower, s.upper),
             ));
@@ -121,8 +122,8 @@ impl Arm {
     ///
     /// # Errors
     /// `(key, message)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         positive("dt", self.dt)?;
         positive("max_substep", self.max_substep)?;
         non_negative("gravity", self.gravity)?;
@@ -138,14 +139,14 @@ impl Arm {
         within_limits("target_q", &self.target_q)?;
         positive("failure_speed", self.failure_speed)?;
         if (self.dt / self.max_substep).ceil() > 1e7 {
-            return Err((
+            return Err(Invalid::new(
                 "max_substep".into(),
                 "more than 1e7 sub-steps per control period".into(),
             ));
         }
         let rate = self.fastest_damping_rate();
         if self.substep() * rate > 2.0 {
-            return Err((
+            return Err(Invalid::new(
                 "max_substep".into(),
                 format!(
                     "sub-step {} s does not resolve the damping rate {rate:.0} 1/s (need h·rate <= 2)",
@@ -485,7 +486,7 @@ mod tests {
             let mut a = Arm::default();
             bad(&mut a);
             assert_eq!(
-                a.validate().map_err(|(k, _)| k),
+                a.validate().map_err(|e| e.field),
                 Err(key.to_string()),
                 "{key}"
             );

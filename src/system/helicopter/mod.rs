@@ -19,6 +19,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::{StateErrorFn, System};
+use crate::check::Invalid;
 use crate::rng::TrialRng;
 use crate::task::Task;
 use quat::{axis_angle, conj, normalized, qmul, rotate, Quat};
@@ -133,15 +134,15 @@ impl Helicopter {
     ///
     /// # Errors
     /// `(key, reason)` for the first invalid parameter.
-    pub fn validate(&self) -> Result<(), (String, String)> {
-        use crate::config::check::*;
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use crate::check::*;
         non_negative("force_noise_std", self.force_noise_std)?;
         non_negative("torque_noise_std", self.torque_noise_std)?;
         positive("dt", self.dt)?;
         non_negative("start_radius", self.start_radius)?;
         positive("crash_radius", self.crash_radius)?;
         if self.crash_radius <= self.start_radius {
-            return Err((
+            return Err(Invalid::new(
                 "crash_radius".into(),
                 format!(
                     "must exceed start_radius = {} (got {})",
@@ -542,7 +543,7 @@ mod tests {
             ),
         ];
         for (key, h) in bad {
-            assert_eq!(h.validate().unwrap_err().0, key);
+            assert_eq!(h.validate().unwrap_err().field, key);
         }
     }
 
