@@ -23,10 +23,11 @@ pub fn num(v: f64) -> String {
 pub fn trials_csv(records: &[IterationRecord]) -> String {
     let mut out = String::from("trial,method,iteration,cost,best_cost,fresh_cost,stable_fraction,validation_error,test_error,dataset_size,status,seconds\n");
     for r in records {
-        let status = if r.status.contains(',') || r.status.contains('"') {
-            format!("\"{}\"", r.status.replace('"', "'"))
+        let name = r.status.name();
+        let status = if name.contains(',') || name.contains('"') {
+            format!("\"{}\"", name.replace('"', "'"))
         } else {
-            r.status.clone()
+            name
         };
         let _ = writeln!(
             out,
@@ -192,7 +193,7 @@ pub fn summary(result: &RunResult, name: &str) -> String {
     let _ = writeln!(
         s,
         "cost cap {}: the cost of a roll-out that crashed or diverged (stable = share of the last iteration's evaluation roll-outs that did not); fresh cost = the returned policy on roll-outs no selection saw",
-        crate::config::check::show(result.cost_cap)
+        crate::check::show(result.cost_cap)
     );
     if let Some(note) = &result.expert_note {
         let _ = writeln!(s, "expert: {note}");

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::config::ExperimentSpec;
-use crate::dagger::{self, IterationRecord};
+use crate::dagger::{self, IterationRecord, Status};
 use crate::trajio::{RUN_INITIAL, RUN_TEST};
 use crate::trial::{ReferenceResult, Shared, TrialData};
 
@@ -173,11 +173,11 @@ pub fn assemble(
                     test_error: f64::NAN,
                     dataset_size: 0,
                     status: if cost.is_nan() {
-                        "unavailable".into()
+                        Status::Unavailable
                     } else if failed > 0 {
-                        "crashed".into()
+                        Status::Crashed
                     } else {
-                        "ok".into()
+                        Status::Ok
                     },
                     seconds: 0.0,
                 });

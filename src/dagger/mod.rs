@@ -13,6 +13,7 @@
 //! the method, so the shared result is the one each would compute alone (`dagger+dad`
 //! whose DaD returned its initial model is `dagger_half`'s iteration, exactly).
 
+mod status;
 mod step;
 
 use std::sync::Arc;
@@ -24,6 +25,7 @@ use crate::config::{ExperimentSpec, Method};
 use crate::control::Policy;
 use crate::data::Trajectory;
 use crate::trial::{Shared, TrialData};
+pub use status::Status;
 use step::{Context, Fitted, Step};
 
 /// One row of trials.csv.
@@ -56,7 +58,7 @@ pub struct IterationRecord {
     pub dataset_size: usize,
     /// `ok`, `crashed` (an evaluation roll-out failed), `diverged` (the model's roll-out
     /// blew up), or a short reason of a failed fit or synthesis.
-    pub status: String,
+    pub status: Status,
     /// Wall-clock seconds of this iteration.
     pub seconds: f64,
 }
@@ -258,7 +260,7 @@ impl Loop {
             validation_error,
             test_error: s.test_error,
             dataset_size: transitions,
-            status: s.status.split_whitespace().collect::<Vec<_>>().join(" "),
+            status: s.status.clone(),
             seconds,
         });
         for (tr, closed) in &s.collected {
@@ -292,7 +294,7 @@ mod tests {
     use crate::config::{load_str, validate::validate};
 
     /// Rows without the timing column, bit for bit.
-    fn bits(rows: &[IterationRecord]) -> Vec<(String, Vec<u64>, usize, String)> {
+    fn bits(rows: &[IterationRecord]) -> Vec<(String, Vec<u64>, usize, Status)> {
         rows.iter()
             .map(|r| {
                 let v = [

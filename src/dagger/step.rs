@@ -5,6 +5,7 @@
 
 use std::sync::Arc;
 
+use super::Status;
 use crate::config::{ExperimentSpec, Method};
 use crate::control::explore::ExplorationConfig;
 use crate::control::{ControlError, Policy};
@@ -63,7 +64,7 @@ pub(super) struct Step {
     /// Mean evaluation cost (the cap when no policy was built).
     pub cost: f64,
     /// `ok`, `crashed`, `diverged` or why the fit or the synthesis failed.
-    pub status: String,
+    pub status: Status,
     /// Multi-step error on the test trajectories (NaN without a model).
     pub test_error: f64,
     /// Multi-step error on the loop's trajectories, when asked for (else NaN).
@@ -137,7 +138,7 @@ impl Context<'_> {
         let n_eval = e.eval_rollouts;
         let mut s = Step {
             cost: task.cost_cap,
-            status: String::new(),
+            status: Status::Ok,
             test_error: f64::NAN,
             plain_validation_error: f64::NAN,
             stable: 0.0,
@@ -146,7 +147,7 @@ impl Context<'_> {
             collected: Vec::new(),
         };
         match fit {
-            Fitted::Failed(msg) => s.status = format!("fit_failed: {msg}"),
+            Fitted::Failed(msg) => s.status = Status::FitFailed(msg.clone()),
             Fitted::Model(model, _) => {
                 if plain_error {
                     s.plain_validation_error =
@@ -154,8 +155,8 @@ impl Context<'_> {
                 }
                 s.test_error = multistep_error(model.as_ref(), self.test, &project);
                 match spec.controller.synthesize(model.as_ref(), sys, task) {
-                    Err(ControlError::Diverged(_)) => s.status = "diverged".to_string(),
-                    Err(other) => s.status = other.to_string(),
+                    Err(ControlError::Diverged(_)) => s.status = Status::Diverged,
+                    Err(other) => s.status = Status::SynthesisFailed(other.to_string()),
                     Ok(policy) => s.policy = Some(Arc::from(policy)),
                 }
             }
@@ -215,7 +216,11 @@ impl Context<'_> {
                 s.fresh = Some(fresh.0);
             }
             s.cost = cost;
-            s.status = if failures > 0 { "crashed" } else { "ok" }.to_string();
+            s.status = if failures > 0 {
+                Status::Crashed
+            } else {
+                Status::Ok
+            };
             s.stable = (n_eval - failures) as f64 / n_eval as f64;
         }
         s
