@@ -1,9 +1,12 @@
-//! The registry: the closed kind enums whose TOML key picks a component, one build `match`
-//! each, and the `dad list` table. Adding a system is its file, a variant here, a `match`
-//! arm, a `dad list` line and a config.
+//! The registry: the closed kind enums whose TOML key picks a component, written once each
+//! in [`registry!`] below: the variant (and its TOML name), the `dad list` line, and from
+//! them `name`, `validate`, `build` and the `dad list` table. Adding a system is its file
+//! (the parameter struct, `validate`, `impl System`, `impl Registered`), a `mod` line in
+//! `system/mod.rs`, and one line here.
 
 use std::sync::Arc;
 
+use faer::Col;
 use serde::{Deserialize, Serialize};
 
 use crate::control::ilqr::Ilqr;
@@ -14,33 +17,119 @@ use crate::learn::rff::Rff;
 use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
 use crate::system::arm::Arm;
-use crate::system::cartpole::Cartpole;
+use crate::system::cartpole::{Cartpole, Nominal};
+use crate::system::defaults::Registered;
 use crate::system::erratic::Erratic;
 use crate::system::helicopter::Helicopter;
 use crate::system::System;
+use crate::task::Task;
 
-/// `[system.<name>]`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum SystemConfig {
-    /// Cartpole swing-up (Fig. 2).
-    Cartpole(Cartpole),
-    /// Helicopter hover, 21-D (Fig. 3, 6).
-    Helicopter(Helicopter),
-    /// Videre Erratic differential-drive base, pose observed (Fig. 4).
-    Erratic(Erratic),
-    /// Baxter left arm, 7 joints under torque control (Fig. 5).
-    Baxter(Arm),
+pub use crate::check::Invalid;
+
+/// One kind enum (`[kind.<name>]`) from its list of `Variant(Params) = "name", "about";`
+/// lines: the enum (serde, the TOML key picks the variant), `name`, `validate` (each
+/// parameter struct's own), `build` (an `Arc` of the kind's trait) and the kind's `dad list`
+/// entries, in order. A line may carry `#[cfg(...)]` (the test-only toy system).
+macro_rules! registry {
+    (
+        $(#[doc = $doc:literal])*
+        $enum:ident: $kind:literal => $trait:ident, $params:path {
+            $(
+                $(#[doc = $vdoc:literal])*
+                $(#[cfg($cfg:meta)])?
+                $variant:ident($ty:ty) = $name:literal, $about:literal;
+            )+
+        }
+    ) => {
+        $(#[doc = $doc])*
+        #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+        pub enum $enum {
+            $(
+                $(#[doc = $vdoc])*
+                $(#[cfg($cfg)])?
+                #[serde(rename = $name)]
+                $variant($ty),
+            )+
+        }
+
+        impl $enum {
+            /// Registry name (the TOML key).
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $( $(#[cfg($cfg)])? $enum::$variant(_) => $name, )+
+                }
+            }
+            /// Checks the parameters.
+            ///
+            /// # Errors
+            /// The first invalid key.
+            pub fn validate(&self) -> Result<(), Invalid> {
+                match self {
+                    $( $(#[cfg($cfg)])? $enum::$variant(c) => c.validate(), )+
+                }
+            }
+            /// Builds the component.
+            pub fn build(&self) -> Arc<dyn $trait> {
+                match self {
+                    $( $(#[cfg($cfg)])? $enum::$variant(c) => Arc::new(c.clone()), )+
+                }
+            }
+            /// The parameters, as the kind's parameter trait.
+            pub fn params(&self) -> &dyn $params {
+                match self {
+                    $( $(#[cfg($cfg)])? $enum::$variant(c) => c, )+
+                }
+            }
+            /// The `dad list` entries of this kind, each at its defaults.
+            fn entries() -> Vec<Entry> {
+                let mut v = Vec::new();
+                $(
+                    $(#[cfg($cfg)])?
+                    v.push(entry($kind, $name, $about, &<$ty>::default()));
+                )+
+                v
+            }
+        }
+    };
 }
 
-/// `[learner.<name>]`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum LearnerConfig {
-    /// Ridge regression on [x, u] (Eq. 5).
-    Ridge(Ridge),
-    /// Ridge on random Fourier features of [x, u] (§3.1, helicopter).
-    Rff(Rff),
+registry! {
+    /// `[system.<name>]`.
+    SystemConfig: "system" => System, Registered {
+        /// Cartpole swing-up (Fig. 2).
+        Cartpole(Cartpole) = "cartpole", "cartpole swing-up, RK4 (Fig. 2)";
+        /// Helicopter hover, 21-D (Fig. 3, 6).
+        Helicopter(Helicopter) = "helicopter", "helicopter hover, 21-D error-state (Fig. 3, 6)";
+        /// Videre Erratic differential-drive base, pose observed (Fig. 4).
+        Erratic(Erratic) = "erratic", "Videre Erratic base: velocity lag, limits, wheel slip; pose (x, y, θ) observed (Fig. 4)";
+        /// Baxter left arm, 7 joints under torque control (Fig. 5).
+        Baxter(Arm) = "baxter", "Baxter left arm, 7 joints, torque control against gravity, actuator noise (Fig. 5)";
+        /// A toy linear system (tests only: the one-file, one-line check of the registry).
+        #[cfg(test)]
+        Toy(crate::system::toy::Toy) = "toy", "a toy linear system (tests only)";
+    }
+}
+
+registry! {
+    /// `[learner.<name>]`.
+    LearnerConfig: "learner" => Learner, Learner {
+        /// Ridge regression on [x, u] (Eq. 5).
+        Ridge(Ridge) = "ridge", "ridge regression of the delta model on [x, u] (Eq. 5)";
+        /// Ridge on random Fourier features of [x, u] (§3.1, helicopter).
+        Rff(Rff) = "rff", "ridge on random Fourier features [cos(Wz + b), z, 1] (helicopter)";
+    }
+}
+
+registry! {
+    /// `[controller.<name>]`.
+    ControllerConfig: "controller" => Controller, Controller {
+        /// iLQR about a nominal trajectory.
+        Ilqr(Ilqr) = "ilqr", "iLQR about the nominal trajectory, smooth force saturation";
+        /// Steady-state LQR about the goal (affine error-state).
+        Lqr(Lqr) = "lqr", "steady-state LQR about the goal, affine error-state (helicopter, Baxter)";
+        /// Open-loop plan: the model simulated under a proportional law toward the goal.
+        OpenLoop(OpenLoop) = "open_loop", "open-loop plan: the model under a proportional law toward the goal (Erratic)";
+    }
 }
 
 impl Default for LearnerConfig {
@@ -49,119 +138,33 @@ impl Default for LearnerConfig {
     }
 }
 
-/// `[controller.<name>]`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerConfig {
-    /// iLQR about a nominal trajectory.
-    Ilqr(Ilqr),
-    /// Steady-state LQR about the goal (affine error-state).
-    Lqr(Lqr),
-    /// Open-loop plan: the model simulated under a proportional law toward the goal.
-    OpenLoop(OpenLoop),
-}
-
 impl Default for ControllerConfig {
     fn default() -> Self {
         ControllerConfig::Ilqr(Ilqr::default())
     }
 }
 
-pub use crate::check::Invalid;
-
 impl SystemConfig {
-    /// Registry name (the TOML key).
-    pub fn name(&self) -> &'static str {
-        match self {
-            SystemConfig::Cartpole(_) => "cartpole",
-            SystemConfig::Helicopter(_) => "helicopter",
-            SystemConfig::Erratic(_) => "erratic",
-            SystemConfig::Baxter(_) => "baxter",
-        }
+    /// The system's default task over `horizon` steps ([`Registered::default_task`]).
+    pub fn default_task(&self, horizon: usize) -> Task {
+        self.params().default_task(horizon)
     }
-    /// Checks the parameters.
-    ///
-    /// # Errors
-    /// The first invalid key.
-    pub fn validate(&self) -> Result<(), Invalid> {
-        match self {
-            SystemConfig::Cartpole(c) => c.validate(),
-            SystemConfig::Helicopter(h) => h.validate(),
-            SystemConfig::Erratic(e) => e.validate(),
-            SystemConfig::Baxter(a) => a.validate(),
-        }
+    /// The reference tracked without `task.goal` ([`Registered::default_reference`]).
+    pub fn default_reference(&self, horizon: usize, nominal: &Nominal) -> Vec<Col<f64>> {
+        self.params().default_reference(horizon, nominal)
     }
-    /// Builds the simulator.
-    pub fn build(&self) -> Arc<dyn System> {
-        match self {
-            SystemConfig::Cartpole(c) => Arc::new(c.clone()),
-            SystemConfig::Helicopter(h) => Arc::new(h.clone()),
-            SystemConfig::Erratic(e) => Arc::new(e.clone()),
-            SystemConfig::Baxter(a) => Arc::new(a.clone()),
-        }
+    /// Whether `task.nominal` applies ([`Registered::has_nominal`]).
+    pub fn has_nominal(&self) -> bool {
+        self.params().has_nominal()
     }
 }
 
 impl LearnerConfig {
-    /// Registry name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            LearnerConfig::Ridge(_) => "ridge",
-            LearnerConfig::Rff(_) => "rff",
-        }
-    }
-    /// Checks the parameters.
-    ///
-    /// # Errors
-    /// The first invalid key.
-    pub fn validate(&self) -> Result<(), Invalid> {
-        match self {
-            LearnerConfig::Ridge(r) => r.validate(),
-            LearnerConfig::Rff(r) => r.validate(),
-        }
-    }
     /// Fills in the learner's choices that follow `dad.preset` when not set explicitly
     /// (ridge: what α penalises).
     pub fn resolve_preset(&mut self, preset: crate::dad::Preset) {
         if let LearnerConfig::Ridge(r) = self {
             r.penalty.get_or_insert(preset.ridge_penalty());
-        }
-    }
-    /// Builds the learner.
-    pub fn build(&self) -> Arc<dyn Learner> {
-        match self {
-            LearnerConfig::Ridge(r) => Arc::new(r.clone()),
-            LearnerConfig::Rff(r) => Arc::new(r.clone()),
-        }
-    }
-}
-
-impl ControllerConfig {
-    /// Registry name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            ControllerConfig::Ilqr(_) => "ilqr",
-            ControllerConfig::Lqr(_) => "lqr",
-            ControllerConfig::OpenLoop(_) => "open_loop",
-        }
-    }
-    /// Checks the parameters.
-    ///
-    /// # Errors
-    /// The first invalid key.
-    pub fn validate(&self) -> Result<(), Invalid> {
-        match self {
-            ControllerConfig::Ilqr(c) => c.validate(),
-            ControllerConfig::Lqr(c) => c.validate(),
-            ControllerConfig::OpenLoop(c) => c.validate(),
-        }
-    }
-    /// Builds the controller.
-    pub fn build(&self) -> Arc<dyn Controller> {
-        match self {
-            ControllerConfig::Ilqr(c) => Arc::new(c.clone()),
-            ControllerConfig::Lqr(c) => Arc::new(c.clone()),
-            ControllerConfig::OpenLoop(c) => Arc::new(c.clone()),
         }
     }
 }
@@ -210,64 +213,14 @@ pub fn list_text() -> String {
     s
 }
 
-/// Every registered component with its defaults, for `dad list`.
+/// Every registered component with its defaults, for `dad list`: systems, learners,
+/// controllers, then exploration policies.
 pub fn entries() -> Vec<Entry> {
     use crate::control::explore::*;
-    vec![
-        entry(
-            "system",
-            "cartpole",
-            "cartpole swing-up, RK4 (Fig. 2)",
-            &Cartpole::default(),
-        ),
-        entry(
-            "system",
-            "helicopter",
-            "helicopter hover, 21-D error-state (Fig. 3, 6)",
-            &Helicopter::default(),
-        ),
-        entry(
-            "system",
-            "erratic",
-            "Videre Erratic base: velocity lag, limits, wheel slip; pose (x, y, θ) observed (Fig. 4)",
-            &Erratic::default(),
-        ),
-        entry(
-            "system",
-            "baxter",
-            "Baxter left arm, 7 joints, torque control against gravity, actuator noise (Fig. 5)",
-            &Arm::default(),
-        ),
-        entry(
-            "learner",
-            "ridge",
-            "ridge regression of the delta model on [x, u] (Eq. 5)",
-            &Ridge::default(),
-        ),
-        entry(
-            "learner",
-            "rff",
-            "ridge on random Fourier features [cos(Wz + b), z, 1] (helicopter)",
-            &Rff::default(),
-        ),
-        entry(
-            "controller",
-            "ilqr",
-            "iLQR about the nominal trajectory, smooth force saturation",
-            &Ilqr::default(),
-        ),
-        entry(
-            "controller",
-            "lqr",
-            "steady-state LQR about the goal, affine error-state (helicopter, Baxter)",
-            &Lqr::default(),
-        ),
-        entry(
-            "controller",
-            "open_loop",
-            "open-loop plan: the model under a proportional law toward the goal (Erratic)",
-            &OpenLoop::default(),
-        ),
+    let mut v = SystemConfig::entries();
+    v.extend(LearnerConfig::entries());
+    v.extend(ControllerConfig::entries());
+    v.extend([
         entry(
             "exploration",
             "random",
@@ -298,7 +251,8 @@ pub fn entries() -> Vec<Entry> {
             "no exploration roll-outs (Fig. 6b)",
             &NoExplore::default(),
         ),
-    ]
+    ]);
+    v
 }
 
 #[cfg(test)]

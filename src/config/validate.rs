@@ -43,15 +43,8 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// The system's default task weights and horizon.
 fn task_defaults(system: &SystemConfig) -> TaskConfig {
-    let (t, nominal) = match system {
-        SystemConfig::Cartpole(c) => (
-            c.swing_up_task(100, &Default::default()),
-            Some(Default::default()),
-        ),
-        SystemConfig::Helicopter(h) => (h.hover_task(100), None),
-        SystemConfig::Erratic(e) => (e.goal_task(100), None),
-        SystemConfig::Baxter(a) => (a.reach_task(100), None),
-    };
+    let t = system.default_task(100);
+    let nominal = system.has_nominal().then(Default::default);
     TaskConfig {
         horizon: Some(t.horizon),
         q: Some(t.q),
@@ -65,14 +58,9 @@ fn task_defaults(system: &SystemConfig) -> TaskConfig {
 
 /// The reference x̄_0..x̄_T for the resolved task.
 fn reference(system: &SystemConfig, t: &TaskConfig, horizon: usize) -> Vec<Col<f64>> {
-    match (system, &t.goal) {
-        (_, Some(goal)) => vec![Col::from_fn(goal.len(), |i| goal[i]); horizon + 1],
-        (SystemConfig::Cartpole(c), None) => {
-            c.nominal_trajectory(horizon, &t.nominal.clone().unwrap_or_default())
-        }
-        (SystemConfig::Helicopter(h), None) => vec![h.trim_state(); horizon + 1],
-        (SystemConfig::Erratic(e), None) => vec![e.goal_state(); horizon + 1],
-        (SystemConfig::Baxter(a), None) => vec![a.target_state(); horizon + 1],
+    match &t.goal {
+        Some(goal) => vec![Col::from_fn(goal.len(), |i| goal[i]); horizon + 1],
+        None => system.default_reference(horizon, &t.nominal.clone().unwrap_or_default()),
     }
 }
 

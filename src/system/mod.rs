@@ -22,9 +22,12 @@
 
 pub mod arm;
 pub mod cartpole;
+pub mod defaults;
 pub mod dual;
 pub mod erratic;
 pub mod helicopter;
+#[cfg(test)]
+pub mod toy;
 
 use std::sync::Arc;
 
