@@ -1,5 +1,5 @@
 //! The layer rules of ARCHITECTURE.md, checked on the source: every `crate::` path in
-//! `src/` (outside `#[cfg(test)]` modules and comments) is an arrow from its file to the file
+//! `src/` (outside `#[cfg(test)]` modules, `tests.rs` files and comments) is an arrow from its file to the file
 //! that defines the module it names. Then:
 //!
 //! - the arrows form no cycle (file by file);
@@ -179,7 +179,8 @@ fn graph() -> Graph {
     files.sort();
     let mut arrows = BTreeMap::new();
     for f in &files {
-        if is_binary(&src, f) {
+        // `tests.rs` files are `#[cfg(test)] mod tests;` of their folder's module.
+        if is_binary(&src, f) || f.file_name().is_some_and(|n| n == "tests.rs") {
             continue;
         }
         let text = std::fs::read_to_string(f).unwrap();
