@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::learn::rff::{RandomFeatures, RffModel};
 use crate::learn::ridge::RidgeModel;
-use crate::learn::{Model, Standardizer};
+use crate::learn::{Fitted, Model, Standardizer};
 
 /// The `format` value.
 pub const FORMAT: &str = "dad-model";
@@ -229,31 +229,29 @@ impl SavedModel {
     }
 
     fn of_unchecked(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
-        let any = model.as_any().ok_or(ModelFileError::Unsupported)?;
-        if let Some(m) = any.downcast_ref::<RidgeModel>() {
-            return Ok(SavedModel::Ridge {
+        match model.fitted().ok_or(ModelFileError::Unsupported)? {
+            Fitted::Ridge(m) => Ok(SavedModel::Ridge {
                 n_x: m.state_dim(),
                 n_u: m.control_dim(),
                 mean: m.scaler.mean.clone(),
                 std: m.scaler.std.clone(),
                 weights: Matrix::from_mat(m.weights.as_ref()),
-            });
+            }),
+            Fitted::Rff(m) => {
+                let f = m.features();
+                Ok(SavedModel::Rff {
+                    n_x: m.state_dim(),
+                    n_u: m.control_dim(),
+                    mean: m.scaler().mean.clone(),
+                    std: m.scaler().std.clone(),
+                    include_linear: m.include_linear(),
+                    sigma: f.sigma(),
+                    omega: Matrix::from_mat(f.omega()),
+                    phase: f.phase().to_vec(),
+                    weights: Matrix::from_mat(m.weights()),
+                })
+            }
         }
-        if let Some(m) = any.downcast_ref::<RffModel>() {
-            let f = m.features();
-            return Ok(SavedModel::Rff {
-                n_x: m.state_dim(),
-                n_u: m.control_dim(),
-                mean: m.scaler().mean.clone(),
-                std: m.scaler().std.clone(),
-                include_linear: m.include_linear(),
-                sigma: f.sigma(),
-                omega: Matrix::from_mat(f.omega()),
-                phase: f.phase().to_vec(),
-                weights: Matrix::from_mat(m.weights()),
-            });
-        }
-        Err(ModelFileError::Unsupported)
     }
 
     /// Registry name of the learner.
@@ -548,7 +546,9 @@ mod tests {
     #[test]
     fn a_model_that_is_not_finite_cannot_be_saved_and_huge_sizes_are_errors() {
         let m = Ridge::default().fit(&pairs(), 0).unwrap();
-        let ridge = m.as_any().unwrap().downcast_ref::<RidgeModel>().unwrap();
+        let Some(Fitted::Ridge(ridge)) = m.fitted() else {
+            panic!("a ridge fit gives a ridge model")
+        };
         let mut broken = ridge.clone();
         broken.scaler.std[0] = f64::INFINITY;
         let e = SavedModel::of(&broken).unwrap_err().to_string();

@@ -15,6 +15,17 @@ use faer::{Col, ColMut, ColRef, Mat};
 
 use crate::data::PairSet;
 
+/// The closed set of fitted models, one variant per registered learner: saving
+/// (`model_file`) and comparing match on it exhaustively, so a new learner's model is a
+/// compile error there until it is handled.
+#[derive(Debug, Clone, Copy)]
+pub enum Fitted<'a> {
+    /// [`ridge::Ridge`]'s model.
+    Ridge(&'a ridge::RidgeModel),
+    /// [`rff::Rff`]'s model.
+    Rff(&'a rff::RffModel),
+}
+
 /// Why a fit failed.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum FitError {
@@ -94,9 +105,10 @@ pub trait Model: Send + Sync {
             );
         }
     }
-    /// The concrete model, for saving it to a file (`model_file`); `None` for models that
-    /// cannot be saved (the true dynamics, test doubles).
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
+    /// The model as one of the registered learners' models (what `model_file` saves and
+    /// [`Model::bit_identical`] compares); `None` for models that are not a learner's (the
+    /// true dynamics, test doubles).
+    fn fitted(&self) -> Option<Fitted<'_>> {
         None
     }
     /// True when `other` is the same kind of model with bit-identical parameters, so every

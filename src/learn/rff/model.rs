@@ -208,12 +208,12 @@ impl Model for RffModel {
         let b = Mat::from_fn(n, m, |i, j| raw(i, n + j));
         (a, b)
     }
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
-        Some(self)
+    fn fitted(&self) -> Option<crate::learn::Fitted<'_>> {
+        Some(crate::learn::Fitted::Rff(self))
     }
     /// Every parameter: features (Ω, b, σ), standardisation, weights, layout.
     fn bit_identical(&self, other: &dyn Model) -> bool {
-        let Some(o) = other.as_any().and_then(|a| a.downcast_ref::<RffModel>()) else {
+        let Some(crate::learn::Fitted::Rff(o)) = other.fitted() else {
             return false;
         };
         let (f, g) = (&self.features, &o.features);

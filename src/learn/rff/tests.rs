@@ -476,7 +476,9 @@ fn odd_model() -> Box<dyn Model> {
 #[test]
 fn batched_predictions_have_the_bits_of_single_ones_on_every_isa() {
     let model = odd_model();
-    let rff = model.as_any().unwrap().downcast_ref::<RffModel>().unwrap();
+    let Some(crate::learn::Fitted::Rff(rff)) = model.fitted() else {
+        panic!("an rff fit gives an rff model")
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(8);
     let b = 11; // not a multiple of any lane count
     let x: Vec<f64> = (0..2 * b).map(|_| rng.random_range(-3.0..3.0)).collect();
@@ -504,7 +506,9 @@ fn batched_predictions_have_the_bits_of_single_ones_on_every_isa() {
 #[test]
 fn batched_predictions_match_the_formula_to_round_off() {
     let model = odd_model();
-    let rff = model.as_any().unwrap().downcast_ref::<RffModel>().unwrap();
+    let Some(crate::learn::Fitted::Rff(rff)) = model.fitted() else {
+        panic!("an rff fit gives an rff model")
+    };
     let (x, u) = (
         Col::from_fn(2, |i| 0.7 - 1.3 * i as f64),
         Col::from_fn(1, |_| 0.4),

@@ -17,7 +17,7 @@ use faer::prelude::*;
 use faer::{Accum, Col, ColMut, ColRef, Mat, Side};
 use serde::{Deserialize, Serialize};
 
-use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
+use super::{check_pairs, Fit, FitError, Fitted, Learner, Model, Standardizer};
 use crate::check::Invalid;
 use crate::data::PairSet;
 
@@ -489,12 +489,12 @@ impl Model for RidgeModel {
         let b = Mat::from_fn(n, self.n_u, |i, j| self.raw_jacobian[(i, n + j)]);
         (a, b)
     }
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
-        Some(self)
+    fn fitted(&self) -> Option<Fitted<'_>> {
+        Some(Fitted::Ridge(self))
     }
     /// The weights, the standardisation and the dimensions (the rest is derived from them).
     fn bit_identical(&self, other: &dyn Model) -> bool {
-        let Some(o) = other.as_any().and_then(|a| a.downcast_ref::<RidgeModel>()) else {
+        let Some(Fitted::Ridge(o)) = other.fitted() else {
             return false;
         };
         (self.n_x, self.n_u) == (o.n_x, o.n_u)
