@@ -81,6 +81,8 @@ macro_rules! registry {
                 }
             }
             /// The `dad list` entries of this kind, each at its defaults.
+            // One `push` per line: a `#[cfg]` can sit on a statement, not on a `vec![]` item.
+            #[allow(clippy::vec_init_then_push)]
             fn entries() -> Vec<Entry> {
                 let mut v = Vec::new();
                 $(
