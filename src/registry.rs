@@ -1,5 +1,5 @@
 //! The registry: the closed kind enums whose TOML key picks a component, written once each
-//! in [`registry!`] below: the variant (and its TOML name), the `dad list` line, and from
+//! in `registry!` below: the variant (and its TOML name), the `dad list` line, and from
 //! them `name`, `validate`, `build` and the `dad list` table. Adding a system is its file
 //! (the parameter struct, `validate`, `impl System`, `impl Registered`), a `mod` line in
 //! `system/mod.rs`, and one line here.

@@ -9,6 +9,9 @@ use crate::config::{load_str, validate::validate, Config};
 /// Why a folder could not be reported on (exit 2, one line naming the folder).
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum ReportError {
+    /// No folder was given (the command line requires one; a library caller may not).
+    #[error("no result folder given")]
+    NoFolders,
     /// The folder holds no result at any depth.
     #[error("{0}: not a dad result folder (no trials.csv and config.toml in it or below it)")]
     NotAResult(String),
@@ -120,6 +123,9 @@ impl Experiment {
 /// # Errors
 /// [`ReportError`] for the first folder that is not a finished result.
 pub fn find(dirs: &[PathBuf]) -> Result<Vec<Experiment>, ReportError> {
+    if dirs.is_empty() {
+        return Err(ReportError::NoFolders);
+    }
     let mut out = Vec::new();
     for dir in dirs {
         let found = folders(dir);
