@@ -13,10 +13,11 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::{num, write_folder, DataArgs};
-use crate::cli::CliError;
+use crate::check::Invalid;
 use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
 use crate::data::Trajectory;
+use crate::error::Error;
 use crate::learn::{FitError, Model};
 use crate::model_file::{ModelFile, ModelFileError};
 use crate::registry::LearnerConfig;
@@ -74,7 +75,7 @@ impl StateProjection {
     ///
     /// # Errors
     /// `(key, reason)` when the name is not a registered system.
-    pub fn of(section: &FitSection) -> Result<Self, (String, String)> {
+    pub fn of(section: &FitSection) -> Result<Self, Invalid> {
         let Some(name) = &section.projection else {
             return Ok(Self::default());
         };
@@ -88,7 +89,7 @@ impl StateProjection {
                     .filter(|e| e.kind == "system")
                     .map(|e| e.name)
                     .collect();
-                Err((
+                Err(Invalid::new(
                     "projection".into(),
                     format!(
                         "unknown system {name:?}; expected one of {}",
@@ -129,7 +130,7 @@ impl StateProjection {
             let msg = e.message().lines().next().unwrap_or("invalid").trim();
             format!("its config does not parse (line {line} of `config`): {msg}")
         })?;
-        let p = Self::of(&cfg.fit).map_err(|(k, m)| format!("fit.{k}: {m}"))?;
+        let p = Self::of(&cfg.fit).map_err(|e| format!("{}", e.within("fit")))?;
         p.check(n)?;
         Ok(p)
     }
@@ -197,9 +198,7 @@ impl FitConfig {
         }
         let (mut cfg, source): (FitConfig, _) = load_str_as(label, &text, overrides)?;
         let src = &source;
-        let at = |section: String| {
-            move |(k, m): (String, String)| src.invalid(&format!("{section}.{k}"), m)
-        };
+        let at = |section: String| move |e: Invalid| src.reject(&section, e);
         cfg.learner
             .validate()
             .map_err(at(format!("learner.{}", cfg.learner.name())))?;
@@ -322,7 +321,7 @@ pub fn fit(
     let learner = cfg.learner.build();
     let n_x = file.state_dim();
     let projection = StateProjection::of(&cfg.fit)
-        .map_err(|(k, m)| FitCommandError::Projection(format!("fit.{k}: {m}")))?;
+        .map_err(|e| FitCommandError::Projection(e.within("fit").to_string()))?;
     projection
         .check(n_x)
         .map_err(|m| FitCommandError::Projection(format!("{label}: {m}")))?;
@@ -462,25 +461,19 @@ fn short(v: f64) -> String {
 }
 
 /// `dad fit` arguments.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct FitArgs {
     /// The data file and its columns.
-    #[command(flatten)]
     pub data: DataArgs,
     /// Learner, at its defaults before `--set` (`ridge` or `rff`; default ridge).
-    #[arg(long, value_name = "NAME")]
     pub learner: Option<String>,
     /// Override a setting: `--set dad.iterations=10`, `--set learner.ridge.alpha=1e-3`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Output folder (default `results/fit-<data file stem>`).
-    #[arg(long)]
     pub out: Option<PathBuf>,
     /// Overwrite the files of an earlier fit in the output folder.
-    #[arg(long)]
     pub force: bool,
     /// Print nothing on success.
-    #[arg(long)]
     pub quiet: bool,
 }
 
@@ -489,18 +482,18 @@ pub struct FitArgs {
 /// # Errors
 /// Exit 2 for bad settings, data the learner cannot fit, or an occupied output folder
 /// (nothing written); exit 1 when the files cannot be written (the folder then reads as
-/// incomplete: no `done`).
-pub fn run(args: FitArgs) -> Result<(), CliError> {
+/// incomplete: no `done`). Returns the text for stdout (the summary; empty when `quiet`).
+pub fn run(args: FitArgs) -> Result<String, Error> {
     let (cfg, resolved) = FitConfig::load(args.learner.as_deref(), &args.set)?;
     let file = args.data.read(None)?;
     let label = args.data.data.display().to_string();
     // The learner failing on the data (non-finite pairs, a singular fit) is bad input too.
     let outcome = fit(&file, &cfg, &label).map_err(|e| match e {
         FitCommandError::NoTraining(_) | FitCommandError::Projection(_) => {
-            CliError::Usage(e.to_string())
+            Error::Input(e.to_string())
         }
-        FitCommandError::Fit(_) => CliError::Usage(format!("{label}: {e}")),
-        FitCommandError::Save(_) => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+        FitCommandError::Fit(_) => Error::Input(format!("{label}: {e}")),
+        FitCommandError::Save(_) => Error::Run(format!("{label}: {e}")),
     })?;
     let save = |method: &str, model: &dyn Model, iteration: usize, err: f64| {
         ModelFile::new(
@@ -516,10 +509,10 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         .map(|f| f.to_json())
         .map_err(|e| match e {
             // Finite data near the largest floats can still give a model that is not.
-            ModelFileError::Invalid { msg, .. } => CliError::Usage(format!(
+            ModelFileError::Invalid { msg, .. } => Error::Input(format!(
                 "{label}: the fitted {method} model cannot be saved: {msg}"
             )),
-            e => CliError::Run(anyhow::anyhow!("{label}: {e}")),
+            e => Error::Run(format!("{label}: {e}")),
         })
     };
     let initial_err = outcome
@@ -554,24 +547,21 @@ pub fn run(args: FitArgs) -> Result<(), CliError> {
         PathBuf::from("results").join(format!("fit-{stem}"))
     });
     write_folder(&out, &files, args.force)?;
-    if !args.quiet {
-        print!(
-            "{}",
-            summary_text(
-                &outcome,
-                cfg.learner.name(),
-                &label,
-                file.state_dim(),
-                file.control_dim()
-            )
-        );
-        println!(
-            "models: {} and {}",
-            out.join("initial.model.json").display(),
-            out.join("dad.model.json").display()
-        );
+    if args.quiet {
+        return Ok(String::new());
     }
-    Ok(())
+    Ok(format!(
+        "{}models: {} and {}\n",
+        summary_text(
+            &outcome,
+            cfg.learner.name(),
+            &label,
+            file.state_dim(),
+            file.control_dim()
+        ),
+        out.join("initial.model.json").display(),
+        out.join("dad.model.json").display()
+    ))
 }
 
 /// The columns a saved model was fitted on, as a mapping for reading more data.

@@ -7,7 +7,9 @@ use std::sync::Arc;
 use faer::Col;
 
 use super::load::{ConfigError, Source};
-use super::{check, Config, TaskConfig};
+use super::{Config, TaskConfig};
+use crate::check;
+use crate::check::Invalid;
 use crate::control::Controller;
 use crate::learn::Learner;
 use crate::registry::SystemConfig;
@@ -41,15 +43,8 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// The system's default task weights and horizon.
 fn task_defaults(system: &SystemConfig) -> TaskConfig {
-    let (t, nominal) = match system {
-        SystemConfig::Cartpole(c) => (
-            c.swing_up_task(100, &Default::default()),
-            Some(Default::default()),
-        ),
-        SystemConfig::Helicopter(h) => (h.hover_task(100), None),
-        SystemConfig::Erratic(e) => (e.goal_task(100), None),
-        SystemConfig::Baxter(a) => (a.reach_task(100), None),
-    };
+    let t = system.default_task(100);
+    let nominal = system.has_nominal().then(Default::default);
     TaskConfig {
         horizon: Some(t.horizon),
         q: Some(t.q),
@@ -63,21 +58,16 @@ fn task_defaults(system: &SystemConfig) -> TaskConfig {
 
 /// The reference x̄_0..x̄_T for the resolved task.
 fn reference(system: &SystemConfig, t: &TaskConfig, horizon: usize) -> Vec<Col<f64>> {
-    match (system, &t.goal) {
-        (_, Some(goal)) => vec![Col::from_fn(goal.len(), |i| goal[i]); horizon + 1],
-        (SystemConfig::Cartpole(c), None) => {
-            c.nominal_trajectory(horizon, &t.nominal.clone().unwrap_or_default())
-        }
-        (SystemConfig::Helicopter(h), None) => vec![h.trim_state(); horizon + 1],
-        (SystemConfig::Erratic(e), None) => vec![e.goal_state(); horizon + 1],
-        (SystemConfig::Baxter(a), None) => vec![a.target_state(); horizon + 1],
+    match &t.goal {
+        Some(goal) => vec![Col::from_fn(goal.len(), |i| goal[i]); horizon + 1],
+        None => system.default_reference(horizon, &t.nominal.clone().unwrap_or_default()),
     }
 }
 
 /// Prefixes a section-relative validation failure with its section.
-fn at<'a>(source: &'a Source, section: &str) -> impl Fn((String, String)) -> ConfigError + 'a {
+fn at<'a>(source: &'a Source, section: &str) -> impl Fn(Invalid) -> ConfigError + 'a {
     let section = section.to_string();
-    move |(k, m)| source.invalid(&format!("{section}.{k}"), m)
+    move |e| source.reject(&section, e)
 }
 
 /// Validates `config` and builds its components.
@@ -163,14 +153,15 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
             ));
         }
         v.iter().try_for_each(|x| {
-            check::non_negative(key, *x).map_err(|(k, msg)| source.invalid(&k, msg))
+            check::non_negative(key, *x).map_err(|e| source.invalid(&e.field, e.reason.to_string()))
         })
     };
     dim("task.q", &q, n, "states")?;
     dim("task.r", &r, m, "controls")?;
     dim("task.qf", &qf, n, "states")?;
     if let Some(goal) = &t.goal {
-        check::finite_vec("task.goal", goal, n).map_err(|(k, msg)| source.invalid(&k, msg))?;
+        check::finite_vec("task.goal", goal, n)
+            .map_err(|e| source.invalid(&e.field, e.reason.to_string()))?;
     }
     if let Some(nom) = &t.nominal {
         if nom.swing_steps == 0 {
@@ -178,7 +169,8 @@ pub fn validate(mut config: Config, source: &Source) -> Result<ExperimentSpec, C
         }
     }
     let cost_cap = t.cost_cap.unwrap_or(1e6);
-    check::positive("task.cost_cap", cost_cap).map_err(|(k, msg)| source.invalid(&k, msg))?;
+    check::positive("task.cost_cap", cost_cap)
+        .map_err(|e| source.invalid(&e.field, e.reason.to_string()))?;
     let task = Task {
         horizon,
         q,
