@@ -37,6 +37,8 @@ pub trait Lanes: Copy + Send + Sync + 'static {
     fn round_even(self) -> Self;
     /// The largest integer ≤ a.
     fn floor(self) -> Self;
+    /// √a, correctly rounded (NaN below zero).
+    fn sqrt(self) -> Self;
     /// a == b (false with NaN).
     fn eq(self, b: Self) -> Self::Mask;
     /// a ≤ b (false with NaN).
@@ -99,6 +101,10 @@ impl Lanes for f64 {
     #[inline(always)]
     fn floor(self) -> Self {
         f64::floor(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
     }
     #[inline(always)]
     fn eq(self, b: Self) -> bool {
@@ -193,6 +199,10 @@ impl Lanes for Portable4 {
         self.map(f64::floor)
     }
     #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f64::sqrt)
+    }
+    #[inline(always)]
     fn eq(self, b: Self) -> [bool; 4] {
         std::array::from_fn(|l| self.0[l] == b.0[l])
     }
@@ -278,6 +288,10 @@ impl Lanes for Avx2x4 {
     #[inline(always)]
     fn floor(self) -> Self {
         Self(unsafe { _mm256_round_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0) })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Self(unsafe { _mm256_sqrt_pd(self.0) })
     }
     #[inline(always)]
     fn eq(self, b: Self) -> __m256d {
@@ -367,6 +381,10 @@ impl Lanes for Avx512x8 {
         Self(unsafe {
             _mm512_roundscale_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)
         })
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Self(unsafe { _mm512_sqrt_pd(self.0) })
     }
     #[inline(always)]
     fn eq(self, b: Self) -> __mmask8 {

@@ -15,7 +15,9 @@
 //! checks at the initial configuration (RK4 is stable up to h λ ≈ 2.79; we ask ≤ 2).
 //! Joint position limits are not enforced (no hard stops are simulated).
 
+pub mod cholesky;
 pub mod dynamics;
+pub mod lanes;
 pub mod params;
 pub mod spatial;
 
@@ -222,7 +224,34 @@ impl Arm {
         std::array::from_fn(|i| if i < DOF { qd[i] } else { qdd[i - DOF] })
     }
 
-    /// Noise-free RK4 integration of one control period under the constant torque `tau`.
+    /// What the lane kernel ([`lanes::integrate_batch`]) needs of the parameters.
+    fn plant(&self) -> lanes::Plant<'static> {
+        lanes::Plant {
+            chain: chain(),
+            damping: joints(&self.damping),
+            gravity: self.gravity_vector(),
+            substeps: self.substeps(),
+            dt: self.dt,
+        }
+    }
+
+    /// The torque applied over a period for the command `u` (7): clipped to the effort
+    /// limits, then with the actuator noise drawn from `rng` (z₁, z₂ per joint, in order).
+    fn applied_torque(&self, u: &[f64], rng: Option<&mut TrialRng>) -> Joints {
+        let mut tau: Joints =
+            std::array::from_fn(|i| u[i].clamp(-self.torque_limit[i], self.torque_limit[i]));
+        if let Some(rng) = rng {
+            for (i, t) in tau.iter_mut().enumerate() {
+                let (z1, z2): (f64, f64) = (StandardNormal.sample(rng), StandardNormal.sample(rng));
+                *t = *t * (1.0 + self.actuation_noise_rel * z1) + self.actuation_noise_abs[i] * z2;
+            }
+        }
+        tau
+    }
+
+    /// Noise-free RK4 integration of one control period under the constant torque `tau`:
+    /// the scalar reference, on [`dynamics::Chain::forward_dynamics`] (faer's `llt`). The
+    /// simulator runs [`lanes::integrate_batch`], which has its bits.
     pub fn integrate(&self, s: &State, tau: &Joints) -> State {
         let n = self.substeps();
         let h = self.dt / n as f64;
@@ -268,18 +297,24 @@ impl System for Arm {
     fn nominal_initial_state(&self) -> Col<f64> {
         Col::from_fn(2 * DOF, |i| if i < DOF { self.initial_q[i] } else { 0.0 })
     }
+    /// On one lane of [`lanes::integrate_batch`] (the bits of [`Arm::integrate`]).
     fn step(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, rng: Option<&mut TrialRng>) -> Col<f64> {
-        let mut tau: Joints =
-            std::array::from_fn(|i| u[i].clamp(-self.torque_limit[i], self.torque_limit[i]));
-        if let Some(rng) = rng {
-            for (i, t) in tau.iter_mut().enumerate() {
-                let (z1, z2): (f64, f64) = (StandardNormal.sample(rng), StandardNormal.sample(rng));
-                *t = *t * (1.0 + self.actuation_noise_rel * z1) + self.actuation_noise_abs[i] * z2;
-            }
-        }
-        let s: State = std::array::from_fn(|i| x[i]);
-        let s = self.integrate(&s, &tau);
+        let u: Joints = std::array::from_fn(|i| u[i]);
+        let tau = self.applied_torque(&u, rng);
+        let mut s: State = std::array::from_fn(|i| x[i]);
+        lanes::integrate_batch(crate::simd::isa(), &self.plant(), &mut s, &tau);
         Col::from_fn(2 * DOF, |i| s[i])
+    }
+    /// Lanes = states: each state's actuator noise drawn from its generator in
+    /// [`System::step`]'s order, then every state advanced together on lanes.
+    fn step_batch(&self, x: &mut [f64], u: &[f64], mut rngs: Option<&mut [&mut TrialRng]>) {
+        let b = x.len() / (2 * DOF);
+        let mut tau = Vec::with_capacity(b * DOF);
+        for (k, uk) in u.chunks_exact(DOF).take(b).enumerate() {
+            let rng = rngs.as_deref_mut().map(|r| &mut *r[k]);
+            tau.extend_from_slice(&self.applied_torque(uk, rng));
+        }
+        lanes::integrate_batch(crate::simd::isa(), &self.plant(), x, &tau);
     }
     fn control_bounds(&self) -> Option<(Col<f64>, Col<f64>)> {
         Some((
