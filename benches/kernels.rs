@@ -1,5 +1,5 @@
-//! The lane kernels and the Gram update: the cartpole's batched control period per lane
-//! (each instruction set), RFF predictions of a block of states against one at a time, and
+//! The lane kernels and the Gram update: the cartpole's and the arm's batched control
+//! period per lane (each instruction set; the arm also against its scalar reference), RFF predictions of a block of states against one at a time, and
 //! the RFF Gram update in GFLOP/s (criterion's `elem/s` is FLOP/s there: the flops of the
 //! lower triangle of ΨᵀΨ and of ΨᵀY). `cargo bench --bench kernels`.
 
@@ -11,6 +11,7 @@ use dad::data::PairSet;
 use dad::learn::rff::{Rff, BLOCK_ROWS};
 use dad::learn::Learner;
 use dad::simd::Isa;
+use dad::system::arm::{self, Arm};
 use dad::system::cartpole::{integrate_batch, Cartpole};
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::{Accum, Col, Mat, Par};
@@ -51,6 +52,44 @@ fn cartpole_step(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+}
+
+fn arm_step(c: &mut Criterion) {
+    let sys = Arm::default();
+    let lanes = 8;
+    let s0: Vec<f64> = (0..lanes)
+        .flat_map(|k| {
+            let q = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+            (0..14).map(move |i| if i < 7 { q[i] + 0.01 * k as f64 } else { 0.1 })
+        })
+        .collect();
+    let tau: Vec<f64> = (0..lanes * 7).map(|i| (i % 5) as f64 - 2.0).collect();
+    let plant = sys.plant();
+    let mut g = c.benchmark_group("arm_step");
+    g.measurement_time(Duration::from_secs(3));
+    g.throughput(Throughput::Elements(lanes as u64));
+    for isa in Isa::supported() {
+        let id = format!("batch/lanes={lanes}/substeps=50/isa={}", isa.name());
+        g.bench_function(id, |b| {
+            b.iter(|| {
+                let mut s = s0.clone();
+                arm::lanes::integrate_batch(isa, &plant, black_box(&mut s), black_box(&tau));
+                s
+            })
+        });
+    }
+    g.bench_function(format!("reference/states={lanes}/substeps=50"), |b| {
+        b.iter(|| {
+            let mut out = Vec::with_capacity(s0.len());
+            for (s, t) in s0.chunks_exact(14).zip(tau.chunks_exact(7)) {
+                let x: [f64; 14] = std::array::from_fn(|i| s[i]);
+                let t: [f64; 7] = std::array::from_fn(|i| t[i]);
+                out.extend(sys.integrate(black_box(&x), black_box(&t)));
+            }
+            out
+        })
+    });
     g.finish();
 }
 
@@ -129,5 +168,5 @@ fn gram_update(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cartpole_step, rff_predict, gram_update);
+criterion_group!(benches, cartpole_step, arm_step, rff_predict, gram_update);
 criterion_main!(benches);

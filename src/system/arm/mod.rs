@@ -225,7 +225,7 @@ impl Arm {
     }
 
     /// What the lane kernel ([`lanes::integrate_batch`]) needs of the parameters.
-    fn plant(&self) -> lanes::Plant<'static> {
+    pub fn plant(&self) -> lanes::Plant<'static> {
         lanes::Plant {
             chain: chain(),
             damping: joints(&self.damping),
