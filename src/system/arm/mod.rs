@@ -14,6 +14,11 @@
 //! damping mode, rate max(d) / λ_min(M) (about 1200 s⁻¹ for the wrist), which `validate`
 //! checks at the initial configuration (RK4 is stable up to h λ ≈ 2.79; we ask ≤ 2).
 //! Joint position limits are not enforced (no hard stops are simulated).
+//!
+//! [`Arm::integrate`] is the scalar reference (one state, faer's Cholesky). The simulator
+//! itself ([`System::step`], [`System::step_batch`]) advances all the states of a lockstep
+//! roll-out batch together on lanes ([`lanes`], [`cholesky`]), with the reference's bits in
+//! every lane on every instruction set.
 
 pub mod cholesky;
 pub mod dynamics;
