@@ -10,6 +10,7 @@ use faer::{Col, ColRef, Mat};
 
 /// x̂' = 1e3·x: every roll-out of this model explodes within a few dozen steps.
 struct Exploding;
+#[derive(Clone)]
 struct ExplodingFit(usize);
 
 impl Model for Exploding {
@@ -39,9 +40,6 @@ impl Fit for ExplodingFit {
     }
     fn rows(&self) -> usize {
         self.0
-    }
-    fn boxed_clone(&self) -> Box<dyn Fit> {
-        Box::new(ExplodingFit(self.0))
     }
 }
 

@@ -7,6 +7,7 @@
 //! registry a plain `match` and let DaD wrap any learner.
 
 pub mod features;
+pub mod normal;
 pub mod oracle;
 pub mod rff;
 pub mod ridge;
@@ -136,8 +137,8 @@ pub trait Model: Send + Sync {
     }
 }
 
-/// Sufficient statistics of a fit in progress.
-pub trait Fit: Send + Sync {
+/// Sufficient statistics of a fit in progress (cloned as a box by [`FitClone`]).
+pub trait Fit: FitClone + Send + Sync {
     /// Adds rows (in blocks; the order does not change the result beyond round-off).
     fn add(&mut self, pairs: &PairSet);
     /// Solves for the model of the rows added so far.
@@ -147,8 +148,19 @@ pub trait Fit: Send + Sync {
     fn solve(&self) -> Result<Box<dyn Model>, FitError>;
     /// Number of rows added so far.
     fn rows(&self) -> usize;
-    /// A copy, so DaD can add synthetic rows without touching the base fit.
+}
+
+/// A boxed copy of a fit, so DaD can add synthetic rows without touching the base fit;
+/// every `Fit` that is `Clone` has it.
+pub trait FitClone {
+    /// A copy of this fit.
     fn boxed_clone(&self) -> Box<dyn Fit>;
+}
+
+impl<T: Fit + Clone + 'static> FitClone for T {
+    fn boxed_clone(&self) -> Box<dyn Fit> {
+        Box::new(self.clone())
+    }
 }
 
 /// A learner's hyper-parameters.

@@ -23,7 +23,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use super::features::clear_avx_upper;
-use super::ridge::solve_penalized_owned;
+use super::normal::NormalEquations;
 use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
 use crate::check::{self, Invalid};
 use crate::data::PairSet;
@@ -126,9 +126,7 @@ impl Rff {
             features,
             n_x: first.n_x,
             n_u: first.n_u,
-            gram: Mat::zeros(p, p),
-            cross: Mat::zeros(p, first.n_x),
-            rows: 0,
+            stats: NormalEquations::zeros(p, first.n_x),
             lanes: features_lanes,
             pending_z: Vec::new(),
             pending_y: Vec::new(),
@@ -296,13 +294,12 @@ pub struct RffFit {
     features: RandomFeatures,
     n_x: usize,
     n_u: usize,
-    gram: Mat<f64>,
-    cross: Mat<f64>,
-    rows: usize,
+    /// G (its lower triangle) and C of the rows in full blocks; every row added is counted.
+    stats: NormalEquations,
     /// The feature map laid out for the lane kernels.
     lanes: block::FeatureRows,
     /// Standardised inputs (row-major, d each) and targets (n each) of the rows not yet in
-    /// `gram` and `cross`: fewer than [`BLOCK_ROWS`].
+    /// `stats`: fewer than [`BLOCK_ROWS`].
     pending_z: Vec<f64>,
     pending_y: Vec<f64>,
 }
@@ -325,9 +322,9 @@ impl RffFit {
 
 impl RffFit {
     /// Adds the rows of `z` (row-major, d each; at most [`BLOCK_ROWS`]) and `y` (n each) to
-    /// `gram` and `cross`: Ψ by the lane kernels, then the lower triangle of ΨᵀΨ and ΨᵀY by
-    /// faer products.
-    fn accumulate(&self, z: &[f64], y: &[f64], gram: &mut Mat<f64>, cross: &mut Mat<f64>) {
+    /// G and C of `stats` (not to its row count): Ψ by the lane kernels, then the lower
+    /// triangle of ΨᵀΨ and ΨᵀY by faer products.
+    fn accumulate(&self, z: &[f64], y: &[f64], stats: &mut NormalEquations) {
         let (d, n) = (self.n_x + self.n_u, self.n_x);
         let rows = z.len() / d.max(1);
         if rows == 0 {
@@ -361,7 +358,7 @@ impl RffFit {
         let flops = (rows * p * (p + 1) + 2 * rows * p * n) as u64;
         crate::profile::GRAM.time(flops, || {
             triangular::matmul(
-                &mut *gram,
+                &mut stats.gram,
                 BlockStructure::TriangularLower,
                 Accum::Add,
                 psi.transpose(),
@@ -371,17 +368,24 @@ impl RffFit {
                 1.0,
                 Par::Seq,
             );
-            matmul(&mut *cross, Accum::Add, psi.transpose(), ym, 1.0, Par::Seq);
+            matmul(
+                &mut stats.cross,
+                Accum::Add,
+                psi.transpose(),
+                ym,
+                1.0,
+                Par::Seq,
+            );
         });
         // The products leave the AVX state dirty; libm calls would crawl (NUMERICS §4.1).
         clear_avx_upper();
     }
 
     /// G and C of every row added so far, the pending ones included.
-    fn statistics(&self) -> (Mat<f64>, Mat<f64>) {
-        let (mut g, mut c) = (self.gram.clone(), self.cross.clone());
-        self.accumulate(&self.pending_z, &self.pending_y, &mut g, &mut c);
-        (g, c)
+    fn statistics(&self) -> NormalEquations {
+        let mut stats = self.stats.clone();
+        self.accumulate(&self.pending_z, &self.pending_y, &mut stats);
+        stats
     }
 }
 
@@ -407,29 +411,24 @@ impl Fit for RffFit {
                     std::mem::take(&mut self.pending_z),
                     std::mem::take(&mut self.pending_y),
                 );
-                let (mut g, mut c) = (
-                    std::mem::replace(&mut self.gram, Mat::zeros(0, 0)),
-                    std::mem::replace(&mut self.cross, Mat::zeros(0, 0)),
-                );
-                self.accumulate(&z, &y, &mut g, &mut c);
-                (self.gram, self.cross) = (g, c);
+                let mut stats = std::mem::replace(&mut self.stats, NormalEquations::zeros(0, 0));
+                self.accumulate(&z, &y, &mut stats);
+                self.stats = stats;
                 (self.pending_z, self.pending_y) = (z, y);
                 self.pending_z.clear();
                 self.pending_y.clear();
             }
         }
-        self.rows += pairs.len();
+        self.stats.rows += pairs.len();
     }
 
     fn solve(&self) -> Result<Box<dyn Model>, FitError> {
-        crate::profile::SOLVES.add(self.width());
-        if self.rows == 0 {
+        if self.stats.rows == 0 {
             return Err(FitError::Empty);
         }
-        let lambda = self.alpha * self.rows as f64;
-        let (gram, cross) = self.statistics();
-        let penalty = vec![lambda; gram.nrows()];
-        let weights = solve_penalized_owned(gram, &cross, &penalty, true);
+        let lambda = self.alpha * self.stats.rows as f64;
+        let penalty = vec![lambda; self.width()];
+        let weights = self.statistics().solve(&penalty);
         // The factorisation's products may leave the AVX state dirty for the caller.
         clear_avx_upper();
         Ok(Box::new(RffModel::new(
@@ -443,11 +442,7 @@ impl Fit for RffFit {
     }
 
     fn rows(&self) -> usize {
-        self.rows
-    }
-
-    fn boxed_clone(&self) -> Box<dyn Fit> {
-        Box::new(self.clone())
+        self.stats.rows
     }
 }
 

@@ -1,6 +1,7 @@
 //! Tests of the RFF learner, its fit and its model.
 use super::*;
-use crate::learn::ridge::{solve_ridge, Ridge};
+use crate::learn::normal::{solve_ridge, NormalEquations};
+use crate::learn::ridge::Ridge;
 
 /// Σ aᵢbᵢ with eight independent partial sums (so the loop vectorises without reordering
 /// a single sum).
@@ -229,7 +230,7 @@ fn blocked_lower_gram_and_normal_equations_hold() {
     }
     // 600 rows: two full blocks accumulated, 88 pending until the statistics are asked for.
     assert_eq!(fit.pending_z.len(), 88 * d);
-    let (gram, cross) = fit.statistics();
+    let NormalEquations { gram, cross, .. } = fit.statistics();
     let g = psi.transpose() * &psi;
     let c = psi.transpose() * &y;
     let scale = g.norm_max();
@@ -553,11 +554,11 @@ fn the_gram_holds_the_same_rows_whatever_the_add_calls() {
     parts.scaler = one.scaler.clone();
     parts.features = one.features.clone();
     parts.lanes = one.lanes.clone();
-    parts.gram.fill(0.0);
-    parts.cross.fill(0.0);
+    parts.stats.gram.fill(0.0);
+    parts.stats.cross.fill(0.0);
     parts.pending_z.clear();
     parts.pending_y.clear();
-    parts.rows = 0;
+    parts.stats.rows = 0;
     for (a, b) in [(0, 3), (3, 250), (250, 251), (251, 700)] {
         parts.add(&p.select(&(a..b).collect::<Vec<_>>()));
     }
@@ -567,8 +568,16 @@ fn the_gram_holds_the_same_rows_whatever_the_add_calls() {
             .map(|(i, j)| m[(i, j)].to_bits())
             .collect::<Vec<_>>()
     };
-    let (g1, c1) = one.statistics();
-    let (g2, c2) = parts.statistics();
+    let NormalEquations {
+        gram: g1,
+        cross: c1,
+        ..
+    } = one.statistics();
+    let NormalEquations {
+        gram: g2,
+        cross: c2,
+        ..
+    } = parts.statistics();
     assert_eq!(bits(&g1), bits(&g2));
     assert_eq!(bits(&c1), bits(&c2));
 }

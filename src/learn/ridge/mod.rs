@@ -14,9 +14,10 @@
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
-use faer::{Accum, Col, ColMut, ColRef, Mat, Side};
+use faer::{Accum, Col, ColMut, ColRef, Mat};
 use serde::{Deserialize, Serialize};
 
+use super::normal::NormalEquations;
 use super::{check_pairs, Fit, FitError, Fitted, Learner, Model, Standardizer};
 use crate::check::Invalid;
 use crate::data::PairSet;
@@ -102,16 +103,15 @@ impl Learner for Ridge {
             scaler,
             n_x: first.n_x,
             n_u: first.n_u,
-            gram: Mat::zeros(p, p),
-            cross: Mat::zeros(p, first.n_x),
-            rows: 0,
+            stats: NormalEquations::zeros(p, first.n_x),
         };
         fit.add(first);
         Ok(Box::new(fit))
     }
 }
 
-/// Accumulated G = ΦᵀΦ ((d+1)²) and C = ΦᵀΔ ((d+1) × n) with Φ = [z, 1].
+/// Accumulated G = ΦᵀΦ ((d+1)²) and C = ΦᵀΔ ((d+1) × n) with Φ = [z, 1], in blocks of
+/// [`BLOCK_ROWS`] rows.
 #[derive(Debug, Clone)]
 pub struct RidgeFit {
     /// Diagonal penalty on W ((d + 1); the intercept's entry 0).
@@ -119,9 +119,7 @@ pub struct RidgeFit {
     scaler: Standardizer,
     n_x: usize,
     n_u: usize,
-    gram: Mat<f64>,
-    cross: Mat<f64>,
-    rows: usize,
+    stats: NormalEquations,
 }
 
 impl Fit for RidgeFit {
@@ -156,7 +154,7 @@ impl Fit for RidgeFit {
             }
             let pb = phi.as_ref().subrows(0, rows);
             matmul(
-                &mut self.gram,
+                &mut self.stats.gram,
                 Accum::Add,
                 pb.transpose(),
                 pb,
@@ -164,7 +162,7 @@ impl Fit for RidgeFit {
                 Par::Seq,
             );
             matmul(
-                &mut self.cross,
+                &mut self.stats.cross,
                 Accum::Add,
                 pb.transpose(),
                 y.as_ref().subrows(0, rows),
@@ -173,12 +171,11 @@ impl Fit for RidgeFit {
             );
             start += rows;
         }
-        self.rows += pairs.len();
+        self.stats.rows += pairs.len();
     }
 
     fn solve(&self) -> Result<Box<dyn Model>, FitError> {
-        crate::profile::SOLVES.add(self.gram.nrows());
-        let w = solve_penalized(&self.gram, &self.cross, &self.penalty, true)?;
+        let w = self.stats.clone().solve(&self.penalty)?;
         Ok(Box::new(RidgeModel::new(
             w,
             self.scaler.clone(),
@@ -188,80 +185,8 @@ impl Fit for RidgeFit {
     }
 
     fn rows(&self) -> usize {
-        self.rows
+        self.stats.rows
     }
-
-    fn boxed_clone(&self) -> Box<dyn Fit> {
-        Box::new(self.clone())
-    }
-}
-
-/// Solves (G + λ·D) W = C for W (p × k), D = I with, when `last_free`, the last diagonal
-/// entry (the intercept) 0: [`solve_penalized`] with λ on every penalised entry.
-///
-/// # Errors
-/// As [`solve_penalized`].
-pub fn solve_ridge(
-    gram: &Mat<f64>,
-    cross: &Mat<f64>,
-    lambda: f64,
-    last_free: bool,
-) -> Result<Mat<f64>, FitError> {
-    solve_penalized(gram, cross, &vec![lambda; gram.nrows()], last_free)
-}
-
-/// Solves (G + diag(penalty)) W = C for W (p × k); `penalty` has p entries, and with
-/// `last_free` the last column (the intercept) is not penalised. On a failed Cholesky
-/// factorisation every penalised entry is raised (×10, to at least 1e-10·tr(G)/p) up to
-/// four times.
-///
-/// # Errors
-/// [`FitError::Singular`] when no penalty tried gives a positive-definite system, and
-/// [`FitError::NonFinite`] when the solution is not finite.
-pub fn solve_penalized(
-    gram: &Mat<f64>,
-    cross: &Mat<f64>,
-    penalty: &[f64],
-    last_free: bool,
-) -> Result<Mat<f64>, FitError> {
-    solve_penalized_owned(gram.clone(), cross, penalty, last_free)
-}
-
-/// [`solve_penalized`] on a G the caller gives up (no copy of it is made; its diagonal is
-/// restored between attempts, so each attempt factors exactly G + diag(penalty)).
-///
-/// # Errors
-/// As [`solve_penalized`].
-pub fn solve_penalized_owned(
-    mut gram: Mat<f64>,
-    cross: &Mat<f64>,
-    penalty: &[f64],
-    last_free: bool,
-) -> Result<Mat<f64>, FitError> {
-    let p = gram.nrows();
-    if !gram.is_all_finite() || !cross.is_all_finite() || !penalty.iter().all(|v| v.is_finite()) {
-        return Err(FitError::NonFinite("sufficient statistics"));
-    }
-    let penalised = if last_free { p.saturating_sub(1) } else { p };
-    let trace: f64 = (0..p).map(|i| gram[(i, i)]).sum::<f64>() / p as f64;
-    let diagonal: Vec<f64> = (0..p).map(|i| gram[(i, i)]).collect();
-    let mut lam = penalty.to_vec();
-    for _ in 0..5 {
-        for (i, l) in lam.iter().enumerate().take(penalised) {
-            gram[(i, i)] = diagonal[i] + l;
-        }
-        if let Ok(llt) = gram.llt(Side::Lower) {
-            let w = llt.solve(cross);
-            if w.is_all_finite() {
-                return Ok(w);
-            }
-            return Err(FitError::NonFinite("ridge solution"));
-        }
-        for l in &mut lam {
-            *l = (*l * 10.0).max(1e-10 * trace.max(1e-300));
-        }
-    }
-    Err(FitError::Singular { dim: p })
 }
 
 /// A fitted ridge delta model: x̂' = x + Wᵀ [(z − μ)/σ; 1].

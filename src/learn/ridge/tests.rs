@@ -1,6 +1,7 @@
 //! Tests of [`super`].
 
 use super::*;
+use crate::learn::normal::solve_ridge;
 use rand::{Rng, SeedableRng};
 
 fn linear_pairs(n: usize, noise: f64, seed: u64) -> PairSet {
