@@ -136,31 +136,20 @@ pub struct DiagnoseArgs {
 
 plain!(DiagnoseArgs => dad::diagnose::DiagnoseArgs { config, iteration, set });
 
-/// `dad report` arguments.
+/// `dad report` and `dad plot` arguments: result folders in, one place to write. Each
+/// command words the help of both for itself (`mut_arg` on its [`super::Command`] variant).
 #[derive(Debug, clap::Args)]
-pub struct ReportArgs {
-    /// Result folders (`dad run` outputs, sweep folders, or folders holding them).
+pub struct FoldersArgs {
+    /// Result folders.
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
-    /// The Markdown file to write (default: REPORT.md in the first folder).
+    /// Where to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
-plain!(ReportArgs => dad::report::ReportArgs { dirs, out });
-
-/// `dad plot` arguments.
-#[derive(Debug, clap::Args)]
-pub struct PlotArgs {
-    /// Result folders (`dad run` outputs, or folders holding them).
-    #[arg(required = true)]
-    pub dirs: Vec<PathBuf>,
-    /// The folder to write the SVG files into (default: the first DIR).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-}
-
-plain!(PlotArgs => dad::plot::PlotArgs { dirs, out });
+plain!(FoldersArgs => dad::report::ReportArgs { dirs, out });
+plain!(FoldersArgs => dad::plot::PlotArgs { dirs, out });
 
 /// `dad sweep` arguments.
 #[derive(Debug, clap::Args)]

@@ -46,12 +46,24 @@ pub enum Command {
     /// Replay each trajectory's x_0 and controls through a simulator.
     Simulate(args::SimulateArgs),
     /// Judge the paper's claims from finished result folders: REPORT.md.
-    Report(args::ReportArgs),
+    #[command(mut_arg("dirs", |a| a.help(
+        "Result folders (`dad run` outputs, sweep folders, or folders holding them)"
+    )))]
+    #[command(mut_arg("out", |a| a.help(
+        "The Markdown file to write (default: REPORT.md in the first folder)"
+    )))]
+    Report(args::FoldersArgs),
     /// Why learned models' LQR do or do not hold the goal: plain vs DaD fits on each
     /// method's data, closed-loop spectral radius on the true system.
     Diagnose(args::DiagnoseArgs),
     /// Draw each finished experiment's learning curves as SVG charts.
-    Plot(args::PlotArgs),
+    #[command(mut_arg("dirs", |a| a.help(
+        "Result folders (`dad run` outputs, or folders holding them)"
+    )))]
+    #[command(mut_arg("out", |a| a.help(
+        "The folder to write the SVG files into (default: the first DIR)"
+    )))]
+    Plot(args::FoldersArgs),
 }
 
 /// The process exit code of a failure: 2 for bad input (found before any result is
