@@ -137,7 +137,8 @@ pub struct DiagnoseArgs {
 plain!(DiagnoseArgs => dad::diagnose::DiagnoseArgs { config, iteration, set });
 
 /// `dad report` and `dad plot` arguments: result folders in, one place to write. Each
-/// command words the help of both for itself (`mut_arg` on its [`super::Command`] variant).
+/// command words the help of both for itself (`mut_arg` on its [`super::Command`] variant,
+/// with the texts below).
 #[derive(Debug, clap::Args)]
 pub struct FoldersArgs {
     /// Result folders.
@@ -147,6 +148,16 @@ pub struct FoldersArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
+
+/// `dad report`'s help of `DIRS`.
+pub const REPORT_DIRS: &str =
+    "Result folders (`dad run` outputs, sweep folders, or folders holding them)";
+/// `dad report`'s help of `--out`.
+pub const REPORT_OUT: &str = "The Markdown file to write (default: REPORT.md in the first folder)";
+/// `dad plot`'s help of `DIRS`.
+pub const PLOT_DIRS: &str = "Result folders (`dad run` outputs, or folders holding them)";
+/// `dad plot`'s help of `--out`.
+pub const PLOT_OUT: &str = "The folder to write the SVG files into (default: the first DIR)";
 
 plain!(FoldersArgs => dad::report::ReportArgs { dirs, out });
 plain!(FoldersArgs => dad::plot::PlotArgs { dirs, out });

@@ -46,23 +46,15 @@ pub enum Command {
     /// Replay each trajectory's x_0 and controls through a simulator.
     Simulate(args::SimulateArgs),
     /// Judge the paper's claims from finished result folders: REPORT.md.
-    #[command(mut_arg("dirs", |a| a.help(
-        "Result folders (`dad run` outputs, sweep folders, or folders holding them)"
-    )))]
-    #[command(mut_arg("out", |a| a.help(
-        "The Markdown file to write (default: REPORT.md in the first folder)"
-    )))]
+    #[command(mut_arg("dirs", |a| a.help(args::REPORT_DIRS)))]
+    #[command(mut_arg("out", |a| a.help(args::REPORT_OUT)))]
     Report(args::FoldersArgs),
     /// Why learned models' LQR do or do not hold the goal: plain vs DaD fits on each
     /// method's data, closed-loop spectral radius on the true system.
     Diagnose(args::DiagnoseArgs),
     /// Draw each finished experiment's learning curves as SVG charts.
-    #[command(mut_arg("dirs", |a| a.help(
-        "Result folders (`dad run` outputs, or folders holding them)"
-    )))]
-    #[command(mut_arg("out", |a| a.help(
-        "The folder to write the SVG files into (default: the first DIR)"
-    )))]
+    #[command(mut_arg("dirs", |a| a.help(args::PLOT_DIRS)))]
+    #[command(mut_arg("out", |a| a.help(args::PLOT_OUT)))]
     Plot(args::FoldersArgs),
 }
 

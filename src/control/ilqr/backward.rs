@@ -9,8 +9,8 @@ use crate::task::Task;
 
 impl Ilqr {
     /// Backward pass with the model's Jacobians `jac` along `plan`
-    /// ([`Model::jacobians_along`]); returns (k_t, K_t, expected decrease) or None if Q_uu
-    /// is not SPD.
+    /// ([`crate::learn::Model::jacobians_along`]); returns (k_t, K_t, expected decrease) or
+    /// None if Q_uu is not SPD.
     #[allow(non_snake_case)]
     pub(super) fn backward(
         &self,
