@@ -46,12 +46,16 @@ pub enum Command {
     /// Replay each trajectory's x_0 and controls through a simulator.
     Simulate(args::SimulateArgs),
     /// Judge the paper's claims from finished result folders: REPORT.md.
-    Report(args::ReportArgs),
+    #[command(mut_arg("dirs", |a| a.help(args::REPORT_DIRS)))]
+    #[command(mut_arg("out", |a| a.help(args::REPORT_OUT)))]
+    Report(args::FoldersArgs),
     /// Why learned models' LQR do or do not hold the goal: plain vs DaD fits on each
     /// method's data, closed-loop spectral radius on the true system.
     Diagnose(args::DiagnoseArgs),
     /// Draw each finished experiment's learning curves as SVG charts.
-    Plot(args::PlotArgs),
+    #[command(mut_arg("dirs", |a| a.help(args::PLOT_DIRS)))]
+    #[command(mut_arg("out", |a| a.help(args::PLOT_OUT)))]
+    Plot(args::FoldersArgs),
 }
 
 /// The process exit code of a failure: 2 for bad input (found before any result is
