@@ -5,7 +5,8 @@
 # test_error}.svg (best-so-far cost, iteration cost and multi-step test error per DAgger
 # iteration, mean ± stderr), and this script writes OUT/figures.csv (every curves.csv row
 # led by config and figure).
-# Usage: scripts/figures.sh [OUT]   (default results/figures; about 2 minutes on 2 idle cores)
+# Usage: scripts/figures.sh [OUT]   (default results/figures; the 8 runs took 26–29 s on 2 idle
+# cores on 2026-12-16, README "Run time")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/figures}
