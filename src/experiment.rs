@@ -1,12 +1,12 @@
 //! `dad run`: one experiment from its config to its results folder. Loads and validates
 //! the config (or the embedded default), refuses a folder holding another config's results,
-//! takes the folder's lock, skips a run already done, runs every (trial, method) on one
-//! rayon pool ([`crate::runner`]) and writes the files, `done` last ([`crate::store`]).
+//! takes the folder's lock, skips a run already done, runs it as a one-point sweep on the
+//! scheduler `dad sweep` uses ([`crate::runner`]) and writes the files, `done` last
+//! ([`crate::store`]).
 //!
 //! A panic inside the run (a bug) is caught and returned as [`Error::Run`] (nothing is
-//! written, so the same command retries), as `dad sweep` does for each of its points.
+//! written, so the same command retries), as for each point of `dad sweep`.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
 use crate::config::{self, ExperimentSpec};
@@ -96,17 +96,9 @@ pub fn run(args: &RunArgs) -> Result<String, Error> {
         (e.trials * e.methods.len() * e.iterations) as u64,
         args.quiet,
     );
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        pool.install(|| runner::run(&spec, &bar, args.save_trajectories))
-    }))
-    .map_err(|payload| {
-        bar.finish_and_clear();
-        Error::Run(format!(
-            "{}: panicked: {}; nothing was written",
-            out.display(),
-            crate::sweep::exec::panic_message(payload.as_ref())
-        ))
-    })?;
+    let result = pool
+        .install(|| runner::run(&spec, &bar, args.save_trajectories))
+        .map_err(|failed| Error::Run(format!("{}: {failed}; nothing was written", out.display())))?;
     // Every file, trajectories.csv included, then `done` listing them.
     store::prepare(&out).map_err(|e| Error::Run(e.to_string()))?;
     store::write(&out, &spec, &result, args.save_trajectories)

@@ -5,7 +5,8 @@
 //!
 //! ```text
 //! config::load + config::validate   TOML → ExperimentSpec (system, task, learner, controller)
-//! runner::run                       trials × methods in parallel (rayon)
+//! runner::run                       one scheduler (rayon) for `dad run` and every sweep point:
+//!                                   the expert, one job per trial, the references
 //!   trial::TrialData                the data both methods of a trial share
 //!   dagger::run                     DAgger: collect → learn (dad/mod.rs: Alg. 1, roll-outs in
 //!                                   dad/rollouts.rs) → synthesize (control/) → evaluate

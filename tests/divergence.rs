@@ -105,7 +105,7 @@ fn in_a_sweep_a_diverging_point_is_recorded_and_a_panicking_one_fails_alone() {
         .unwrap();
     let failed = pool
         .install(|| {
-            dad::sweep::exec::run_points(
+            dad::runner::run_points(
                 &specs,
                 &indicatif::ProgressBar::hidden(),
                 |i, result| -> Result<(), ()> {
@@ -118,7 +118,7 @@ fn in_a_sweep_a_diverging_point_is_recorded_and_a_panicking_one_fails_alone() {
     assert_eq!(failed.len(), 1);
     assert_eq!(failed[0].0, 1);
     assert!(
-        failed[0].1.contains("a bug in a learner"),
+        failed[0].1.message.contains("a bug in a learner"),
         "{}",
         failed[0].1
     );

@@ -96,7 +96,7 @@ fn run(specs: &[&ExperimentSpec], cache: &ExpertCache) -> Vec<RunResult> {
         .unwrap();
     let failed = pool
         .install(|| {
-            dad::sweep::exec::run_points_cached(
+            dad::runner::run_points_cached(
                 specs,
                 &indicatif::ProgressBar::hidden(),
                 cache,

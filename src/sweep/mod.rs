@@ -12,10 +12,9 @@
 //!
 //! The flow of [`run`]: parse the seeds, grid and shard (grid.rs, shard.rs); validate the
 //! config and every point before anything is written; lock the folder; write or check the
-//! manifest; skip the points already done; run the rest (exec.rs), writing each point when
-//! its last job ends; then, for a whole sweep, merge.
+//! manifest; skip the points already done; run the rest (`crate::runner`'s scheduler, the one `dad run` uses),
+//! writing each point when its last job ends; then, for a whole sweep, merge.
 
-pub mod exec;
 pub mod grid;
 pub mod manifest;
 pub mod merge;
@@ -344,7 +343,7 @@ pub fn run(args: SweepArgs) -> Result<String, SweepError> {
         })?;
     let specs: Vec<&ExperimentSpec> = todo.iter().map(|&i| &planned[i].spec).collect();
     let failures = pool.install(|| {
-        exec::run_points(&specs, &bar, |j, result| {
+        crate::runner::run_points(&specs, &bar, |j, result| {
             let p = &planned[todo[j]];
             write_point(&out.join(&p.dir), &p.spec, &result)
         })
@@ -356,7 +355,7 @@ pub fn run(args: SweepArgs) -> Result<String, SweepError> {
         return Err(SweepError::Failed {
             count: failures.len(),
             first: planned[todo[*j]].dir.clone(),
-            why: why.clone(),
+            why: why.to_string(),
         });
     }
     if shard.n > 1 {

@@ -149,7 +149,7 @@ iterations = 5
             bad.ends_with("system.toy.damping: must be in [0, 10] (got -1)"),
             "{bad}"
         );
-        let result = crate::runner::run(&spec, &indicatif::ProgressBar::hidden(), false);
+        let result = crate::runner::run(&spec, &indicatif::ProgressBar::hidden(), false).unwrap();
         let last: Vec<_> = result
             .records
             .iter()
