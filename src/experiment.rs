@@ -98,7 +98,9 @@ pub fn run(args: &RunArgs) -> Result<String, Error> {
     );
     let result = pool
         .install(|| runner::run(&spec, &bar, args.save_trajectories))
-        .map_err(|failed| Error::Run(format!("{}: {failed}; nothing was written", out.display())))?;
+        .map_err(|failed| {
+            Error::Run(format!("{}: {failed}; nothing was written", out.display()))
+        })?;
     // Every file, trajectories.csv included, then `done` listing them.
     store::prepare(&out).map_err(|e| Error::Run(e.to_string()))?;
     store::write(&out, &spec, &result, args.save_trajectories)

@@ -52,6 +52,7 @@ pub mod stats;
 pub mod store;
 pub mod sweep;
 pub mod system;
+pub mod table;
 pub mod task;
 pub mod trajio;
 pub mod trial;

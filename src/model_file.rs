@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::learn::rff::{RandomFeatures, RffModel};
 use crate::learn::ridge::RidgeModel;
-use crate::learn::{Fitted, Model, Standardizer};
+use crate::learn::{Fitted, Learned, Model, Standardizer};
 
 /// The `format` value.
 pub const FORMAT: &str = "dad-model";
@@ -315,7 +315,7 @@ impl SavedModel {
                         w.ncols()
                     ));
                 }
-                Ok(Box::new(RidgeModel::new(w, s, *n_x, *n_u)))
+                Ok(Box::new(Learned::Ridge(RidgeModel::new(w, s, *n_x, *n_u))))
             }
             SavedModel::Rff {
                 n_x,
@@ -340,7 +340,7 @@ impl SavedModel {
                         .ok_or("model.phase: needs one entry per row of omega")?;
                 let w = weights.to_mat("model.weights")?;
                 RffModel::from_parts(features, s, w, *include_linear, *n_x, *n_u)
-                    .map(|m| Box::new(m) as Box<dyn Model>)
+                    .map(|m| Box::new(Learned::Rff(m)) as Box<dyn Model>)
                     .ok_or_else(|| {
                         "model: omega, weights and n_x + n_u do not fit together".to_string()
                     })
@@ -551,7 +551,9 @@ mod tests {
         };
         let mut broken = ridge.clone();
         broken.scaler.std[0] = f64::INFINITY;
-        let e = SavedModel::of(&broken).unwrap_err().to_string();
+        let e = SavedModel::of(&Learned::Ridge(broken))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("model.std[0] is not finite"), "{e}");
         // 2^32 × 2^32 wraps to 0 entries in 64 bits: still refused, not allocated.
         let huge = Matrix {

@@ -9,44 +9,46 @@ use std::fmt::Write as _;
 use crate::dagger::IterationRecord;
 use crate::runner::RunResult;
 use crate::stats::{mean, paired, std, stderr};
+use crate::table::{self, Fixed, Num};
+use serde::Serialize;
 
-/// `{}` formatting for floats (shortest round-trip), `NaN` for unknown values.
-pub fn num(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".into()
-    } else {
-        format!("{v}")
-    }
+pub use crate::table::num;
+
+/// One trials.csv row.
+#[derive(Serialize, Default)]
+struct TrialRow<'a> {
+    trial: u32,
+    method: &'a str,
+    iteration: usize,
+    cost: Num,
+    best_cost: Num,
+    fresh_cost: Num,
+    stable_fraction: Num,
+    validation_error: Num,
+    test_error: Num,
+    dataset_size: usize,
+    /// [`crate::dagger::Status::name`], `"` written as `'`.
+    status: String,
+    /// Wall-clock seconds of the iteration, to the millisecond.
+    seconds: Fixed<3>,
 }
 
 /// trials.csv.
 pub fn trials_csv(records: &[IterationRecord]) -> String {
-    let mut out = String::from("trial,method,iteration,cost,best_cost,fresh_cost,stable_fraction,validation_error,test_error,dataset_size,status,seconds\n");
-    for r in records {
-        let name = r.status.name();
-        let status = if name.contains(',') || name.contains('"') {
-            format!("\"{}\"", name.replace('"', "'"))
-        } else {
-            name
-        };
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{:.3}",
-            r.trial,
-            r.method,
-            r.iteration,
-            num(r.cost),
-            num(r.best_cost),
-            num(r.fresh_cost),
-            num(r.stable_fraction),
-            num(r.validation_error),
-            num(r.test_error),
-            r.dataset_size,
-            status,
-            r.seconds
-        );
-    }
-    out
+    table::csv(records.iter().map(|r| TrialRow {
+        trial: r.trial,
+        method: &r.method,
+        iteration: r.iteration,
+        cost: Num(r.cost),
+        best_cost: Num(r.best_cost),
+        fresh_cost: Num(r.fresh_cost),
+        stable_fraction: Num(r.stable_fraction),
+        validation_error: Num(r.validation_error),
+        test_error: Num(r.test_error),
+        dataset_size: r.dataset_size,
+        status: r.status.name().replace('"', "'"),
+        seconds: Fixed(r.seconds),
+    }))
 }
 
 /// One curves.csv row before normalisation.
@@ -109,30 +111,42 @@ pub fn curves_csv(result: &RunResult) -> String {
         .map(|r| r.mean)
         .filter(|v| v.is_finite())
         .fold(f64::NAN, f64::max);
-    let mut out = String::from(
-        "method,iteration,trials,cost_mean,cost_std,cost_stderr,normalized_mean,normalized_stderr,iter_cost_mean,iter_cost_stderr,fresh_cost_mean,fresh_cost_stderr,stable_fraction_mean,stable_policies\n",
-    );
-    for r in rows {
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.method,
-            r.iteration,
-            r.trials,
-            num(r.mean),
-            num(r.std),
-            num(r.stderr),
-            num(r.mean / top),
-            num(r.stderr / top),
-            num(r.iter_mean),
-            num(r.iter_stderr),
-            num(r.fresh_mean),
-            num(r.fresh_stderr),
-            num(r.stable_mean),
-            num(r.stable_policies)
-        );
-    }
-    out
+    table::csv(rows.iter().map(|r| CurveLine {
+        method: &r.method,
+        iteration: r.iteration,
+        trials: r.trials,
+        cost_mean: Num(r.mean),
+        cost_std: Num(r.std),
+        cost_stderr: Num(r.stderr),
+        normalized_mean: Num(r.mean / top),
+        normalized_stderr: Num(r.stderr / top),
+        iter_cost_mean: Num(r.iter_mean),
+        iter_cost_stderr: Num(r.iter_stderr),
+        fresh_cost_mean: Num(r.fresh_mean),
+        fresh_cost_stderr: Num(r.fresh_stderr),
+        stable_fraction_mean: Num(r.stable_mean),
+        stable_policies: Num(r.stable_policies),
+    }))
+}
+
+/// One curves.csv row: best-so-far cost statistics (raw and divided by the highest mean),
+/// the iteration's own cost, the fresh evaluation, the stable fractions.
+#[derive(Serialize, Default)]
+struct CurveLine<'a> {
+    method: &'a str,
+    iteration: usize,
+    trials: usize,
+    cost_mean: Num,
+    cost_std: Num,
+    cost_stderr: Num,
+    normalized_mean: Num,
+    normalized_stderr: Num,
+    iter_cost_mean: Num,
+    iter_cost_stderr: Num,
+    fresh_cost_mean: Num,
+    fresh_cost_stderr: Num,
+    stable_fraction_mean: Num,
+    stable_policies: Num,
 }
 
 /// Final-iteration values of `field` per trial for `method`, in trial order.

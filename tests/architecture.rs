@@ -23,6 +23,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "lock",
             "stats",
             "data",
+            "table",
             "trajio",
         ],
     ),

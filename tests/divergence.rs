@@ -4,39 +4,53 @@ use std::sync::Arc;
 
 use dad::config::{load_str, validate::validate, Method};
 use dad::data::PairSet;
-use dad::learn::{Fit, FitError, Learner, Model};
+use dad::learn::ridge::RidgeModel;
+use dad::learn::{Fit, FitError, Learned, Learner, Model, Standardizer};
 use dad::trial::{Shared, TrialData};
-use faer::{Col, ColRef, Mat};
+use faer::{Col, Mat};
 
-/// x̂' = 1e3·x: every roll-out of this model explodes within a few dozen steps.
-struct Exploding;
+/// x̂' = 1e3·x + 1: every roll-out of this model explodes within a few dozen steps. A real
+/// ridge model (a learner can only return one of the registered learners' models), its
+/// weights set by hand: Δ = 999·x + 1 on standardised inputs of mean 0 and std 1.
+fn exploding() -> Learned {
+    let (n, m) = (4, 1);
+    let weights = Mat::from_fn(n + m + 1, n, |j, i| match j {
+        _ if j == i => 999.0,
+        _ if j == n + m => 1.0,
+        _ => 0.0,
+    });
+    let scaler = Standardizer {
+        mean: vec![0.0; n + m],
+        std: vec![1.0; n + m],
+    };
+    Learned::Ridge(RidgeModel::new(weights, scaler, n, m))
+}
+
 #[derive(Clone)]
 struct ExplodingFit(usize);
 
-impl Model for Exploding {
-    fn state_dim(&self) -> usize {
-        4
+#[test]
+fn the_exploding_model_is_1e3_x_plus_1_with_jacobian_1e3() {
+    let model = exploding();
+    let (x, u) = (
+        Col::from_fn(4, |i| i as f64 - 1.5),
+        Col::from_fn(1, |_| 0.7),
+    );
+    let next = model.predict(x.as_ref(), u.as_ref());
+    for i in 0..4 {
+        assert_eq!(next[i], 1e3 * x[i] + 1.0);
     }
-    fn control_dim(&self) -> usize {
-        1
-    }
-    fn predict(&self, x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> Col<f64> {
-        Col::from_fn(4, |i| 1e3 * x[i] + 1.0)
-    }
-    fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
-        (
-            Mat::from_fn(4, 4, |i, j| if i == j { 1e3 } else { 0.0 }),
-            Mat::zeros(4, 1),
-        )
-    }
+    let (a, b) = model.jacobians(x.as_ref(), u.as_ref());
+    assert!((0..4).all(|i| (0..4).all(|j| a[(i, j)] == if i == j { 1e3 } else { 0.0 })));
+    assert!((0..4).all(|i| b[(i, 0)] == 0.0));
 }
 
 impl Fit for ExplodingFit {
     fn add(&mut self, pairs: &PairSet) {
         self.0 += pairs.len();
     }
-    fn solve(&self) -> Result<Box<dyn Model>, FitError> {
-        Ok(Box::new(Exploding))
+    fn solve(&self) -> Result<Learned, FitError> {
+        Ok(exploding())
     }
     fn rows(&self) -> usize {
         self.0

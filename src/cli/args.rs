@@ -4,11 +4,12 @@
 use std::path::PathBuf;
 
 /// `impl From<clap struct> for library struct`: plain fields moved, nested ones converted.
+/// After `;`, fields converted with `into`; after `in NAME:`, fields of a flattened struct.
 macro_rules! plain {
-    ($cli:ident => $lib:path { $($f:ident),* $(; $($g:ident),*)? }) => {
+    ($cli:ident => $lib:path { $($f:ident),* $(; $($g:ident),*)? $(in $sub:ident: $($h:ident),*)? }) => {
         impl From<$cli> for $lib {
             fn from(a: $cli) -> Self {
-                Self { $($f: a.$f,)* $($($g: a.$g.into(),)*)? }
+                Self { $($f: a.$f,)* $($($g: a.$g.into(),)*)? $($($h: a.$sub.$h,)*)? }
             }
         }
     };
@@ -175,29 +176,22 @@ pub struct SweepArgs {
     /// the product of all grids and the seeds). Values are TOML, as for `--set`.
     #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
     pub grid: Vec<String>,
-    /// Override a key in every point: `--set experiment.trials=2` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Sweep folder (default `results/<experiment.name>-sweep`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
     /// Run only shard K of N (1-based; round-robin over the sorted points). Default: from
     /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT when set, else the whole sweep.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Worker threads shared by all points (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// No progress bar, no summary on stdout.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Replace a different sweep (or point results of a different config) in the folder;
-    /// finished points whose config is unchanged are still kept.
-    #[arg(long)]
-    pub force: bool,
+    /// Overrides, output folder, threads (shared by all points), quiet, force.
+    #[command(flatten)]
+    pub exec: ExecArgs,
 }
 
-plain!(SweepArgs => dad::sweep::SweepArgs { config, seeds, grid, set, out, shard, threads, quiet, force });
+plain!(SweepArgs => dad::sweep::SweepArgs { config, seeds, grid, shard in exec: set, out, threads, quiet, force });
+
+/// `dad sweep`'s help of `--out`.
+pub const SWEEP_OUT: &str = "Sweep folder (default `results/<experiment.name>-sweep`)";
+/// `dad sweep`'s help of `--force`.
+pub const SWEEP_FORCE: &str = "Replace a different sweep (or point results of a different \
+    config) in the folder; finished points whose config is unchanged are still kept";
 
 /// `dad merge` arguments.
 #[derive(Debug, clap::Args)]
@@ -216,24 +210,38 @@ plain!(MergeArgs => dad::sweep::MergeArgs { dir, quiet });
 pub struct RunArgs {
     /// The config file; omitted, the embedded cartpole experiment runs.
     pub config: Option<PathBuf>,
-    /// Output folder (default `results/<experiment.name>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Override a key: `--set experiment.trials=2` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// No progress bar, no summary on stdout.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Write into an output folder that holds results of a different config.
-    #[arg(long)]
-    pub force: bool,
+    /// Overrides, output folder, threads, quiet, force.
+    #[command(flatten)]
+    pub exec: ExecArgs,
     /// Also write trajectories.csv: every trajectory collected on the true system.
     #[arg(long)]
     pub save_trajectories: bool,
 }
 
-plain!(RunArgs => dad::experiment::RunArgs { config, out, set, threads, quiet, force, save_trajectories });
+plain!(RunArgs => dad::experiment::RunArgs { config, save_trajectories in exec: set, out, threads, quiet, force });
+
+/// `dad run`'s help of `--out`.
+pub const RUN_OUT: &str = "Output folder (default `results/<experiment.name>`)";
+/// `dad run`'s help of `--force`.
+pub const RUN_FORCE: &str = "Write into an output folder that holds results of a different config";
+
+/// What `dad run` and `dad sweep` share. Each words the help of `--out` and `--force` for
+/// itself (`mut_arg` on its [`super::Command`] variant, with the texts above).
+#[derive(Debug, clap::Args)]
+pub struct ExecArgs {
+    /// Override a key (in every point of a sweep): `--set experiment.trials=2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Where to write.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads, shared by all points of a sweep (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar, no summary on stdout.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Overwrite.
+    #[arg(long)]
+    pub force: bool,
+}

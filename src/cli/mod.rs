@@ -22,6 +22,8 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run an experiment (the embedded cartpole config when CONFIG is omitted).
+    #[command(mut_arg("out", |a| a.help(args::RUN_OUT)))]
+    #[command(mut_arg("force", |a| a.help(args::RUN_FORCE)))]
     Run(args::RunArgs),
     /// List every registered system, learner, controller and exploration policy.
     List,
@@ -34,6 +36,8 @@ pub enum Command {
         set: Vec<String>,
     },
     /// Run one experiment per point of seeds × grid, then combine them (sweep.csv, summary.csv).
+    #[command(mut_arg("out", |a| a.help(args::SWEEP_OUT)))]
+    #[command(mut_arg("force", |a| a.help(args::SWEEP_FORCE)))]
     Sweep(args::SweepArgs),
     /// Combine a sharded sweep's finished points into sweep.csv and summary.csv.
     Merge(args::MergeArgs),

@@ -6,27 +6,30 @@
 use std::path::PathBuf;
 
 use super::fit::{model_columns, StateProjection};
-use super::{num, write_folder, DataArgs};
+use super::{num, write_folder, DataArgs, SummaryLine};
 use crate::dad::{multistep_error, rollout, trajectory_error, Projection};
 use crate::data::Trajectory;
 use crate::error::Error;
 use crate::learn::Model;
 use crate::model_file::ModelFile;
+use crate::table::{self, Num};
 use crate::trajio::{Logged, Split, TrajectoryFile};
 
-/// One point of the horizon curve.
-#[derive(Debug, Clone, PartialEq)]
+/// One point of the horizon curve (one `horizon.csv` row).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct HorizonPoint {
     /// k.
     pub horizon: usize,
     /// Mean over the trajectories with at least k steps of ‖x_k − x̂_k‖₂ (infinite when a
     /// roll-out diverged before k).
+    #[serde(serialize_with = "crate::table::as_num")]
     pub error: f64,
     /// How many trajectories have at least k steps.
     pub trajectories: usize,
     /// The multi-step error with roll-outs cut at k: mean over the same trajectories of
     /// sqrt(mean over t = 1..k of ‖x_t − x̂_t‖²). At k = T it is the multi-step error when
     /// all trajectories have T steps.
+    #[serde(serialize_with = "crate::table::as_num")]
     pub multistep_error: f64,
 }
 
@@ -83,17 +86,7 @@ pub fn horizon_curve(
 
 /// `horizon.csv`: `horizon,error,trajectories,multistep_error`.
 pub fn horizon_csv(curve: &[HorizonPoint]) -> String {
-    let mut out = String::from("horizon,error,trajectories,multistep_error\n");
-    for p in curve {
-        out.push_str(&format!(
-            "{},{},{},{}\n",
-            p.horizon,
-            num(p.error),
-            p.trajectories,
-            num(p.multistep_error)
-        ));
-    }
-    out
+    table::csv(curve.iter().copied())
 }
 
 /// `dad eval` arguments.
@@ -177,16 +170,12 @@ pub fn run(args: EvalArgs) -> Result<String, Error> {
             sets.push((s.as_str(), t));
         }
     }
-    let mut summary = String::from("model,set,trajectories,error\n");
-    for (name, trajs) in &sets {
-        summary.push_str(&format!(
-            "{},{},{},{}\n",
-            mf.method,
-            name,
-            trajs.len(),
-            num(multistep_error(m, trajs, &project))
-        ));
-    }
+    let summary = table::csv(sets.iter().map(|(name, trajs)| SummaryLine {
+        model: &mf.method,
+        set: name,
+        trajectories: trajs.len(),
+        error: Num(multistep_error(m, trajs, &project)),
+    }));
     let per = per_trajectory_csv(m, &file.trajectories, &project);
     let curve = horizon_curve(m, &all, &project);
     if let Some(out) = &args.out {

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::{num, write_folder, DataArgs};
+use super::{num, write_folder, DataArgs, SummaryLine};
 use crate::check::Invalid;
 use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
@@ -23,6 +23,7 @@ use crate::model_file::{ModelFile, ModelFileError};
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::System;
+use crate::table::{self, Num};
 use crate::trajio::{Columns, Split, TrajectoryFile};
 
 /// The `dad fit` defaults: the authors' DaD demo (`dad.preset = "authors"`: scikit-learn's
@@ -378,38 +379,37 @@ pub fn fit(
     })
 }
 
+/// One `fit.csv` row.
+#[derive(Serialize, Default)]
+struct FitLine {
+    iteration: usize,
+    generated: usize,
+    kept: usize,
+    dataset_size: usize,
+    validation_error: Num,
+    validation_aligned_error: Num,
+}
+
 /// `fit.csv`: one row per DaD iteration (0 = the initial model).
 pub fn fit_csv(r: &DadResult) -> String {
-    let mut out = String::from(
-        "iteration,generated,kept,dataset_size,validation_error,validation_aligned_error\n",
-    );
-    for it in &r.iterations {
-        out.push_str(&format!(
-            "{},{},{},{},{},{}\n",
-            it.iteration,
-            it.generated,
-            it.kept,
-            it.dataset_size,
-            num(it.validation_error),
-            num(it.validation_aligned_error)
-        ));
-    }
-    out
+    table::csv(r.iterations.iter().map(|it| FitLine {
+        iteration: it.iteration,
+        generated: it.generated,
+        kept: it.kept,
+        dataset_size: it.dataset_size,
+        validation_error: Num(it.validation_error),
+        validation_aligned_error: Num(it.validation_aligned_error),
+    }))
 }
 
 /// `summary.csv`: `model,set,trajectories,error`.
 pub fn summary_csv(rows: &[SummaryRow]) -> String {
-    let mut out = String::from("model,set,trajectories,error\n");
-    for r in rows {
-        out.push_str(&format!(
-            "{},{},{},{}\n",
-            r.model,
-            r.set,
-            r.trajectories,
-            num(r.error)
-        ));
-    }
-    out
+    table::csv(rows.iter().map(|r| SummaryLine {
+        model: r.model,
+        set: r.set,
+        trajectories: r.trajectories,
+        error: Num(r.error),
+    }))
 }
 
 /// The printed summary.

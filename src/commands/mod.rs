@@ -13,6 +13,8 @@ pub mod simulate;
 
 use std::path::{Path, PathBuf};
 
+use serde::Serialize;
+
 use crate::error::Error;
 use crate::store::set::{write_set, SetError};
 use crate::store::write_atomic;
@@ -96,11 +98,18 @@ pub fn write_folder(out: &Path, files: &[(&str, String)], force: bool) -> Result
     })
 }
 
-/// `{}` (shortest round-trip) for floats, `NaN` for NaN.
-pub(crate) fn num(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".into()
-    } else {
-        format!("{v}")
-    }
+pub(crate) use crate::table::num;
+
+/// One `summary.csv` row of `dad fit` and `dad eval`: a model's multi-step error on one set
+/// of trajectories.
+#[derive(Serialize, Default)]
+pub(crate) struct SummaryLine<'a> {
+    /// The model (`initial`, `dad`).
+    pub model: &'a str,
+    /// The set of trajectories (`all`, `train`, `validation`, `test`).
+    pub set: &'a str,
+    /// How many trajectories.
+    pub trajectories: usize,
+    /// Their mean multi-step error.
+    pub error: crate::table::Num,
 }

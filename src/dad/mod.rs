@@ -366,7 +366,7 @@ impl Dad {
             Some(sub) => learner.start(&sub, seed)?,
             None => learner.start(&data, seed)?,
         };
-        let mut model: Arc<dyn Model> = fit.solve()?.into();
+        let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
         let mut val_buf = Rollouts::default();
         let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), validation, project);
         let chosen = |(aligned, offset): (f64, f64)| match selection_metric {
@@ -489,7 +489,7 @@ impl Dad {
                 };
             }
             model = match fit.solve() {
-                Ok(m) => m.into(),
+                Ok(m) => Arc::new(m),
                 Err(_) => break,
             };
             let (offset, aligned) = val_buf.mean_errors(model.as_ref(), validation, project);

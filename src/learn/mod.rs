@@ -7,6 +7,7 @@
 //! registry a plain `match` and let DaD wrap any learner.
 
 pub mod features;
+mod learned;
 pub mod normal;
 pub mod oracle;
 pub mod rff;
@@ -15,8 +16,9 @@ pub mod ridge;
 use faer::{Col, ColMut, ColRef, Mat};
 
 use crate::data::PairSet;
+pub use learned::Learned;
 
-/// The closed set of fitted models, one variant per registered learner: saving
+/// A borrowed view of a [`Learned`] model, one variant per registered learner: saving
 /// (`model_file`) and comparing match on it exhaustively, so a new learner's model is a
 /// compile error there until it is handled.
 #[derive(Debug, Clone, Copy)]
@@ -145,7 +147,7 @@ pub trait Fit: FitClone + Send + Sync {
     ///
     /// # Errors
     /// [`FitError`] when no rows were added or the system is singular.
-    fn solve(&self) -> Result<Box<dyn Model>, FitError>;
+    fn solve(&self) -> Result<Learned, FitError>;
     /// Number of rows added so far.
     fn rows(&self) -> usize;
 }
@@ -179,7 +181,7 @@ pub trait Learner: Send + Sync {
     /// # Errors
     /// As [`Learner::start`] and [`Fit::solve`].
     fn fit(&self, pairs: &PairSet, seed: u64) -> Result<Box<dyn Model>, FitError> {
-        self.start(pairs, seed)?.solve()
+        Ok(Box::new(self.start(pairs, seed)?.solve()?))
     }
 }
 

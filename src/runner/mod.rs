@@ -46,7 +46,9 @@ pub fn run(
     };
     let result = std::sync::Mutex::new(None);
     let failed = schedule::run_points_with(&[spec], bar, options, |_, r| {
-        *result.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(r);
+        *result
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(r);
         Ok::<(), std::convert::Infallible>(())
     })
     .unwrap_or_else(|never| match never {});

@@ -152,9 +152,11 @@ impl<'a> Point<'a> {
                     records.extend(rows);
                     if options.keep_trajectories {
                         let name = method.as_str();
-                        kept.extend(collected.into_iter().map(|c| {
-                            (t as u32, name.to_string(), c.iteration, c.trajectory)
-                        }));
+                        kept.extend(
+                            collected
+                                .into_iter()
+                                .map(|c| (t as u32, name.to_string(), c.iteration, c.trajectory)),
+                        );
                     }
                 }
                 lock(&self.records).extend(records);

@@ -57,13 +57,7 @@ impl TrajectoryFile {
 }
 
 /// Shortest round-trip decimal; `NaN` for NaN.
-fn num(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".into()
-    } else {
-        format!("{v}")
-    }
-}
+use crate::table::num;
 
 /// Method name of the trajectories a trial's methods share: the initial data set.
 pub const RUN_INITIAL: &str = "initial";

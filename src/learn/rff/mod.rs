@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::features::clear_avx_upper;
 use super::normal::NormalEquations;
-use super::{check_pairs, Fit, FitError, Learner, Model, Standardizer};
+use super::{check_pairs, Fit, FitError, Learned, Learner, Standardizer};
 use crate::check::{self, Invalid};
 use crate::data::PairSet;
 
@@ -422,7 +422,7 @@ impl Fit for RffFit {
         self.stats.rows += pairs.len();
     }
 
-    fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+    fn solve(&self) -> Result<Learned, FitError> {
         if self.stats.rows == 0 {
             return Err(FitError::Empty);
         }
@@ -431,7 +431,7 @@ impl Fit for RffFit {
         let weights = self.statistics().solve(&penalty);
         // The factorisation's products may leave the AVX state dirty for the caller.
         clear_avx_upper();
-        Ok(Box::new(RffModel::new(
+        Ok(Learned::Rff(RffModel::new(
             self.features.clone(),
             self.scaler.clone(),
             weights?,

@@ -208,14 +208,12 @@ impl Model for RffModel {
         let b = Mat::from_fn(n, m, |i, j| raw(i, n + j));
         (a, b)
     }
-    fn fitted(&self) -> Option<crate::learn::Fitted<'_>> {
-        Some(crate::learn::Fitted::Rff(self))
-    }
-    /// Every parameter: features (Ω, b, σ), standardisation, weights, layout.
-    fn bit_identical(&self, other: &dyn Model) -> bool {
-        let Some(crate::learn::Fitted::Rff(o)) = other.fitted() else {
-            return false;
-        };
+}
+
+impl RffModel {
+    /// True when `o` has bit-identical parameters: features (Ω, b, σ), standardisation,
+    /// weights, layout ([`Model::bit_identical`] of [`crate::learn::Learned`]).
+    pub fn same_parameters(&self, o: &RffModel) -> bool {
         let (f, g) = (&self.features, &o.features);
         (self.n_x, self.n_u, self.include_linear) == (o.n_x, o.n_u, o.include_linear)
             && f.sigma.to_bits() == g.sigma.to_bits()

@@ -2,6 +2,7 @@
 use super::*;
 use crate::learn::normal::{solve_ridge, NormalEquations};
 use crate::learn::ridge::Ridge;
+use crate::learn::Model;
 
 /// Σ aᵢbᵢ with eight independent partial sums (so the loop vectorises without reordering
 /// a single sum).
@@ -184,8 +185,8 @@ fn incremental_rows_match_one_batch_fit() {
     assert_eq!(at, 1300);
     assert_eq!((batch.rows(), pieces.rows()), (1300, 1300));
     let (a, b) = (
-        probe(&*batch.solve().unwrap()),
-        probe(&*pieces.solve().unwrap()),
+        probe(&batch.solve().unwrap()),
+        probe(&pieces.solve().unwrap()),
     );
     let worst = a
         .iter()

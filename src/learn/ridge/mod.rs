@@ -18,7 +18,7 @@ use faer::{Accum, Col, ColMut, ColRef, Mat};
 use serde::{Deserialize, Serialize};
 
 use super::normal::NormalEquations;
-use super::{check_pairs, Fit, FitError, Fitted, Learner, Model, Standardizer};
+use super::{check_pairs, Fit, FitError, Learned, Learner, Model, Standardizer};
 use crate::check::Invalid;
 use crate::data::PairSet;
 
@@ -174,9 +174,9 @@ impl Fit for RidgeFit {
         self.stats.rows += pairs.len();
     }
 
-    fn solve(&self) -> Result<Box<dyn Model>, FitError> {
+    fn solve(&self) -> Result<Learned, FitError> {
         let w = self.stats.clone().solve(&self.penalty)?;
-        Ok(Box::new(RidgeModel::new(
+        Ok(Learned::Ridge(RidgeModel::new(
             w,
             self.scaler.clone(),
             self.n_x,
@@ -414,14 +414,13 @@ impl Model for RidgeModel {
         let b = Mat::from_fn(n, self.n_u, |i, j| self.raw_jacobian[(i, n + j)]);
         (a, b)
     }
-    fn fitted(&self) -> Option<Fitted<'_>> {
-        Some(Fitted::Ridge(self))
-    }
-    /// The weights, the standardisation and the dimensions (the rest is derived from them).
-    fn bit_identical(&self, other: &dyn Model) -> bool {
-        let Some(Fitted::Ridge(o)) = other.fitted() else {
-            return false;
-        };
+}
+
+impl RidgeModel {
+    /// True when `o` has bit-identical weights, standardisation and dimensions (the rest is
+    /// derived from them), so every prediction and Jacobian agree bit for bit
+    /// ([`Model::bit_identical`] of [`crate::learn::Learned`]).
+    pub fn same_parameters(&self, o: &RidgeModel) -> bool {
         (self.n_x, self.n_u) == (o.n_x, o.n_u)
             && super::same_mat_bits(self.weights.as_ref(), o.weights.as_ref())
             && self.scaler.bit_identical(&o.scaler)
