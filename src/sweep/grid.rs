@@ -8,6 +8,86 @@
 /// The most points one sweep may have.
 pub const MAX_POINTS: usize = 100_000;
 
+/// Why `--seeds` or a `--grid` axis was refused (bad input: one line naming the argument).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GridError {
+    /// A `--seeds` bound that is not a `u64`.
+    #[error("--seeds {arg}: {value:?} is not a non-negative integer")]
+    NotASeed {
+        /// The whole `--seeds` argument.
+        arg: String,
+        /// The bound, trimmed.
+        value: String,
+    },
+    /// A seed whose successor does not fit in a `u64`.
+    #[error("--seeds {arg}: seed {seed} too large")]
+    SeedTooLarge {
+        /// The whole `--seeds` argument.
+        arg: String,
+        /// The seed.
+        seed: u64,
+    },
+    /// A range `A..B` with A ≥ B.
+    #[error("--seeds {arg}: {part:?} is empty (A..B runs A to B-1)")]
+    EmptyRange {
+        /// The whole `--seeds` argument.
+        arg: String,
+        /// The range, trimmed.
+        part: String,
+    },
+    /// More than [`MAX_POINTS`] seeds.
+    #[error("--seeds {arg}: more than {MAX_POINTS} seeds")]
+    TooManySeeds {
+        /// The whole `--seeds` argument.
+        arg: String,
+    },
+    /// A seed given twice.
+    #[error("--seeds {arg}: a seed is listed twice")]
+    SeedTwice {
+        /// The whole `--seeds` argument.
+        arg: String,
+    },
+    /// A `--grid` without `=`.
+    #[error("--grid {arg}: expected key.path=v1,v2,...")]
+    NoValues {
+        /// The `--grid` argument.
+        arg: String,
+    },
+    /// A `--grid` key that is empty or has an empty part.
+    #[error("--grid {arg}: empty key")]
+    EmptyKey {
+        /// The `--grid` argument.
+        arg: String,
+    },
+    /// `--grid experiment.seed=…` (seeds are swept with `--seeds`).
+    #[error("--grid {arg}: sweep seeds with --seeds")]
+    SeedAxis {
+        /// The `--grid` argument.
+        arg: String,
+    },
+    /// An empty value in a `--grid` list.
+    #[error("--grid {arg}: empty value")]
+    EmptyValue {
+        /// The `--grid` argument.
+        arg: String,
+    },
+    /// A value given twice in one `--grid` list.
+    #[error("--grid {arg}: a value is listed twice")]
+    ValueTwice {
+        /// The `--grid` argument.
+        arg: String,
+    },
+    /// Two `--grid` arguments with the same key.
+    #[error("--grid {key}: key given twice")]
+    KeyTwice {
+        /// The key.
+        key: String,
+    },
+    /// Seeds × grid values make more than [`MAX_POINTS`] points.
+    #[error("the sweep has more than {MAX_POINTS} points")]
+    TooManyPoints,
+}
+
 /// One swept key and its values, as given (trimmed).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Axis {
@@ -30,41 +110,41 @@ pub struct Point {
 /// (inclusive), a single seed, or a comma-separated list of those. Sorted, no repeats.
 ///
 /// # Errors
-/// A one-line reason.
-pub fn parse_seeds(arg: &str) -> Result<Vec<u64>, String> {
+/// A [`GridError`] naming the argument: a bad number, an empty range, a repeat, too many.
+pub fn parse_seeds(arg: &str) -> Result<Vec<u64>, GridError> {
     let num = |s: &str| {
-        s.trim().parse::<u64>().map_err(|_| {
-            format!(
-                "--seeds {arg}: {:?} is not a non-negative integer",
-                s.trim()
-            )
+        s.trim().parse::<u64>().map_err(|_| GridError::NotASeed {
+            arg: arg.to_string(),
+            value: s.trim().to_string(),
         })
+    };
+    let too_large = |seed: u64| GridError::SeedTooLarge {
+        arg: arg.to_string(),
+        seed,
     };
     let mut seeds = Vec::new();
     for part in arg.split(',') {
         let (lo, hi) = if let Some((a, b)) = part.split_once("..=") {
             let hi = num(b)?;
-            let hi = hi
-                .checked_add(1)
-                .ok_or_else(|| format!("--seeds {arg}: seed {hi} too large"))?;
+            let hi = hi.checked_add(1).ok_or_else(|| too_large(hi))?;
             (num(a)?, hi)
         } else if let Some((a, b)) = part.split_once("..") {
             (num(a)?, num(b)?)
         } else {
             let s = num(part)?;
-            let next = s
-                .checked_add(1)
-                .ok_or_else(|| format!("--seeds {arg}: seed {s} too large"))?;
+            let next = s.checked_add(1).ok_or_else(|| too_large(s))?;
             (s, next)
         };
         if lo >= hi {
-            return Err(format!(
-                "--seeds {arg}: {:?} is empty (A..B runs A to B-1)",
-                part.trim()
-            ));
+            return Err(GridError::EmptyRange {
+                arg: arg.to_string(),
+                part: part.trim().to_string(),
+            });
         }
         if hi - lo > MAX_POINTS as u64 || seeds.len() + ((hi - lo) as usize) > MAX_POINTS {
-            return Err(format!("--seeds {arg}: more than {MAX_POINTS} seeds"));
+            return Err(GridError::TooManySeeds {
+                arg: arg.to_string(),
+            });
         }
         seeds.extend(lo..hi);
     }
@@ -72,7 +152,9 @@ pub fn parse_seeds(arg: &str) -> Result<Vec<u64>, String> {
     let n = seeds.len();
     seeds.dedup();
     if seeds.len() != n {
-        return Err(format!("--seeds {arg}: a seed is listed twice"));
+        return Err(GridError::SeedTwice {
+            arg: arg.to_string(),
+        });
     }
     Ok(seeds)
 }
@@ -103,27 +185,29 @@ fn split_values(s: &str) -> Vec<String> {
 /// Parses one `--grid key.path=v1,v2,...`.
 ///
 /// # Errors
-/// A one-line reason naming the argument.
-pub fn parse_axis(arg: &str) -> Result<Axis, String> {
+/// A [`GridError`] naming the argument: no `=`, an empty key or value, the seed key, a
+/// repeated value.
+pub fn parse_axis(arg: &str) -> Result<Axis, GridError> {
+    let arg_ = || arg.to_string();
     let (key, values) = arg
         .split_once('=')
-        .ok_or_else(|| format!("--grid {arg}: expected key.path=v1,v2,..."))?;
+        .ok_or_else(|| GridError::NoValues { arg: arg_() })?;
     let key = key.trim();
     if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
-        return Err(format!("--grid {arg}: empty key"));
+        return Err(GridError::EmptyKey { arg: arg_() });
     }
     if key == "experiment.seed" {
-        return Err(format!("--grid {arg}: sweep seeds with --seeds"));
+        return Err(GridError::SeedAxis { arg: arg_() });
     }
     let values = split_values(values);
     if values.iter().any(String::is_empty) {
-        return Err(format!("--grid {arg}: empty value"));
+        return Err(GridError::EmptyValue { arg: arg_() });
     }
     let mut sorted = values.clone();
     sorted.sort();
     sorted.dedup();
     if sorted.len() != values.len() {
-        return Err(format!("--grid {arg}: a value is listed twice"));
+        return Err(GridError::ValueTwice { arg: arg_() });
     }
     Ok(Axis {
         key: key.to_string(),
@@ -134,11 +218,13 @@ pub fn parse_axis(arg: &str) -> Result<Axis, String> {
 /// Puts `axes` in canonical order (module doc); refuses a key given twice.
 ///
 /// # Errors
-/// A one-line reason.
-pub fn canonical(mut axes: Vec<Axis>) -> Result<Vec<Axis>, String> {
+/// [`GridError::KeyTwice`].
+pub fn canonical(mut axes: Vec<Axis>) -> Result<Vec<Axis>, GridError> {
     axes.sort_by(|a, b| a.key.cmp(&b.key));
     if let Some(w) = axes.windows(2).find(|w| w[0].key == w[1].key) {
-        return Err(format!("--grid {}: key given twice", w[0].key));
+        return Err(GridError::KeyTwice {
+            key: w[0].key.clone(),
+        });
     }
     for axis in &mut axes {
         let numbers: Option<Vec<f64>> = axis.values.iter().map(|v| v.parse().ok()).collect();
@@ -156,13 +242,13 @@ pub fn canonical(mut axes: Vec<Axis>) -> Result<Vec<Axis>, String> {
 /// Every point of `seeds` × `axes` in canonical order (axes already canonical).
 ///
 /// # Errors
-/// More than [`MAX_POINTS`] points.
-pub fn points(seeds: &[u64], axes: &[Axis]) -> Result<Vec<Point>, String> {
+/// [`GridError::TooManyPoints`]: more than [`MAX_POINTS`] points.
+pub fn points(seeds: &[u64], axes: &[Axis]) -> Result<Vec<Point>, GridError> {
     let total = axes
         .iter()
         .try_fold(seeds.len(), |n, a| n.checked_mul(a.values.len()))
         .filter(|&n| n <= MAX_POINTS)
-        .ok_or_else(|| format!("the sweep has more than {MAX_POINTS} points"))?;
+        .ok_or(GridError::TooManyPoints)?;
     let mut out = Vec::with_capacity(total);
     let mut index = vec![0usize; axes.len()];
     loop {
@@ -232,9 +318,38 @@ mod tests {
         assert_eq!(parse_seeds("7").unwrap(), vec![7]);
         assert_eq!(parse_seeds("5,0..2").unwrap(), vec![0, 1, 5]);
         for bad in ["4..4", "3..1", "a..3", "0..2,1", "", "-1..3"] {
-            let e = parse_seeds(bad).unwrap_err();
+            let e = parse_seeds(bad).unwrap_err().to_string();
             assert!(e.starts_with("--seeds"), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn grid_errors_read_as_one_line_naming_the_argument() {
+        let msg = |r: Result<Vec<u64>, GridError>| r.unwrap_err().to_string();
+        assert_eq!(
+            msg(parse_seeds("0..x")),
+            "--seeds 0..x: \"x\" is not a non-negative integer"
+        );
+        assert_eq!(
+            msg(parse_seeds("18446744073709551615")),
+            "--seeds 18446744073709551615: seed 18446744073709551615 too large"
+        );
+        assert_eq!(
+            msg(parse_seeds("3..1")),
+            "--seeds 3..1: \"3..1\" is empty (A..B runs A to B-1)"
+        );
+        assert_eq!(
+            msg(parse_seeds("0..1000000")),
+            "--seeds 0..1000000: more than 100000 seeds"
+        );
+        assert_eq!(
+            parse_axis("a.b=1,1").unwrap_err().to_string(),
+            "--grid a.b=1,1: a value is listed twice"
+        );
+        assert_eq!(
+            GridError::TooManyPoints.to_string(),
+            "the sweep has more than 100000 points"
+        );
     }
 
     #[test]

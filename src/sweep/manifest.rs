@@ -12,6 +12,28 @@ use crate::config::validate::fnv1a;
 /// The manifest's file name.
 pub const FILE: &str = "sweep.toml";
 
+/// Why `DIR/sweep.toml` could not be read.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ManifestError {
+    /// The file exists but cannot be read.
+    #[error("{path}: cannot read: {msg}")]
+    Io {
+        /// The manifest's path.
+        path: String,
+        /// The OS error.
+        msg: String,
+    },
+    /// The file is not a manifest: bad TOML, a missing or unknown key, or a point whose
+    /// values do not match the keys.
+    #[error("{path}: not a dad sweep manifest: {reason}")]
+    Malformed {
+        /// The manifest's path.
+        path: String,
+        /// The parser's first line, or what does not match.
+        reason: String,
+    },
+}
+
 /// A sweep's definition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,29 +81,28 @@ impl Manifest {
     /// Reads `dir/sweep.toml`; `Ok(None)` when there is none.
     ///
     /// # Errors
-    /// A one-line reason for an unreadable or malformed manifest.
-    pub fn read(dir: &Path) -> Result<Option<Manifest>, String> {
+    /// [`ManifestError::Io`] for an unreadable manifest, [`ManifestError::Malformed`] for one
+    /// that is not a manifest.
+    pub fn read(dir: &Path) -> Result<Option<Manifest>, ManifestError> {
         let path = dir.join(FILE);
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(format!("{}: cannot read: {e}", path.display())),
+            Err(e) => {
+                return Err(ManifestError::Io {
+                    path: path.display().to_string(),
+                    msg: e.to_string(),
+                })
+            }
         };
-        let m: Manifest = toml::from_str(&text).map_err(|e| {
-            let msg = e
-                .message()
-                .lines()
-                .next()
-                .unwrap_or("invalid")
-                .trim()
-                .to_string();
-            format!("{}: not a dad sweep manifest: {msg}", path.display())
-        })?;
+        let malformed = |reason: &str| ManifestError::Malformed {
+            path: path.display().to_string(),
+            reason: reason.to_string(),
+        };
+        let m: Manifest = toml::from_str(&text)
+            .map_err(|e| malformed(e.message().lines().next().unwrap_or("invalid").trim()))?;
         if m.points.iter().any(|p| p.values.len() != m.keys.len()) {
-            return Err(format!(
-                "{}: not a dad sweep manifest: a point's values do not match the keys",
-                path.display()
-            ));
+            return Err(malformed("a point's values do not match the keys"));
         }
         Ok(Some(m))
     }
@@ -106,7 +127,7 @@ mod tests {
         let other = Manifest::new(keys, vec![p("a", "01"), p("b", "03")]);
         assert_ne!(m.hash, other.hash);
         std::fs::write(dir.path().join(FILE), "hash = 3\n").unwrap();
-        let e = Manifest::read(dir.path()).unwrap_err();
+        let e = Manifest::read(dir.path()).unwrap_err().to_string();
         assert!(e.contains("not a dad sweep manifest"), "{e}");
     }
 }

@@ -75,16 +75,60 @@ type Finals = Vec<(String, Vec<FinalValues>)>;
 /// (best cost, own cost, test error, fresh cost) of one trial's final iteration.
 type FinalValues = (f64, f64, f64, f64);
 
+/// Why a point's trials.csv could not be read; each names the file.
+#[derive(Debug, thiserror::Error)]
+enum FinalsError {
+    /// The CSV reader failed (opening, the header or a record).
+    #[error("{path}: {source}")]
+    Csv {
+        /// The trials.csv path.
+        path: String,
+        /// The reader's error.
+        source: csv::Error,
+    },
+    /// A column the merge needs is missing.
+    #[error("{path}: no column {column}")]
+    NoColumn {
+        /// The trials.csv path.
+        path: String,
+        /// The column.
+        column: &'static str,
+    },
+    /// A cost or error cell that is not a number.
+    #[error("{path}: bad number {value:?}")]
+    BadNumber {
+        /// The trials.csv path.
+        path: String,
+        /// The cell.
+        value: String,
+    },
+    /// An iteration cell that is not a non-negative integer.
+    #[error("{path}: bad iteration {value:?}")]
+    BadIteration {
+        /// The trials.csv path.
+        path: String,
+        /// The cell.
+        value: String,
+    },
+}
+
 /// Reads a point's trials.csv and keeps each method's final-iteration rows.
-fn finals(path: &Path) -> Result<Finals, String> {
-    let bad = |msg: String| format!("{}: {msg}", path.display());
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
-    let headers = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
-    let col = |name: &str| {
+fn finals(path: &Path) -> Result<Finals, FinalsError> {
+    let shown = || path.display().to_string();
+    let csv_err = |source| FinalsError::Csv {
+        path: shown(),
+        source,
+    };
+    let mut reader = csv::Reader::from_path(path).map_err(csv_err)?;
+    let headers = reader.headers().map_err(csv_err)?.clone();
+    let col = |column: &'static str| {
         headers
             .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| bad(format!("no column {name}")))
+            .position(|h| h == column)
+            .ok_or_else(|| FinalsError::NoColumn {
+                path: shown(),
+                column,
+            })
     };
     let (method, iteration, cost, best, test, fresh) = (
         col("method")?,
@@ -96,16 +140,20 @@ fn finals(path: &Path) -> Result<Finals, String> {
     );
     let mut rows: Vec<(String, usize, FinalValues)> = Vec::new();
     for record in reader.records() {
-        let r = record.map_err(|e| bad(e.to_string()))?;
+        let r = record.map_err(csv_err)?;
         let get = |i: usize| r.get(i).unwrap_or("");
         let float = |i: usize| {
-            get(i)
-                .parse::<f64>()
-                .map_err(|_| bad(format!("bad number {:?}", get(i))))
+            get(i).parse::<f64>().map_err(|_| FinalsError::BadNumber {
+                path: shown(),
+                value: get(i).to_string(),
+            })
         };
         let k = get(iteration)
             .parse::<usize>()
-            .map_err(|_| bad(format!("bad iteration {:?}", get(iteration))))?;
+            .map_err(|_| FinalsError::BadIteration {
+                path: shown(),
+                value: get(iteration).to_string(),
+            })?;
         rows.push((
             get(method).to_string(),
             k,
@@ -189,7 +237,7 @@ pub fn combine(dir: &Path, manifest: &Manifest) -> Result<Merged, SweepError> {
             let _ = writeln!(sweep, "{prefix},{line}");
         }
         let point_finals =
-            finals(&point_dir.join("trials.csv")).map_err(|msg| io(&point_dir, msg))?;
+            finals(&point_dir.join("trials.csv")).map_err(|e| io(&point_dir, e.to_string()))?;
         let grid = p.values.get(1..).unwrap_or_default().to_vec();
         match groups.iter_mut().find(|(g, _)| *g == grid) {
             Some((_, v)) => v.push(point_finals),
@@ -301,7 +349,7 @@ fn summarize(groups: &[(Vec<String>, Vec<Finals>)]) -> Vec<SummaryRow> {
 /// missing, [`SweepError::Io`] for read or write failures.
 pub fn merge(dir: &Path) -> Result<Merged, SweepError> {
     let manifest = Manifest::read(dir)
-        .map_err(SweepError::Usage)?
+        .map_err(|e| SweepError::Usage(e.to_string()))?
         .ok_or_else(|| {
             SweepError::Usage(format!(
                 "{}: no {FILE}; not a dad sweep folder (run `dad sweep ... --out {}` first)",

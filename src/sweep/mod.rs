@@ -145,14 +145,14 @@ fn plan(args: &SweepArgs) -> Result<(Vec<Axis>, Vec<Planned>, PathBuf), SweepErr
         .as_deref()
         .map(grid::parse_seeds)
         .transpose()
-        .map_err(SweepError::Usage)?;
+        .map_err(usage)?;
     let axes = args
         .grid
         .iter()
         .map(|g| grid::parse_axis(g))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(SweepError::Usage)?;
-    let axes = grid::canonical(axes).map_err(SweepError::Usage)?;
+        .map_err(usage)?;
+    let axes = grid::canonical(axes).map_err(usage)?;
     let set_key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_string());
     for key in args.set.iter().filter_map(set_key) {
         if axes.iter().any(|a| a.key == key) {
@@ -175,7 +175,7 @@ fn plan(args: &SweepArgs) -> Result<(Vec<Axis>, Vec<Planned>, PathBuf), SweepErr
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("results").join(format!("{}-sweep", base.config.experiment.name))
     });
-    let points = grid::points(&seeds, &axes).map_err(SweepError::Usage)?;
+    let points = grid::points(&seeds, &axes).map_err(usage)?;
     let mut planned = Vec::with_capacity(points.len());
     let mut names = std::collections::HashSet::new();
     for point in points {
@@ -205,7 +205,7 @@ fn plan(args: &SweepArgs) -> Result<(Vec<Axis>, Vec<Planned>, PathBuf), SweepErr
 fn settle_manifest(out: &Path, manifest: &Manifest, force: bool) -> Result<(), SweepError> {
     // Shards may start together: one at a time compares and writes.
     let _guard = Lock::wait_acquire(&out.join(".sweep.toml.lock"))?;
-    match Manifest::read(out).map_err(SweepError::Usage)? {
+    match Manifest::read(out).map_err(usage)? {
         Some(old) if old.hash == manifest.hash => Ok(()),
         Some(_) if !force => Err(usage(format_args!(
             "{}: holds a different sweep ({}); use --force to replace it (finished points of unchanged configs are kept) or --out to choose another folder",
@@ -259,8 +259,8 @@ fn write_point(
 /// # Errors
 /// [`SweepError`]: bad input before anything is written, or a failure while running.
 pub fn run(args: SweepArgs) -> Result<String, SweepError> {
-    let (shard, shard_from) = shard::resolve(args.shard.as_deref(), |k| std::env::var(k).ok())
-        .map_err(SweepError::Usage)?;
+    let (shard, shard_from) =
+        shard::resolve(args.shard.as_deref(), |k| std::env::var(k).ok()).map_err(usage)?;
     if args.threads == Some(0) {
         return Err(usage("--threads: must be >= 1"));
     }

@@ -4,6 +4,39 @@
 //! `SLURM_ARRAY_TASK_MIN`, so `--array=1-4` works as well as `--array=0-3`) pick the shard;
 //! otherwise the whole sweep runs.
 
+/// Why the shard to run could not be worked out (bad input).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// `--shard` is not `K/N` with 1 ≤ K ≤ N.
+    #[error("--shard {arg}: expected K/N with 1 <= K <= N (e.g. 1/4)")]
+    Syntax {
+        /// The `--shard` argument.
+        arg: String,
+    },
+    /// A Slurm array variable that is not a non-negative integer.
+    #[error("{name}={value}: not a non-negative integer")]
+    NotAnInteger {
+        /// The variable, e.g. `SLURM_ARRAY_TASK_ID`.
+        name: &'static str,
+        /// Its value.
+        value: String,
+    },
+    /// The Slurm array variables describe no contiguous array (a stepped `--array`, an id
+    /// outside it, or a count of 0).
+    #[error(
+        "SLURM_ARRAY_TASK_ID={id} with SLURM_ARRAY_TASK_MIN={min}, SLURM_ARRAY_TASK_COUNT={count}: \
+         not a contiguous array; submit with --array=0-(N-1) or pass --shard K/N"
+    )]
+    NotContiguous {
+        /// `SLURM_ARRAY_TASK_ID`.
+        id: usize,
+        /// `SLURM_ARRAY_TASK_MIN` (0 when unset).
+        min: usize,
+        /// `SLURM_ARRAY_TASK_COUNT`.
+        count: usize,
+    },
+}
+
 /// Shard `k` of `n` (1 ≤ k ≤ n).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Shard {
@@ -32,9 +65,11 @@ impl std::fmt::Display for Shard {
 /// Parses `K/N`.
 ///
 /// # Errors
-/// A one-line reason.
-pub fn parse(arg: &str) -> Result<Shard, String> {
-    let bad = || format!("--shard {arg}: expected K/N with 1 <= K <= N (e.g. 1/4)");
+/// [`ShardError::Syntax`].
+pub fn parse(arg: &str) -> Result<Shard, ShardError> {
+    let bad = || ShardError::Syntax {
+        arg: arg.to_string(),
+    };
     let (k, n) = arg.split_once('/').ok_or_else(bad)?;
     let (k, n): (usize, usize) = (
         k.trim().parse().map_err(|_| bad())?,
@@ -50,11 +85,11 @@ pub fn parse(arg: &str) -> Result<Shard, String> {
 /// `env`, else [`Shard::ALL`]. The second value says where it came from.
 ///
 /// # Errors
-/// A malformed `--shard` or inconsistent Slurm variables.
+/// A [`ShardError`]: a malformed `--shard` or inconsistent Slurm variables.
 pub fn resolve(
     arg: Option<&str>,
     env: impl Fn(&str) -> Option<String>,
-) -> Result<(Shard, &'static str), String> {
+) -> Result<(Shard, &'static str), ShardError> {
     if let Some(a) = arg {
         return Ok((parse(a)?, "--shard"));
     }
@@ -62,10 +97,13 @@ pub fn resolve(
     else {
         return Ok((Shard::ALL, "no shard"));
     };
-    let int = |name: &str, v: &str| {
+    let int = |name: &'static str, v: &str| {
         v.trim()
             .parse::<usize>()
-            .map_err(|_| format!("{name}={v}: not a non-negative integer"))
+            .map_err(|_| ShardError::NotAnInteger {
+                name,
+                value: v.to_string(),
+            })
     };
     let id = int("SLURM_ARRAY_TASK_ID", &id)?;
     let count = int("SLURM_ARRAY_TASK_COUNT", &count)?;
@@ -74,10 +112,7 @@ pub fn resolve(
         None => 0,
     };
     if count == 0 || id < min || id - min >= count {
-        return Err(format!(
-            "SLURM_ARRAY_TASK_ID={id} with SLURM_ARRAY_TASK_MIN={min}, SLURM_ARRAY_TASK_COUNT={count}: \
-             not a contiguous array; submit with --array=0-(N-1) or pass --shard K/N"
-        ));
+        return Err(ShardError::NotContiguous { id, min, count });
     }
     Ok((
         Shard {
@@ -141,6 +176,22 @@ mod tests {
             ("SLURM_ARRAY_TASK_ID", "6"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
         ]);
-        assert!(resolve(None, stepped).is_err());
+        assert_eq!(
+            resolve(None, stepped).unwrap_err().to_string(),
+            "SLURM_ARRAY_TASK_ID=6 with SLURM_ARRAY_TASK_MIN=0, SLURM_ARRAY_TASK_COUNT=4: \
+             not a contiguous array; submit with --array=0-(N-1) or pass --shard K/N"
+        );
+        let bad = env(&[
+            ("SLURM_ARRAY_TASK_ID", "x"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(
+            resolve(None, bad).unwrap_err().to_string(),
+            "SLURM_ARRAY_TASK_ID=x: not a non-negative integer"
+        );
+        assert_eq!(
+            parse("0/4").unwrap_err().to_string(),
+            "--shard 0/4: expected K/N with 1 <= K <= N (e.g. 1/4)"
+        );
     }
 }
