@@ -17,13 +17,49 @@ use faer::Mat;
 use crate::config::{ExperimentSpec, Method};
 use crate::control::dare::spectral_radius;
 use crate::control::lqr::{linearize, Linearization, Lqr};
+use crate::control::ControlError;
 use crate::dad::{learner_seed, multistep_error, FitKind, Fitter, Sources};
 use crate::data::Trajectory;
 use crate::learn::oracle::TrueModel;
-use crate::learn::Model;
+use crate::learn::{FitError, Model};
 use crate::registry::ControllerConfig;
 use crate::rng::{stream, Purpose};
 use crate::trial::{Shared, TrialData};
+
+/// Why `dad diagnose` cannot study a config (one line; the command prefixes the config).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DiagnoseError {
+    /// The controller is not LQR.
+    #[error("the controller is {controller}, not lqr: dad diagnose studies steady-state LQR")]
+    NotLqr {
+        /// The controller's registry name.
+        controller: &'static str,
+    },
+    /// `--iteration` is past the experiment's last DAgger iteration.
+    #[error("--iteration {iteration}: the experiment has iterations 0..{iterations}")]
+    Iteration {
+        /// The iteration asked for.
+        iteration: usize,
+        /// `experiment.iterations`.
+        iterations: usize,
+    },
+    /// The expert (LQR on the true model) cannot be solved.
+    #[error("LQR on the true model: {0}")]
+    Expert(#[source] ControlError),
+    /// The true system cannot be linearised at the goal.
+    #[error("true linearisation: {0}")]
+    TrueLinearization(#[source] ControlError),
+    /// One of the three fits failed.
+    #[error("trial {trial}: {fit} fit failed: {source}")]
+    Fit {
+        /// Trial index.
+        trial: u32,
+        /// `plain`, `dad` or `dad_exploration`.
+        fit: &'static str,
+        /// The learner's error.
+        source: FitError,
+    },
+}
 
 /// One fit's diagnosis.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,29 +109,29 @@ fn entries(system: &str, a: &Mat<f64>, trim_error: f64) -> Vec<(&'static str, f6
 /// Diagnoses every trial of `spec` at DAgger iteration `iteration`.
 ///
 /// # Errors
-/// A one-line reason when the controller is not LQR or the expert cannot be built.
+/// A [`DiagnoseError`]: the controller is not LQR, the iteration is out of range, the
+/// expert cannot be built, or a fit fails.
 pub fn diagnose(
     spec: &ExperimentSpec,
     iteration: usize,
-) -> Result<(String, Vec<Diagnosis>), String> {
+) -> Result<(String, Vec<Diagnosis>), DiagnoseError> {
     let ControllerConfig::Lqr(lqr) = spec.config.controller.clone() else {
-        return Err(format!(
-            "the controller is {}, not lqr: dad diagnose studies steady-state LQR",
-            spec.config.controller.name()
-        ));
+        return Err(DiagnoseError::NotLqr {
+            controller: spec.config.controller.name(),
+        });
     };
     if iteration >= spec.config.experiment.iterations {
-        return Err(format!(
-            "--iteration {iteration}: the experiment has iterations 0..{}",
-            spec.config.experiment.iterations
-        ));
+        return Err(DiagnoseError::Iteration {
+            iteration,
+            iterations: spec.config.experiment.iterations,
+        });
     }
     let (sys, task) = (spec.system.as_ref(), &spec.task);
     let truth = TrueModel::new(sys);
     let x_ref = task.reference_at(task.horizon).clone();
     let expert = lqr
         .solve(&truth, sys, task)
-        .map_err(|e| format!("LQR on the true model: {e}"))?;
+        .map_err(DiagnoseError::Expert)?;
     let star = linearize(
         &truth,
         sys,
@@ -103,7 +139,7 @@ pub fn diagnose(
         expert.u_ref.as_ref(),
         lqr.error_map_step,
     )
-    .map_err(|e| format!("true linearisation: {e}"))?;
+    .map_err(DiagnoseError::TrueLinearization)?;
     let (a_true, _) = truth.jacobians(x_ref.as_ref(), expert.u_ref.as_ref());
     let mut header = format!(
         "{}: expert ρ(A* − B*K*) = {:.4}; iteration {iteration}; true",
@@ -146,7 +182,7 @@ pub fn diagnose(
                 let seed_k = learner_seed(seed, trial, iteration);
                 let model = fitter
                     .fit_labelled(kind, &set, Some(&closed), seed_k, &mut rng)
-                    .map_err(|e| format!("trial {trial}: {fit} fit failed: {e}"))?
+                    .map_err(|source| DiagnoseError::Fit { trial, fit, source })?
                     .model;
                 rows.push(one(
                     trial,

@@ -216,10 +216,10 @@ pub fn load_str_as<T: serde::de::DeserializeOwned>(
                 msg: "empty key".into(),
             });
         }
-        set_path(&mut table, key, parse_value(value.trim())).map_err(|msg| {
+        set_path(&mut table, key, parse_value(value.trim())).map_err(|e| {
             ConfigError::Override {
                 arg: one_line(arg),
-                msg,
+                msg: e.to_string(),
             }
         })?;
         source
@@ -273,8 +273,16 @@ fn parse_value(raw: &str) -> toml::Value {
     }
 }
 
+/// A `--set` key whose prefix already holds a value that is not a table.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("`{prefix}` is not a table")]
+struct NotATable {
+    /// The dotted prefix of the key (e.g. `dad.iterations` of `dad.iterations.x`).
+    prefix: String,
+}
+
 /// Sets the dotted `key` in `table`, creating tables on the way.
-fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), NotATable> {
     let parts: Vec<&str> = key.split('.').collect();
     let mut cur = table;
     for (i, part) in parts.iter().enumerate() {
@@ -285,9 +293,9 @@ fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()
         let entry = cur
             .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("`{}` is not a table", parts[..=i].join(".")))?;
+        cur = entry.as_table_mut().ok_or_else(|| NotATable {
+            prefix: parts[..=i].join("."),
+        })?;
     }
     Ok(())
 }

@@ -216,7 +216,8 @@ pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
     let (config, source) =
         load_str(&label, &text, &[]).map_err(|e| bad("config.toml", e.to_string()))?;
     let spec = validate(config, &source).map_err(|e| bad("config.toml", e.to_string()))?;
-    let rows = read_trials(&dir.join("trials.csv")).map_err(|m| bad("trials.csv", m))?;
+    let rows =
+        read_trials(&dir.join("trials.csv")).map_err(|e| bad("trials.csv", e.to_string()))?;
     if rows.is_empty() {
         return Err(bad("trials.csv", "no rows".into()));
     }
@@ -229,15 +230,39 @@ pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
     })
 }
 
+/// Why trials.csv could not be read (the caller names the file).
+#[derive(Debug, thiserror::Error)]
+enum TrialsError {
+    /// The file cannot be opened.
+    #[error("cannot read: {0}")]
+    Open(#[source] csv::Error),
+    /// The header or a record is not CSV.
+    #[error("{0}")]
+    Csv(#[source] csv::Error),
+    /// A column the report needs is missing.
+    #[error("no column {0}")]
+    NoColumn(&'static str),
+    /// A cell that does not parse.
+    #[error("row {row}: bad {column} {value:?}")]
+    BadCell {
+        /// File line of the row (the header is 1).
+        row: usize,
+        /// The column.
+        column: &'static str,
+        /// The cell.
+        value: String,
+    },
+}
+
 /// Parses trials.csv by column name.
-fn read_trials(path: &Path) -> Result<Vec<Row>, String> {
-    let mut reader = csv::Reader::from_path(path).map_err(|e| format!("cannot read: {e}"))?;
-    let headers = reader.headers().map_err(|e| e.to_string())?.clone();
-    let col = |name: &str| {
+fn read_trials(path: &Path) -> Result<Vec<Row>, TrialsError> {
+    let mut reader = csv::Reader::from_path(path).map_err(TrialsError::Open)?;
+    let headers = reader.headers().map_err(TrialsError::Csv)?.clone();
+    let col = |name: &'static str| {
         headers
             .iter()
             .position(|h| h == name)
-            .ok_or_else(|| format!("no column {name}"))
+            .ok_or(TrialsError::NoColumn(name))
     };
     let c = [
         col("trial")?,
@@ -251,10 +276,14 @@ fn read_trials(path: &Path) -> Result<Vec<Row>, String> {
     ];
     let mut rows = Vec::new();
     for (line, record) in reader.records().enumerate() {
-        let r = record.map_err(|e| e.to_string())?;
+        let r = record.map_err(TrialsError::Csv)?;
         let cell = |i: usize| r.get(c[i]).unwrap_or("");
-        let at = |what: &str, i: usize| format!("row {}: bad {what} {:?}", line + 2, cell(i));
-        let float = |i: usize, what: &str| cell(i).parse::<f64>().map_err(|_| at(what, i));
+        let at = |column: &'static str, i: usize| TrialsError::BadCell {
+            row: line + 2,
+            column,
+            value: cell(i).to_string(),
+        };
+        let float = |i: usize, what: &'static str| cell(i).parse::<f64>().map_err(|_| at(what, i));
         rows.push(Row {
             trial: cell(0).parse().map_err(|_| at("trial", 0))?,
             method: cell(1).to_string(),
