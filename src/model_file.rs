@@ -72,6 +72,66 @@ pub enum ModelFileError {
     Unsupported,
 }
 
+/// Why a [`SavedModel`] does not make a model: the field at fault and what is wrong. The
+/// file reader reports it as [`ModelFileError::Invalid`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SavedModelError {
+    /// A matrix whose `data` does not hold `rows × cols` entries.
+    #[error("{what}: {len} entries for {rows} × {cols}")]
+    Entries {
+        /// The field, e.g. `model.weights`.
+        what: &'static str,
+        /// `data.len()`.
+        len: usize,
+        /// `rows`.
+        rows: usize,
+        /// `cols`.
+        cols: usize,
+    },
+    /// A NaN or infinite number.
+    #[error("{what}[{index}] is not finite")]
+    NotFinite {
+        /// The field, e.g. `model.mean`.
+        what: &'static str,
+        /// 0-based index of the first non-finite entry.
+        index: usize,
+    },
+    /// `mean` and `std` do not have n_x + n_u entries, or n_x is 0.
+    #[error("model: mean and std need n_x + n_u = {needed} entries (got {mean}, {std}), n_x >= 1")]
+    Standardizer {
+        /// n_x + n_u (saturating).
+        needed: usize,
+        /// Entries of `mean`.
+        mean: usize,
+        /// Entries of `std`.
+        std: usize,
+    },
+    /// A standard deviation ≤ 0.
+    #[error("model.std: entries must be > 0")]
+    StdNotPositive,
+    /// Ridge weights that are not (n + m + 1) × n.
+    #[error("model.weights: ridge needs {rows_needed} × {n_x} (got {rows} × {cols})")]
+    RidgeWeights {
+        /// n + m + 1.
+        rows_needed: usize,
+        /// n.
+        n_x: usize,
+        /// Rows given.
+        rows: usize,
+        /// Columns given.
+        cols: usize,
+    },
+    /// An RFF bandwidth that is not a positive number.
+    #[error("model.sigma: must be > 0 (got {0})")]
+    Sigma(f64),
+    /// RFF phases whose count differs from the rows of omega.
+    #[error("model.phase: needs one entry per row of omega")]
+    Phase,
+    /// RFF parts whose shapes disagree.
+    #[error("model: omega, weights and n_x + n_u do not fit together")]
+    RffShapes,
+}
+
 /// A dense matrix, row-major.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -94,15 +154,15 @@ impl Matrix {
                 .collect(),
         }
     }
-    fn to_mat(&self, what: &str) -> Result<Mat<f64>, String> {
+    fn to_mat(&self, what: &'static str) -> Result<Mat<f64>, SavedModelError> {
         // Checked: a product that wraps could match a short `data`.
         if self.rows.checked_mul(self.cols) != Some(self.data.len()) {
-            return Err(format!(
-                "{what}: {} entries for {} × {}",
-                self.data.len(),
-                self.rows,
-                self.cols
-            ));
+            return Err(SavedModelError::Entries {
+                what,
+                len: self.data.len(),
+                rows: self.rows,
+                cols: self.cols,
+            });
         }
         Ok(Mat::from_fn(self.rows, self.cols, |i, j| {
             self.data[i * self.cols + j]
@@ -221,9 +281,9 @@ impl SavedModel {
     /// [`ModelFileError::Invalid`] for one that is not finite.
     pub fn of(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
         let saved = Self::of_unchecked(model)?;
-        saved.build().map_err(|msg| ModelFileError::Invalid {
+        saved.build().map_err(|e| ModelFileError::Invalid {
             path: String::new(),
-            msg,
+            msg: e.to_string(),
         })?;
         Ok(saved)
     }
@@ -265,11 +325,11 @@ impl SavedModel {
     /// The model, checked: shapes agree, every number finite, standard deviations > 0.
     ///
     /// # Errors
-    /// A message naming the inconsistent field.
-    pub fn build(&self) -> Result<Box<dyn Model>, String> {
-        let finite = |what: &str, v: &[f64]| -> Result<(), String> {
+    /// A [`SavedModelError`] naming the inconsistent field.
+    pub fn build(&self) -> Result<Box<dyn Model>, SavedModelError> {
+        let finite = |what: &'static str, v: &[f64]| -> Result<(), SavedModelError> {
             match v.iter().position(|x| !x.is_finite()) {
-                Some(i) => Err(format!("{what}[{i}] is not finite")),
+                Some(index) => Err(SavedModelError::NotFinite { what, index }),
                 None => Ok(()),
             }
         };
@@ -279,17 +339,16 @@ impl SavedModel {
                 .checked_add(n_u)
                 .is_some_and(|d| n_x > 0 && mean.len() == d && std.len() == d);
             if !fits {
-                return Err(format!(
-                    "model: mean and std need n_x + n_u = {} entries (got {}, {}), n_x >= 1",
-                    n_x.saturating_add(n_u),
-                    mean.len(),
-                    std.len()
-                ));
+                return Err(SavedModelError::Standardizer {
+                    needed: n_x.saturating_add(n_u),
+                    mean: mean.len(),
+                    std: std.len(),
+                });
             }
             finite("model.mean", mean)?;
             finite("model.std", std)?;
             if std.iter().any(|s| *s <= 0.0) {
-                return Err("model.std: entries must be > 0".into());
+                return Err(SavedModelError::StdNotPositive);
             }
             Ok(Standardizer {
                 mean: mean.to_vec(),
@@ -308,12 +367,12 @@ impl SavedModel {
                 finite("model.weights.data", &weights.data)?;
                 let w = weights.to_mat("model.weights")?;
                 if w.nrows() != n_x + n_u + 1 || w.ncols() != *n_x {
-                    return Err(format!(
-                        "model.weights: ridge needs {} × {n_x} (got {} × {})",
-                        n_x + n_u + 1,
-                        w.nrows(),
-                        w.ncols()
-                    ));
+                    return Err(SavedModelError::RidgeWeights {
+                        rows_needed: n_x + n_u + 1,
+                        n_x: *n_x,
+                        rows: w.nrows(),
+                        cols: w.ncols(),
+                    });
                 }
                 Ok(Box::new(RidgeModel::new(w, s, *n_x, *n_u)))
             }
@@ -333,17 +392,15 @@ impl SavedModel {
                 finite("model.phase", phase)?;
                 finite("model.weights.data", &weights.data)?;
                 if !(sigma.is_finite() && *sigma > 0.0) {
-                    return Err(format!("model.sigma: must be > 0 (got {sigma})"));
+                    return Err(SavedModelError::Sigma(*sigma));
                 }
                 let features =
                     RandomFeatures::from_parts(omega.to_mat("model.omega")?, phase.clone(), *sigma)
-                        .ok_or("model.phase: needs one entry per row of omega")?;
+                        .ok_or(SavedModelError::Phase)?;
                 let w = weights.to_mat("model.weights")?;
                 RffModel::from_parts(features, s, w, *include_linear, *n_x, *n_u)
                     .map(|m| Box::new(m) as Box<dyn Model>)
-                    .ok_or_else(|| {
-                        "model: omega, weights and n_x + n_u do not fit together".to_string()
-                    })
+                    .ok_or(SavedModelError::RffShapes)
             }
         }
     }
@@ -423,7 +480,7 @@ impl ModelFile {
             )));
         }
         let f: ModelFile = serde_json::from_str(text).map_err(parse_err)?;
-        f.model.build().map_err(invalid)?;
+        f.model.build().map_err(|e| invalid(e.to_string()))?;
         Ok(f)
     }
 
@@ -445,9 +502,9 @@ impl ModelFile {
     /// # Errors
     /// [`ModelFileError::Invalid`] for inconsistent content (only for a hand-built value).
     pub fn build(&self) -> Result<Box<dyn Model>, ModelFileError> {
-        self.model.build().map_err(|msg| ModelFileError::Invalid {
+        self.model.build().map_err(|e| ModelFileError::Invalid {
             path: String::new(),
-            msg,
+            msg: e.to_string(),
         })
     }
 }

@@ -59,7 +59,8 @@ pub fn fit<'py>(
         _ => PyValueError::new_err(e.to_string()),
     })?;
     let projection =
-        StateProjection::of_saved(&resolved, file.state_dim()).map_err(PyValueError::new_err)?;
+        StateProjection::of_saved(&resolved, file.state_dim())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let wrap = |model: &Arc<dyn dad::learn::Model>, method: &str, it: usize, err: f64| {
         PyModel::new(
             model.clone(),

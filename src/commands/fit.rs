@@ -64,6 +64,34 @@ pub struct FitSection {
     pub projection: Option<String>,
 }
 
+/// Why a state projection does not apply (to the data, or to a saved model).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProjectionError {
+    /// The projection's system observes states of another size than the data's.
+    #[error(
+        "fit.projection = {system:?} projects states of {expects} entries, but the data has {got}"
+    )]
+    Size {
+        /// The system named by `fit.projection`.
+        system: &'static str,
+        /// Its observed state size.
+        expects: usize,
+        /// The data's (or model's) state size n.
+        got: usize,
+    },
+    /// A saved model's embedded config is not a `dad fit` config.
+    #[error("its config does not parse (line {line} of `config`): {msg}")]
+    Config {
+        /// 1-based line within the embedded config (0 when unknown).
+        line: usize,
+        /// The parser's first line.
+        msg: String,
+    },
+    /// `fit.projection` names no registered system (the field is `fit.projection`).
+    #[error("{0}")]
+    Unknown(Invalid),
+}
+
 /// The state projection of `fit.projection`: the named system's, or the identity.
 #[derive(Clone, Default)]
 pub struct StateProjection {
@@ -103,14 +131,14 @@ impl StateProjection {
     /// Checks that the projection applies to states of `n` entries.
     ///
     /// # Errors
-    /// A message naming the system and both sizes.
-    pub fn check(&self, n: usize) -> Result<(), String> {
+    /// [`ProjectionError::Size`], naming the system and both sizes.
+    pub fn check(&self, n: usize) -> Result<(), ProjectionError> {
         match &self.system {
-            Some(s) if s.observed_dim() != n => Err(format!(
-                "fit.projection = {:?} projects states of {} entries, but the data has {n}",
-                s.name(),
-                s.observed_dim()
-            )),
+            Some(s) if s.observed_dim() != n => Err(ProjectionError::Size {
+                system: s.name(),
+                expects: s.observed_dim(),
+                got: n,
+            }),
             _ => Ok(()),
         }
     }
@@ -119,8 +147,9 @@ impl StateProjection {
     /// config (`ModelFile::config`), checked against its `n` state entries.
     ///
     /// # Errors
-    /// A message when the config does not parse or names a projection that does not fit.
-    pub fn of_saved(config: &str, n: usize) -> Result<Self, String> {
+    /// A [`ProjectionError`] when the config does not parse or names a projection that
+    /// does not fit.
+    pub fn of_saved(config: &str, n: usize) -> Result<Self, ProjectionError> {
         let cfg = toml::from_str::<FitConfig>(config).map_err(|e| {
             // One line: where in the embedded config, and the parser's first line.
             let line = e.span().map_or(0, |sp| {
@@ -128,9 +157,12 @@ impl StateProjection {
                 1 + before.iter().filter(|&&b| b == b'\n').count()
             });
             let msg = e.message().lines().next().unwrap_or("invalid").trim();
-            format!("its config does not parse (line {line} of `config`): {msg}")
+            ProjectionError::Config {
+                line,
+                msg: msg.to_string(),
+            }
         })?;
-        let p = Self::of(&cfg.fit).map_err(|e| format!("{}", e.within("fit")))?;
+        let p = Self::of(&cfg.fit).map_err(|e| ProjectionError::Unknown(e.within("fit")))?;
         p.check(n)?;
         Ok(p)
     }
@@ -324,7 +356,7 @@ pub fn fit(
         .map_err(|e| FitCommandError::Projection(e.within("fit").to_string()))?;
     projection
         .check(n_x)
-        .map_err(|m| FitCommandError::Projection(format!("{label}: {m}")))?;
+        .map_err(|e| FitCommandError::Projection(format!("{label}: {e}")))?;
     let project = |x: &mut [f64]| projection.apply(x);
     let fitter = Fitter {
         learner: learner.as_ref(),
