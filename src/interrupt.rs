@@ -9,7 +9,7 @@
 //! same command again resumes.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard, OnceLock, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock, PoisonError};
 
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
@@ -18,8 +18,9 @@ use signal_hook::iterator::Signals;
 static WRITING: Mutex<()> = Mutex::new(());
 /// Lock files held by this process, removed on a signal.
 static LOCKS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-/// Whether the handler is installed (or why it could not be).
-static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
+/// Whether the handler is installed (or the OS error that stopped it, shared by every later
+/// call).
+static INSTALLED: OnceLock<Result<(), Arc<std::io::Error>>> = OnceLock::new();
 
 fn guard<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
@@ -32,7 +33,7 @@ fn guard<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 pub fn install() -> std::io::Result<()> {
     INSTALLED
         .get_or_init(|| {
-            let mut signals = Signals::new([SIGINT, SIGTERM]).map_err(|e| e.to_string())?;
+            let mut signals = Signals::new([SIGINT, SIGTERM]).map_err(Arc::new)?;
             std::thread::Builder::new()
                 .name("dad-signals".into())
                 .spawn(move || {
@@ -41,7 +42,7 @@ pub fn install() -> std::io::Result<()> {
                     }
                 })
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(Arc::new)
         })
         .clone()
         .map_err(std::io::Error::other)
