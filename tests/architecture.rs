@@ -5,7 +5,9 @@
 //! - the arrows form no cycle (file by file);
 //! - clap and the `cli` module appear only in the binary (`src/main.rs`, `src/cli/`);
 //! - every top-level module is in [`LAYERS`], and imports only its own layer or lower ones;
-//! - the components (`system`, `learn`, `control`, `task`) import no `config` or `registry`.
+//! - the components (`system`, `learn`, `control`, `task`) import no `config` or `registry`;
+//! - no function, closure, type alias or static of `src/` has a `Result` whose error type
+//!   is `String` (errors are `thiserror` types, ARCHITECTURE.md "Errors").
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -326,5 +328,102 @@ fn crate_paths_are_read_from_use_groups_and_inline_paths() {
             vec!["a".into(), "c".into(), "D".into()],
             vec!["e".into(), "f".into()],
         ]
+    );
+}
+
+/// The error type `E` of each `Result<T, E>` on `line` whose `<…>` closes on that line,
+/// trimmed (`io::Result<T>` and other one-argument `Result`s give none).
+fn result_error_types(line: &str) -> Vec<&str> {
+    let bytes = line.as_bytes();
+    let mut out = Vec::new();
+    let mut at = 0;
+    while let Some(i) = line[at..].find("Result<") {
+        let open = at + i + "Result".len();
+        at = open + 1;
+        let (mut depth, mut comma) = (0usize, None);
+        for (j, &b) in bytes.iter().enumerate().skip(open) {
+            match b {
+                b'<' | b'(' | b'[' => depth += 1,
+                b'>' if j > 0 && bytes[j - 1] == b'-' => {} // `->` inside the type
+                b'>' | b')' | b']' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        if let Some(c) = comma {
+                            out.push(line[c + 1..j].trim());
+                        }
+                        break;
+                    }
+                }
+                b',' if depth == 1 => comma = Some(j),
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
+/// The lines of `code` (as [`code`] gives it) that declare a function, closure, type alias
+/// or static with a `Result<…, String>`, as `line: text` (1-based).
+fn string_results(code: &str) -> Vec<String> {
+    code.lines()
+        .enumerate()
+        .filter(|(_, l)| {
+            ["fn ", "->", "type ", "static "]
+                .iter()
+                .any(|k| l.contains(k))
+        })
+        .filter(|(_, l)| {
+            result_error_types(l)
+                .iter()
+                .any(|e| *e == "String" || *e == "std::string::String")
+        })
+        .map(|(i, l)| format!("{}: {}", i + 1, l.trim()))
+        .collect()
+}
+
+#[test]
+fn no_function_returns_a_string_error() {
+    let g = graph();
+    let mut bad = Vec::new();
+    for f in &g.files {
+        if f.file_name().is_some_and(|n| n == "tests.rs") {
+            continue; // a `#[cfg(test)] mod tests;` file
+        }
+        let c = code(&std::fs::read_to_string(f).unwrap());
+        bad.extend(
+            string_results(&c)
+                .into_iter()
+                .map(|l| format!("{}:{l}", rel(&g, f))),
+        );
+    }
+    assert!(
+        bad.is_empty(),
+        "Result<_, String> outside tests (use a thiserror type):\n{}",
+        bad.join("\n")
+    );
+}
+
+#[test]
+fn string_errors_are_found_in_signatures_closures_and_statics_only() {
+    let sample = "fn a() -> Result<u8, String> {\n\
+        ) -> Result<(String, Vec<u8>), String> {\n\
+        static S: OnceLock<Result<(), String>> = OnceLock::new();\n\
+        fn ok() -> Result<HashMap<u8, String>, MyError> {\n\
+        \x20   field: Result<u8, String>,\n\
+        let f = |x: &str| -> Result<(), std::string::String> {\n\
+        fn g(h: Box<dyn Fn() -> u8>) -> Result<Vec<u8>, String> {\n\
+        fn io() -> std::io::Result<String> {\n\
+        // fn commented() -> Result<(), String>\n\
+        type R = Result<u8, String>;\n\
+        #[cfg(test)]\n\
+        fn in_tests() -> Result<(), String> {}\n";
+    let lines: Vec<String> = string_results(&code(sample))
+        .iter()
+        .map(|l| l.split(':').next().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(lines, ["1", "2", "3", "6", "7", "10"]);
+    assert_eq!(
+        result_error_types("fn f() -> Result<Vec<(u8, String)>, io::Error>"),
+        ["io::Error"]
     );
 }
