@@ -1,6 +1,7 @@
 //! Tests of [`super`].
 
 use super::*;
+use faer::Col;
 
 fn parse(text: &str) -> Result<TrajectoryFile, DataError> {
     TrajectoryFile::parse("d.csv", text, &Columns::default())
