@@ -58,9 +58,8 @@ pub fn fit<'py>(
         FitCommandError::Fit(_) => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     })?;
-    let projection =
-        StateProjection::of_saved(&resolved, file.state_dim())
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let projection = StateProjection::of_saved(&resolved, file.state_dim())
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let wrap = |model: &Arc<dyn dad::learn::Model>, method: &str, it: usize, err: f64| {
         PyModel::new(
             model.clone(),
