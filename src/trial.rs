@@ -12,15 +12,26 @@ use serde::Serialize;
 
 use crate::config::{ExperimentSpec, Reference, TestPolicy};
 use crate::control::explore::random_policy;
-use crate::control::{Policy, ZeroPolicy};
+use crate::control::{ControlError, Policy, ZeroPolicy};
 use crate::data::Trajectory;
 use crate::rng::Purpose;
 use crate::rollout::{evaluate, trajectories, Batch};
 
+/// Why a run has no expert.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExpertError {
+    /// The controller could not be built on the true dynamics.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// Not built: the trials' loops of this run do not use it ([`Shared::without_expert`]).
+    #[error("the expert is not built for the trials' loops")]
+    NotBuilt,
+}
+
 /// Policies fixed for the whole experiment: the expert and the exploration policy.
 pub struct Shared {
     /// The controller on the true dynamics, or why it could not be built.
-    pub expert: Result<Arc<dyn Policy>, String>,
+    pub expert: Result<Arc<dyn Policy>, ExpertError>,
     /// How the expert's optimisation ended (iLQR: iterations, last relative decrease,
     /// converged or not, plan cost), for summary.txt; `None` when there is nothing to say.
     pub expert_note: Option<String>,
@@ -33,7 +44,7 @@ pub struct Shared {
 /// A built expert: the policy or why it failed, and its note.
 #[derive(Clone)]
 struct BuiltExpert {
-    policy: Result<Arc<dyn Policy>, String>,
+    policy: Result<Arc<dyn Policy>, ExpertError>,
     note: Option<String>,
 }
 
@@ -108,7 +119,7 @@ fn build_expert(spec: &ExperimentSpec) -> BuiltExpert {
             note: e.note,
         },
         Err(e) => BuiltExpert {
-            policy: Err(e.to_string()),
+            policy: Err(e.into()),
             note: None,
         },
     }
@@ -139,7 +150,7 @@ impl Shared {
             .build(spec.system.clone(), None, None);
         let random = random_policy(spec.system.clone(), spec.config.exploration.std());
         Shared {
-            expert: Err("the expert is not built for the trials' loops".into()),
+            expert: Err(ExpertError::NotBuilt),
             expert_note: None,
             explore,
             random,
@@ -366,7 +377,7 @@ mod tests {
     fn lqr_has_no_expert_on_a_system_with_hidden_state() {
         let spec = spec("[system.erratic]\n[controller.lqr]\n");
         let shared = Shared::build(&spec);
-        let err = shared.expert.err().unwrap();
+        let err = shared.expert.err().unwrap().to_string();
         assert!(err.contains("observes 3 of 5"), "{err}");
     }
 }

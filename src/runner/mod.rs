@@ -71,7 +71,7 @@ pub struct RunResult {
     /// Method and reference names in output order.
     pub methods: Vec<String>,
     /// Why the expert is missing, if it is.
-    pub expert_error: Option<String>,
+    pub expert_error: Option<crate::trial::ExpertError>,
     /// How the expert's optimisation ended ([`crate::trial::Shared::expert_note`]), if there is a note.
     pub expert_note: Option<String>,
     /// The task's cost cap: the cost of a failed roll-out and the cap on any roll-out.
@@ -109,7 +109,7 @@ pub fn assemble(
     spec: &ExperimentSpec,
     mut records: Vec<IterationRecord>,
     references: &[TrialReferences],
-    expert_error: Option<String>,
+    expert_error: Option<crate::trial::ExpertError>,
 ) -> RunResult {
     let e = &spec.config.experiment;
     let mut methods: Vec<String> = e.methods.iter().map(|m| m.as_str().to_string()).collect();
