@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Every figure of the paper from one command: runs each shipped config with its own (the
-# paper's) trial count into OUT/<config>/ (a complete `dad run` folder each; a finished one
-# is kept and not recomputed), then `dad plot OUT` draws OUT/<experiment>_<preset>_{best,cost,
+# Every figure of the paper from one command: runs the shipped configs with their own (the
+# paper's) trial counts, all eight in one `dad run` on one pool, into OUT/<config>/ (a
+# complete `dad run` folder each, the same bytes as a run of that config alone; a finished
+# one is kept and not recomputed), then `dad plot OUT` draws OUT/<experiment>_<preset>_{best,cost,
 # test_error}.svg (best-so-far cost, iteration cost and multi-step test error per DAgger
 # iteration, mean ± stderr), and this script writes OUT/figures.csv (every curves.csv row
 # led by config and figure).
@@ -14,10 +15,14 @@ cargo build --release --quiet --bin dad
 # config:figure of the paper.
 figures="cartpole:2a cartpole_control_noise:2b helicopter:3a helicopter_linear:3b
   helicopter_random_explore:6a helicopter_no_explore:6b erratic:4 baxter:5"
+configs=()
+for pair in $figures; do
+  configs+=("configs/${pair%%:*}.toml")
+done
+./target/release/dad run "${configs[@]}" --out "$out" --quiet
 for pair in $figures; do
   config=${pair%%:*}
   echo "== configs/$config.toml"
-  ./target/release/dad run "configs/$config.toml" --out "$out/$config" --quiet
   sed -n 1,6p "$out/$config/summary.txt"
 done
 ./target/release/dad plot "$out"

@@ -19,11 +19,12 @@ pub const DEFAULT_CONFIG: &str = include_str!("../configs/cartpole.toml");
 /// `dad run` settings (the command line's are in the binary, `src/cli/`).
 #[derive(Debug, Clone, Default)]
 pub struct RunArgs {
-    /// The config file; `None`: the embedded [`DEFAULT_CONFIG`].
-    pub config: Option<PathBuf>,
-    /// Output folder (`None`: `results/<experiment.name>`).
+    /// The config files, run together on one pool; empty: the embedded [`DEFAULT_CONFIG`].
+    pub configs: Vec<PathBuf>,
+    /// Output folder of one config (`None`: `results/<experiment.name>`); with several,
+    /// the folder holding one folder per config, named after its file (`OUT/<file stem>`).
     pub out: Option<PathBuf>,
-    /// Overrides: `experiment.trials=2`.
+    /// Overrides, applied to every config: `experiment.trials=2`.
     pub set: Vec<String>,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
@@ -47,75 +48,167 @@ pub fn load_spec(path: Option<&Path>, set: &[String]) -> Result<ExperimentSpec, 
     Ok(config::validate::validate(cfg, &source)?)
 }
 
-/// Runs `dad run`; returns the text for stdout (the summary and the folder; empty when
-/// `quiet`).
+/// One experiment of a `dad run`: its spec and its output folder.
+struct Planned {
+    spec: ExperimentSpec,
+    /// The config file (for messages).
+    config: PathBuf,
+    out: PathBuf,
+}
+
+/// The specs and output folders of `args`: every config loaded and validated, every
+/// folder distinct, before anything is written.
+fn plan(args: &RunArgs) -> Result<Vec<Planned>, Error> {
+    let configs: Vec<Option<&Path>> = if args.configs.is_empty() {
+        vec![None]
+    } else {
+        args.configs.iter().map(|c| Some(c.as_path())).collect()
+    };
+    let several = configs.len() > 1;
+    let mut planned: Vec<Planned> = Vec::with_capacity(configs.len());
+    for config in configs {
+        let spec = load_spec(config, &args.set)?;
+        let own = PathBuf::from("results").join(&spec.config.experiment.name);
+        let out = match (&args.out, config) {
+            (Some(dir), Some(path)) if several => {
+                dir.join(path.file_stem().unwrap_or(path.as_os_str()))
+            }
+            (Some(dir), _) => dir.clone(),
+            (None, _) => own,
+        };
+        if let Some(other) = planned.iter().find(|p| p.out == out) {
+            return Err(Error::Input(format!(
+                "{}: two configs would write into this folder ({} and {}); give each its own \
+                 experiment.name or run them apart",
+                out.display(),
+                other.config.display(),
+                config.unwrap_or(Path::new("<embedded>")).display()
+            )));
+        }
+        let config = config.unwrap_or(Path::new("<embedded>")).to_path_buf();
+        planned.push(Planned { spec, config, out });
+    }
+    Ok(planned)
+}
+
+/// Runs `dad run`: every config on one rayon pool (the sweep's scheduler), each written to
+/// its folder as soon as its last job ends. Returns the text for stdout (each summary and
+/// folder, in the order of the configs; empty when `quiet`).
 ///
 /// # Errors
 /// [`Error::Config`] or [`Error::Input`] before anything is written; [`Error::Run`] when a
-/// run panicked or its files cannot be written.
+/// run panicked (the others are still written) or its files cannot be written.
 pub fn run(args: &RunArgs) -> Result<String, Error> {
-    let spec = load_spec(args.config.as_deref(), &args.set)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&spec.config.experiment.name));
+    let planned = plan(args)?;
     let files = store::run_files(args.save_trajectories);
-    check_output_dir(&out, &spec, &files, args.force)?;
+    for p in &planned {
+        check_output_dir(&p.out, &p.spec, &files, args.force)?;
+    }
     if args.threads == Some(0) {
         return Err(Error::Input("--threads: must be >= 1".into()));
     }
     // One process per folder; re-checked under the lock, and a finished run is not redone.
-    std::fs::create_dir_all(&out).map_err(|e| {
-        Error::Input(format!(
-            "{}: cannot create the output folder: {e}",
-            out.display()
-        ))
-    })?;
-    let _lock = crate::lock::Lock::try_acquire(&out.join(crate::lock::LOCK_FILE))
-        .map_err(|e| Error::Input(e.to_string()))?;
-    check_output_dir(&out, &spec, &files, args.force)?;
-    // Done only when `done` lists every file asked for: a run finished without
-    // --save-trajectories is redone when they are asked for.
-    if store::status(&out, spec.hash, &files) == store::Status::Done {
-        if args.quiet {
-            return Ok(String::new());
+    let mut locks = Vec::with_capacity(planned.len());
+    let mut texts: Vec<Option<String>> = vec![None; planned.len()];
+    let mut todo = Vec::new();
+    for (i, p) in planned.iter().enumerate() {
+        std::fs::create_dir_all(&p.out).map_err(|e| {
+            Error::Input(format!(
+                "{}: cannot create the output folder: {e}",
+                p.out.display()
+            ))
+        })?;
+        let lock = crate::lock::Lock::try_acquire(&p.out.join(crate::lock::LOCK_FILE))
+            .map_err(|e| Error::Input(e.to_string()))?;
+        locks.push(lock);
+        check_output_dir(&p.out, &p.spec, &files, args.force)?;
+        // Done only when `done` lists every file asked for: a run finished without
+        // --save-trajectories is redone when they are asked for.
+        if store::status(&p.out, p.spec.hash, &files) == store::Status::Done {
+            texts[i] = Some(format!(
+                "{}results in {} (already complete)\n",
+                std::fs::read_to_string(p.out.join("summary.txt")).unwrap_or_default(),
+                p.out.display()
+            ));
+        } else {
+            todo.push(i);
         }
-        return Ok(format!(
-            "{}results in {} (already complete)\n",
-            std::fs::read_to_string(out.join("summary.txt")).unwrap_or_default(),
-            out.display()
-        ));
     }
+    if !todo.is_empty() {
+        let written = run_planned(args, &planned, &todo)?;
+        for (i, text) in written {
+            texts[i] = Some(text);
+        }
+    }
+    drop(locks);
+    if args.quiet {
+        return Ok(String::new());
+    }
+    Ok(texts.into_iter().flatten().collect())
+}
+
+/// Runs the experiments `todo` of `planned` on one pool and writes each (every file,
+/// trajectories.csv included, then `done` listing them). Returns each one's summary text.
+fn run_planned(
+    args: &RunArgs,
+    planned: &[Planned],
+    todo: &[usize],
+) -> Result<Vec<(usize, String)>, Error> {
     crate::interrupt::install().map_err(|e| Error::Run(format!("cannot handle Ctrl-C: {e}")))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::Run(format!("cannot start the thread pool: {e}")))?;
-    let e = &spec.config.experiment;
-    let bar = runner::progress_bar(
-        (e.trials * e.methods.len() * e.iterations) as u64,
-        args.quiet,
-    );
-    let result = pool
-        .install(|| runner::run(&spec, &bar, args.save_trajectories))
-        .map_err(|failed| {
-            Error::Run(format!("{}: {failed}; nothing was written", out.display()))
-        })?;
-    // Every file, trajectories.csv included, then `done` listing them.
-    store::prepare(&out).map_err(|e| Error::Run(e.to_string()))?;
-    store::write(&out, &spec, &result, args.save_trajectories)
-        .map_err(|e| Error::Run(e.to_string()))?;
+    let specs: Vec<&ExperimentSpec> = todo.iter().map(|&i| &planned[i].spec).collect();
+    let total: usize = specs
+        .iter()
+        .map(|s| {
+            let e = &s.config.experiment;
+            e.trials * e.methods.len() * e.iterations
+        })
+        .sum();
+    let bar = runner::progress_bar(total as u64, args.quiet);
+    let experts = crate::trial::ExpertCache::new();
+    let options = runner::RunOptions {
+        experts: &experts,
+        keep_trajectories: args.save_trajectories,
+    };
+    let texts = std::sync::Mutex::new(Vec::new());
+    let failed = pool.install(|| {
+        runner::run_points_with(&specs, &bar, options, |j, result| {
+            let p = &planned[todo[j]];
+            store::prepare(&p.out).map_err(|e| Error::Run(e.to_string()))?;
+            store::write(&p.out, &p.spec, &result, args.save_trajectories)
+                .map_err(|e| Error::Run(e.to_string()))?;
+            let text = format!(
+                "{}results in {}\n",
+                output::summary(&result, &p.spec.config.experiment.name),
+                p.out.display()
+            );
+            texts
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .push((todo[j], text));
+            Ok::<(), Error>(())
+        })
+    })?;
     if let Some(line) = crate::profile::report() {
         eprint!("{line}");
     }
-    if args.quiet {
-        return Ok(String::new());
+    if let Some((j, why)) = failed.first() {
+        let out = planned[todo[*j]].out.display();
+        let others = if failed.len() > 1 {
+            format!(" ({} of {} runs failed)", failed.len(), todo.len())
+        } else {
+            String::new()
+        };
+        return Err(Error::Run(format!(
+            "{out}: {why}; nothing was written{others}"
+        )));
     }
-    Ok(format!(
-        "{}results in {}\n",
-        output::summary(&result, &spec.config.experiment.name),
-        out.display()
-    ))
+    Ok(texts
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner))
 }
 
 /// Refuses a folder holding results of a different config (unless `force`).

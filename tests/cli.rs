@@ -167,3 +167,86 @@ fn default_run_without_config_writes_all_files() {
         .assert()
         .code(2);
 }
+
+/// The files of a run folder that do not depend on the wall clock: every byte of them, and
+/// trials.csv without its last column (`seconds`).
+fn clockless_files(dir: &std::path::Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for f in ["curves.csv", "config.toml", "summary.txt", "trials.csv"] {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        let text = if f == "trials.csv" {
+            text.lines()
+                .map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string() + "\n")
+                .collect()
+        } else {
+            text
+        };
+        out.push((f.to_string(), text));
+    }
+    out
+}
+
+#[test]
+fn several_configs_in_one_run_write_what_each_writes_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let configs = ["configs/cartpole.toml", "configs/erratic.toml"];
+    for c in configs {
+        let stem = std::path::Path::new(c).file_stem().unwrap();
+        dad()
+            .args(["run", c, "--quiet", "--threads", "2"])
+            .args(SMALL)
+            .arg("--out")
+            .arg(dir.path().join("alone").join(stem))
+            .assert()
+            .success();
+    }
+    let together = dir.path().join("together");
+    let out = dad()
+        .args(["run", configs[0], configs[1], "--threads", "2"])
+        .args(SMALL)
+        .arg("--out")
+        .arg(&together)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // One summary per config, in the order given.
+    let first = stdout.find("results in ").unwrap();
+    assert!(stdout[first..].contains("cartpole") && stdout.matches("results in ").count() == 2);
+    for stem in ["cartpole", "erratic"] {
+        assert_eq!(
+            clockless_files(&together.join(stem)),
+            clockless_files(&dir.path().join("alone").join(stem)),
+            "{stem}"
+        );
+    }
+    // Two configs that would share a folder, or a bad second config: exit 2, nothing written.
+    let fresh = dir.path().join("fresh");
+    let twice = dad()
+        .args(["run", configs[0], configs[0], "--quiet"])
+        .args(SMALL)
+        .arg("--out")
+        .arg(&fresh)
+        .output()
+        .unwrap();
+    assert_eq!(twice.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&twice.stderr);
+    assert!(
+        stderr.contains("two configs would write into this folder"),
+        "{stderr}"
+    );
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[experiment]\nno_such_key = 1\n").unwrap();
+    dad()
+        .args(["run", configs[0]])
+        .arg(&bad)
+        .args(SMALL)
+        .arg("--out")
+        .arg(&fresh)
+        .assert()
+        .code(2);
+    assert!(
+        !fresh.exists(),
+        "nothing is written before every config is valid"
+    );
+}

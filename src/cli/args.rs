@@ -208,8 +208,9 @@ plain!(MergeArgs => dad::sweep::MergeArgs { dir, quiet });
 /// `dad run` arguments.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// The config file; omitted, the embedded cartpole experiment runs.
-    pub config: Option<PathBuf>,
+    /// The config files, run together on one pool (each into its own folder); omitted,
+    /// the embedded cartpole experiment runs.
+    pub configs: Vec<PathBuf>,
     /// Overrides, output folder, threads, quiet, force.
     #[command(flatten)]
     pub exec: ExecArgs,
@@ -218,10 +219,11 @@ pub struct RunArgs {
     pub save_trajectories: bool,
 }
 
-plain!(RunArgs => dad::experiment::RunArgs { config, save_trajectories in exec: set, out, threads, quiet, force });
+plain!(RunArgs => dad::experiment::RunArgs { configs, save_trajectories in exec: set, out, threads, quiet, force });
 
 /// `dad run`'s help of `--out`.
-pub const RUN_OUT: &str = "Output folder (default `results/<experiment.name>`)";
+pub const RUN_OUT: &str = "Output folder (default `results/<experiment.name>`); with several \
+    configs, the folder holding one folder per config, named after its file";
 /// `dad run`'s help of `--force`.
 pub const RUN_FORCE: &str = "Write into an output folder that holds results of a different config";
 
