@@ -325,23 +325,20 @@ mod tests {
 
     #[test]
     fn grid_errors_read_as_one_line_naming_the_argument() {
-        let msg = |r: Result<Vec<u64>, GridError>| r.unwrap_err().to_string();
-        assert_eq!(
-            msg(parse_seeds("0..x")),
-            "--seeds 0..x: \"x\" is not a non-negative integer"
-        );
-        assert_eq!(
-            msg(parse_seeds("18446744073709551615")),
-            "--seeds 18446744073709551615: seed 18446744073709551615 too large"
-        );
-        assert_eq!(
-            msg(parse_seeds("3..1")),
-            "--seeds 3..1: \"3..1\" is empty (A..B runs A to B-1)"
-        );
-        assert_eq!(
-            msg(parse_seeds("0..1000000")),
-            "--seeds 0..1000000: more than 100000 seeds"
-        );
+        for (arg, expected) in [
+            ("0..x", "--seeds 0..x: \"x\" is not a non-negative integer"),
+            (
+                "18446744073709551615",
+                "--seeds 18446744073709551615: seed 18446744073709551615 too large",
+            ),
+            (
+                "3..1",
+                "--seeds 3..1: \"3..1\" is empty (A..B runs A to B-1)",
+            ),
+            ("0..1000000", "--seeds 0..1000000: more than 100000 seeds"),
+        ] {
+            assert_eq!(parse_seeds(arg).unwrap_err().to_string(), expected);
+        }
         assert_eq!(
             parse_axis("a.b=1,1").unwrap_err().to_string(),
             "--grid a.b=1,1: a value is listed twice"
