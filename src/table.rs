@@ -77,6 +77,33 @@ pub fn csv<R: Serialize + Default>(rows: impl IntoIterator<Item = R>) -> String 
         .unwrap_or_default()
 }
 
+/// The CSV text of `rows` whose first columns vary with the table (a sweep's grid keys):
+/// the header is `lead` then `R`'s field names, and each row its lead cells (one per name
+/// in `lead`) then the row.
+pub fn csv_led<R: Serialize + Default>(
+    lead: &[String],
+    rows: impl IntoIterator<Item = (Vec<String>, R)>,
+) -> String {
+    let header = csv(Vec::<R>::new());
+    let mut out = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    let names = lead
+        .iter()
+        .map(String::as_str)
+        .chain(header.trim_end().split(','));
+    let _ = out.write_record(names);
+    for (cells, row) in rows {
+        for cell in &cells {
+            let _ = out.write_field(cell);
+        }
+        // As in [`csv`]: a row of scalars always serialises.
+        let _ = out.serialize(row);
+    }
+    let bytes = out.into_inner().unwrap_or_default();
+    String::from_utf8(bytes).unwrap_or_default()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,5 +140,28 @@ mod tests {
         assert_eq!(Num(0.1 + 0.2).to_string(), "0.30000000000000004");
         assert_eq!(Num(-0.0).to_string(), "-0");
         assert_eq!(Num(f64::INFINITY).to_string(), "inf");
+    }
+
+    #[test]
+    fn led_rows_start_with_their_own_cells_quoted_where_needed() {
+        let row = |n| Row {
+            name: "m".into(),
+            n,
+            x: Num(0.5),
+            seconds: Fixed(1.0),
+        };
+        let lead = ["task.r".to_string(), "dad.iterations".to_string()];
+        let rows = [
+            (vec!["[1, 2]".to_string(), "5".to_string()], row(1)),
+            (vec!["a\"b".to_string(), "10".to_string()], row(2)),
+        ];
+        assert_eq!(
+            csv_led(&lead, rows),
+            "task.r,dad.iterations,name,n,x,seconds\n\"[1, 2]\",5,m,1,0.5,1.000\n\"a\"\"b\",10,m,2,0.5,1.000\n"
+        );
+        assert_eq!(
+            csv_led(&[], Vec::<(Vec<String>, Row)>::new()),
+            "name,n,x,seconds\n"
+        );
     }
 }

@@ -8,9 +8,11 @@ use std::path::Path;
 
 use super::manifest::{Manifest, FILE};
 use super::SweepError;
-use crate::output::num;
+use serde::Serialize;
+
 use crate::stats::{mean, stderr};
 use crate::store::{self, write_atomic, Marker, Status, DONE};
+use crate::table::{self, Num};
 
 /// The sweep.csv file name.
 pub const SWEEP_CSV: &str = "sweep.csv";
@@ -44,6 +46,40 @@ pub struct SummaryRow {
     pub test_error_mean: f64,
     /// (dagger+dad − dagger) / dagger of `cost_mean`, on the `dagger+dad` row; NaN elsewhere.
     pub dad_relative_change: f64,
+}
+
+/// One summary.csv row after its grid cells ([`table::csv_led`]).
+#[derive(Serialize, Default)]
+struct SummaryLine<'a> {
+    method: &'a str,
+    seeds: usize,
+    n: usize,
+    final_cost_mean: Num,
+    final_cost_stderr: Num,
+    final_iter_cost_mean: Num,
+    final_iter_cost_stderr: Num,
+    final_fresh_cost_mean: Num,
+    final_fresh_cost_stderr: Num,
+    test_error_mean: Num,
+    dad_relative_change: Num,
+}
+
+impl<'a> SummaryLine<'a> {
+    fn of(r: &'a SummaryRow) -> SummaryLine<'a> {
+        SummaryLine {
+            method: &r.method,
+            seeds: r.seeds,
+            n: r.n,
+            final_cost_mean: Num(r.cost_mean),
+            final_cost_stderr: Num(r.cost_stderr),
+            final_iter_cost_mean: Num(r.iter_cost_mean),
+            final_iter_cost_stderr: Num(r.iter_cost_stderr),
+            final_fresh_cost_mean: Num(r.fresh_cost_mean),
+            final_fresh_cost_stderr: Num(r.fresh_cost_stderr),
+            test_error_mean: Num(r.test_error_mean),
+            dad_relative_change: Num(r.dad_relative_change),
+        }
+    }
 }
 
 /// What a merge wrote.
@@ -245,40 +281,11 @@ pub fn combine(dir: &Path, manifest: &Manifest) -> Result<Merged, SweepError> {
         }
     }
     let summary = summarize(&groups);
-    let mut summary_csv = String::new();
-    let grid_keys: Vec<&str> = keys.iter().skip(1).map(String::as_str).collect();
-    let mut head: Vec<&str> = grid_keys.clone();
-    head.extend([
-        "method",
-        "seeds",
-        "n",
-        "final_cost_mean",
-        "final_cost_stderr",
-        "final_iter_cost_mean",
-        "final_iter_cost_stderr",
-        "final_fresh_cost_mean",
-        "final_fresh_cost_stderr",
-        "test_error_mean",
-        "dad_relative_change",
-    ]);
-    let _ = writeln!(summary_csv, "{}", head.join(","));
-    for r in &summary {
-        let mut cells: Vec<String> = r.grid.iter().map(|v| field(v)).collect();
-        cells.extend([
-            field(&r.method),
-            r.seeds.to_string(),
-            r.n.to_string(),
-            num(r.cost_mean),
-            num(r.cost_stderr),
-            num(r.iter_cost_mean),
-            num(r.iter_cost_stderr),
-            num(r.fresh_cost_mean),
-            num(r.fresh_cost_stderr),
-            num(r.test_error_mean),
-            num(r.dad_relative_change),
-        ]);
-        let _ = writeln!(summary_csv, "{}", cells.join(","));
-    }
+    let grid_keys: Vec<String> = manifest.keys.iter().skip(1).cloned().collect();
+    let summary_csv = table::csv_led(
+        &grid_keys,
+        summary.iter().map(|r| (r.grid.clone(), SummaryLine::of(r))),
+    );
     Ok(Merged {
         sweep_csv: sweep,
         summary,
