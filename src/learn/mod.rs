@@ -108,6 +108,12 @@ pub trait Model: Send + Sync {
             );
         }
     }
+    /// How many pairs [`Model::predict_batch`] predicts for about the cost of one (1, the
+    /// default: a batch costs its size). Planners may roll that many candidates out
+    /// together; results never depend on it.
+    fn batch_width(&self) -> usize {
+        1
+    }
     /// The model as one of the registered learners' models (what `model_file` saves and
     /// [`Model::bit_identical`] compares); `None` for models that are not a learner's (the
     /// true dynamics, test doubles).

@@ -99,6 +99,10 @@ impl Model for TrueModel<'_> {
         out.copy_from_slice(x);
         self.system.step_batch(out, u, None);
     }
+    /// The system's ([`System::batch_width`]).
+    fn batch_width(&self) -> usize {
+        self.system.batch_width()
+    }
     /// In parallel over the time steps (rayon): a simulator's Jacobians cost whole
     /// control periods, and each is computed alone, so the result does not depend on the
     /// number of threads.

@@ -78,6 +78,14 @@ pub trait System: Send + Sync {
         }
     }
 
+    /// How many states [`System::step_batch`] advances for about the cost of one: the
+    /// vector lanes of a system whose batch step runs on them, 1 (the default) for one that
+    /// steps its states one by one. Planners may try that many candidates together;
+    /// results never depend on it.
+    fn batch_width(&self) -> usize {
+        1
+    }
+
     /// Number of observed coordinates n: the state the learner, the cost and the policies
     /// see. Defaults to [`System::state_dim`].
     fn observed_dim(&self) -> usize {

@@ -13,6 +13,8 @@
 //! models' plans keep `max_iterations` and `tolerance`. How it ended is reported
 //! ([`IlqrReport`], one line in summary.txt).
 
+mod line_search;
+
 use faer::prelude::*;
 use faer::{Col, ColRef, Mat};
 use serde::{Deserialize, Serialize};
@@ -340,29 +342,13 @@ impl Ilqr {
                 }
                 continue;
             };
-            let mut accepted = None;
-            let mut alpha = 1.0;
-            for _ in 0..self.line_search_steps {
-                if let Some(p) = self.forward(
-                    model,
-                    sys,
-                    task,
-                    &squash,
-                    x0,
-                    Some((&plan, &ks, &ks_gain, alpha)),
-                    &zeros,
-                ) {
-                    // Accept any decrease that is a fair share of the predicted one.
-                    let predicted = alpha * expected.max(0.0);
-                    if p.cost < plan.cost
-                        && (plan.cost - p.cost) >= 1e-4 * predicted.min(plan.cost - p.cost + 1.0)
-                    {
-                        accepted = Some(p);
-                        break;
-                    }
-                }
-                alpha *= 0.5;
-            }
+            let dir = line_search::Direction {
+                plan: &plan,
+                ks: &ks,
+                gains: &ks_gain,
+                expected,
+            };
+            let accepted = self.line_search(model, sys, task, &squash, x0, &dir, &zeros);
             match accepted {
                 Some(p) => {
                     let rel = (plan.cost - p.cost) / plan.cost.abs().max(1e-300);

@@ -157,3 +157,69 @@ fn the_expert_converges_below_its_tolerance_and_beats_the_capped_plan() {
         "{note}"
     );
 }
+
+/// [`Exact`] claiming that a batch of `width` predictions costs one, so iLQR's line search
+/// rolls that many step sizes out together; counts its single predictions.
+struct Batched(Exact, usize, std::sync::atomic::AtomicUsize);
+impl Model for Batched {
+    fn state_dim(&self) -> usize {
+        4
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+        self.2.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.0.predict(x, u)
+    }
+    fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+        self.0.jacobians(x, u)
+    }
+    fn batch_width(&self) -> usize {
+        self.1
+    }
+}
+
+#[test]
+fn a_line_search_over_several_step_sizes_at_once_takes_the_same_steps_to_the_bit() {
+    let sys = Cartpole {
+        max_substep: 1e-2,
+        ..Cartpole::default()
+    };
+    let task = sys.swing_up_task(60, &crate::system::cartpole::Nominal::default());
+    let x0 = sys.nominal_initial_state();
+    let ilqr = Ilqr {
+        max_iterations: 30,
+        ..Ilqr::default()
+    };
+    let plan = |width: usize| {
+        let model = Batched(Exact(sys.clone()), width, Default::default());
+        let (policy, report) = ilqr.plan_report(&model, &sys, &task, &x0).unwrap();
+        if width == 1 {
+            // Forward passes: the initial one and one per step size tried. More tries than
+            // iterations: some steps were not taken at α = 1, so a batched search judges
+            // later candidates of its group too.
+            let forwards = model.2.load(std::sync::atomic::Ordering::Relaxed) / task.horizon;
+            assert!(
+                forwards > 1 + report.iterations,
+                "{forwards} forward passes, {} iterations",
+                report.iterations
+            );
+        }
+        let bits = |v: &[Col<f64>]| -> Vec<u64> {
+            v.iter()
+                .flat_map(|c| c.iter().map(|x| x.to_bits()))
+                .collect()
+        };
+        (
+            bits(&policy.states),
+            bits(&policy.controls),
+            report.cost.to_bits(),
+            (report.iterations, report.accepted),
+        )
+    };
+    let one = plan(1);
+    for width in [2, 3, 8] {
+        assert!(plan(width) == one, "width {width}");
+    }
+}

@@ -410,6 +410,12 @@ impl System for Cartpole {
             }
         }
     }
+    /// 4: [`System::step_batch`] runs on lanes, and iLQR's line search on the cartpole
+    /// expert was fastest with 2–4 candidates at once (measured with 1, 2, 4 and 8 on
+    /// AVX-512: 8 is no faster than 1).
+    fn batch_width(&self) -> usize {
+        4
+    }
     /// Lanes = states: the noise of lane k drawn from `rngs[k]` in [`System::step`]'s order
     /// (the actuation noise, then the transition noise), the integration on lanes.
     fn step_batch(&self, x: &mut [f64], u: &[f64], mut rngs: Option<&mut [&mut TrialRng]>) {
