@@ -6,8 +6,8 @@
 # test_error}.svg (best-so-far cost, iteration cost and multi-step test error per DAgger
 # iteration, mean ± stderr), and this script writes OUT/figures.csv (every curves.csv row
 # led by config and figure).
-# Usage: scripts/figures.sh [OUT]   (default results/figures; the 8 runs took 26–29 s on 2 idle
-# cores on 2026-12-16, README "Run time")
+# Usage: scripts/figures.sh [OUT]   (default results/figures; the joint run took 24.9–25.7 s on
+# 2 cores on 2026-12-16, one after another 28.7–31.8 s: scripts/bench_figures.sh, README "Run time")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/figures}
