@@ -428,3 +428,24 @@ fn string_errors_are_found_in_signatures_closures_and_statics_only() {
         ["io::Error"]
     );
 }
+
+/// The longest a file of `src/` may be (issue 13: small files, one component each).
+const MAX_LINES: usize = 600;
+
+#[test]
+fn no_file_of_src_is_longer_than_600_lines() {
+    let g = graph();
+    let long: Vec<String> = g
+        .files
+        .iter()
+        .filter_map(|f| {
+            let n = std::fs::read_to_string(f).unwrap().lines().count();
+            (n > MAX_LINES).then(|| format!("{}: {n} lines", rel(&g, f)))
+        })
+        .collect();
+    assert!(
+        !g.files.is_empty() && long.is_empty(),
+        "files over {MAX_LINES} lines:\n{}",
+        long.join("\n")
+    );
+}

@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+pub use super::projection::{FitSection, ProjectionError, StateProjection};
 use super::{num, write_folder, DataArgs, SummaryLine};
 use crate::check::Invalid;
 use crate::config::load::{load_str_as, ConfigError};
@@ -22,7 +23,6 @@ use crate::learn::{FitError, Model};
 use crate::model_file::{ModelFile, ModelFileError};
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
-use crate::system::System;
 use crate::table::{self, Num};
 use crate::trajio::{Columns, Split, TrajectoryFile};
 
@@ -49,101 +49,7 @@ max_train_pairs = 200000
 max_pairs = 900000
 "#;
 
-/// `[fit]`.
-///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `seed` | 0 | seeds the validation hold-out, DaD's sub-sampling and the learner (RFF features) | any |
-/// | `projection` | none | a registered system (`dad list`) whose state projection is applied to every predicted state, in DaD's roll-outs and in every reported error (the helicopter's quaternion renormalisation); saved with the model, so `dad eval` and `dad predict` apply it too | a system whose observed state has the data's n entries |
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct FitSection {
-    /// Seed of every random draw of the fit.
-    pub seed: u64,
-    /// The system whose `project` maps predictions back onto the state manifold.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub projection: Option<String>,
-}
-
-/// Why a state projection does not apply (to the data, or to a saved model).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ProjectionError {
-    /// The projection's system observes states of another size than the data's.
-    #[error(
-        "fit.projection = {system:?} projects states of {expects} entries, but the data has {got}"
-    )]
-    Size {
-        /// The system named by `fit.projection`.
-        system: &'static str,
-        /// Its observed state size.
-        expects: usize,
-        /// The data's (or model's) state size n.
-        got: usize,
-    },
-    /// A saved model's embedded config is not a `dad fit` config.
-    #[error("its config does not parse (line {line} of `config`): {msg}")]
-    Config {
-        /// 1-based line within the embedded config (0 when unknown).
-        line: usize,
-        /// The parser's first line.
-        msg: String,
-    },
-    /// `fit.projection` names no registered system (the field is `fit.projection`).
-    #[error("{0}")]
-    Unknown(Invalid),
-}
-
-/// The state projection of `fit.projection`: the named system's, or the identity.
-#[derive(Clone, Default)]
-pub struct StateProjection {
-    system: Option<Arc<dyn System>>,
-}
-
 impl StateProjection {
-    /// The projection `section` names.
-    ///
-    /// # Errors
-    /// `(key, reason)` when the name is not a registered system.
-    pub fn of(section: &FitSection) -> Result<Self, Invalid> {
-        let Some(name) = &section.projection else {
-            return Ok(Self::default());
-        };
-        match crate::commands::simulate::build_system(name, &[]) {
-            Ok(system) => Ok(Self {
-                system: Some(system),
-            }),
-            Err(_) => {
-                let systems: Vec<&str> = crate::registry::entries()
-                    .iter()
-                    .filter(|e| e.kind == "system")
-                    .map(|e| e.name)
-                    .collect();
-                Err(Invalid::new(
-                    "projection".into(),
-                    format!(
-                        "unknown system {name:?}; expected one of {}",
-                        systems.join(", ")
-                    ),
-                ))
-            }
-        }
-    }
-
-    /// Checks that the projection applies to states of `n` entries.
-    ///
-    /// # Errors
-    /// [`ProjectionError::Size`], naming the system and both sizes.
-    pub fn check(&self, n: usize) -> Result<(), ProjectionError> {
-        match &self.system {
-            Some(s) if s.observed_dim() != n => Err(ProjectionError::Size {
-                system: s.name(),
-                expects: s.observed_dim(),
-                got: n,
-            }),
-            _ => Ok(()),
-        }
-    }
-
     /// The projection a saved model was fitted with: `fit.projection` of its resolved
     /// config (`ModelFile::config`), checked against its `n` state entries.
     ///
@@ -166,13 +72,6 @@ impl StateProjection {
         let p = Self::of(&cfg.fit).map_err(|e| ProjectionError::Unknown(e.within("fit")))?;
         p.check(n)?;
         Ok(p)
-    }
-
-    /// Projects one predicted state (n entries) in place.
-    pub fn apply(&self, x: &mut [f64]) {
-        if let Some(s) = &self.system {
-            s.project(x);
-        }
     }
 }
 

@@ -9,6 +9,7 @@
 pub mod eval;
 pub mod fit;
 pub mod predict;
+pub mod projection;
 pub mod simulate;
 
 use std::path::{Path, PathBuf};
