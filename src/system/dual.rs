@@ -69,12 +69,16 @@ impl<const N: usize, T: Real> Dual<N, T> {
         g[j] = T::from_f64(1.0);
         Self { v, g }
     }
+    /// An index loop, not `array::map`: `map` goes through `try_map`, which the compiler
+    /// leaves out of line, and the lane intrinsics inside it with it (measured: a quarter
+    /// of a cartpole run's time in the expert's Jacobians, half of it in those calls).
     #[inline(always)]
-    fn map(self, v: T, mut f: impl FnMut(T) -> T) -> Self {
-        Self {
-            v,
-            g: self.g.map(&mut f),
+    fn map(self, v: T, f: impl Fn(T) -> T) -> Self {
+        let mut g = self.g;
+        for x in &mut g {
+            *x = f(*x);
         }
+        Self { v, g }
     }
     #[inline(always)]
     fn zip(v: T, a: [T; N], b: [T; N], f: impl Fn(T, T) -> T) -> Self {
