@@ -51,6 +51,100 @@ pub fn trials_csv(records: &[IterationRecord]) -> String {
     }))
 }
 
+/// Why trials.csv could not be read (the caller names the file).
+#[derive(Debug, thiserror::Error)]
+pub enum TrialsError {
+    /// The file cannot be opened.
+    #[error("cannot read: {0}")]
+    Open(#[source] csv::Error),
+    /// The header or a record is not CSV.
+    #[error("{0}")]
+    Csv(#[source] csv::Error),
+    /// A column of trials.csv is missing.
+    #[error("no column {0}")]
+    NoColumn(&'static str),
+    /// A cell that does not parse.
+    #[error("row {row}: bad {column} {value:?}")]
+    BadCell {
+        /// File line of the row (the header is 1).
+        row: usize,
+        /// The column.
+        column: &'static str,
+        /// The cell.
+        value: String,
+    },
+}
+
+/// trials.csv read back, by column name ([`trials_csv`] the other way; `status` by
+/// [`crate::dagger::Status::from_name`], `seconds` to the millisecond written).
+///
+/// # Errors
+/// [`TrialsError`] naming the missing column or the row, column and cell that do not parse.
+pub fn read_trials(path: &std::path::Path) -> Result<Vec<IterationRecord>, TrialsError> {
+    const COLUMNS: [&str; 12] = [
+        "trial",
+        "method",
+        "iteration",
+        "cost",
+        "best_cost",
+        "fresh_cost",
+        "stable_fraction",
+        "validation_error",
+        "test_error",
+        "dataset_size",
+        "status",
+        "seconds",
+    ];
+    let mut reader = csv::Reader::from_path(path).map_err(TrialsError::Open)?;
+    let headers = reader.headers().map_err(TrialsError::Csv)?.clone();
+    let mut at = [0; COLUMNS.len()];
+    for (c, name) in at.iter_mut().zip(COLUMNS) {
+        *c = headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or(TrialsError::NoColumn(name))?;
+    }
+    let mut records = Vec::new();
+    for (line, record) in reader.records().enumerate() {
+        let r = record.map_err(TrialsError::Csv)?;
+        let cell = |i: usize| r.get(at[i]).unwrap_or("");
+        let parse = |i: usize| -> Result<f64, TrialsError> {
+            cell(i)
+                .parse::<f64>()
+                .map_err(|_| bad(line, COLUMNS[i], cell(i)))
+        };
+        let count = |i: usize| -> Result<usize, TrialsError> {
+            cell(i)
+                .parse::<usize>()
+                .map_err(|_| bad(line, COLUMNS[i], cell(i)))
+        };
+        records.push(IterationRecord {
+            trial: cell(0).parse().map_err(|_| bad(line, "trial", cell(0)))?,
+            method: cell(1).to_string(),
+            iteration: count(2)?,
+            cost: parse(3)?,
+            best_cost: parse(4)?,
+            fresh_cost: parse(5)?,
+            stable_fraction: parse(6)?,
+            validation_error: parse(7)?,
+            test_error: parse(8)?,
+            dataset_size: count(9)?,
+            status: crate::dagger::Status::from_name(cell(10)),
+            seconds: parse(11)?,
+        });
+    }
+    Ok(records)
+}
+
+/// The error of record `line` (0-based, after the header) at `column`.
+fn bad(line: usize, column: &'static str, value: &str) -> TrialsError {
+    TrialsError::BadCell {
+        row: line + 2,
+        column,
+        value: value.to_string(),
+    }
+}
+
 /// One curves.csv row before normalisation.
 struct CurveRow {
     method: String,
@@ -276,4 +370,66 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dagger::Status;
+
+    fn record(trial: u32, method: &str, cost: f64, status: Status) -> IterationRecord {
+        IterationRecord {
+            trial,
+            method: method.into(),
+            iteration: 3,
+            cost,
+            best_cost: 0.1 + 0.2,
+            fresh_cost: f64::INFINITY,
+            stable_fraction: 0.7,
+            validation_error: f64::NAN,
+            test_error: 1e-300,
+            dataset_size: 1200,
+            status,
+            seconds: 0.035,
+        }
+    }
+
+    #[test]
+    fn trials_csv_reads_back_as_the_records_it_was_written_from() {
+        let records = vec![
+            record(0, "dagger", 656.7998387972887, Status::Ok),
+            record(
+                1,
+                "dagger+dad",
+                1e7,
+                Status::FitFailed("singular \"gram\"".into()),
+            ),
+            record(2, "expert", -0.0, Status::Unavailable),
+        ];
+        let dir = std::env::temp_dir().join(format!("dad-trials-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("trials.csv");
+        std::fs::write(&path, trials_csv(&records)).expect("write");
+        let back = read_trials(&path).expect("read");
+        assert_eq!(back.len(), records.len());
+        for (b, r) in back.iter().zip(&records) {
+            // NaN ≠ NaN: compare that column by its bits, the rest as written.
+            assert_eq!(b.validation_error.to_bits(), r.validation_error.to_bits());
+            let same = IterationRecord {
+                validation_error: 0.0,
+                ..b.clone()
+            };
+            // `"` is written as `'` (one-line CSV cells), the one change a round trip makes.
+            let want = IterationRecord {
+                validation_error: 0.0,
+                status: Status::from_name(&r.status.name().replace('"', "'")),
+                ..r.clone()
+            };
+            assert_eq!(same, want);
+        }
+        std::fs::write(&path, trials_csv(&records).replace("1200", "12x")).expect("write");
+        let e = read_trials(&path).expect_err("a bad cell");
+        assert_eq!(e.to_string(), "row 2: bad dataset_size \"12x\"");
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

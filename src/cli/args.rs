@@ -40,25 +40,26 @@ pub struct FitArgs {
     /// Learner, at its defaults before `--set` (`ridge` or `rff`; default ridge).
     #[arg(long, value_name = "NAME")]
     pub learner: Option<String>,
-    /// Override a setting: `--set dad.iterations=10`, `--set learner.ridge.alpha=1e-3`.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Output folder (default `results/fit-<data file stem>`).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Overwrite the files of an earlier fit in the output folder.
-    #[arg(long)]
-    pub force: bool,
-    /// Print nothing on success.
-    #[arg(long)]
-    pub quiet: bool,
+    /// Overrides, output folder, quiet, force (help worded by `FIT_*`).
+    #[command(flatten)]
+    pub write: WriteArgs,
 }
 
-plain!(FitArgs => dad::commands::fit::FitArgs { learner, set, out, force, quiet; data });
+/// `dad fit`'s help of `--set`.
+pub const FIT_SET: &str =
+    "Override a setting: `--set dad.iterations=10`, `--set learner.ridge.alpha=1e-3`";
+/// `dad fit`'s help of `--out`.
+pub const FIT_OUT: &str = "Output folder (default `results/fit-<data file stem>`)";
+/// `dad fit`'s help of `--force`.
+pub const FIT_FORCE: &str = "Overwrite the files of an earlier fit in the output folder";
+/// `dad fit`'s help of `--quiet`.
+pub const FIT_QUIET: &str = "Print nothing on success";
 
-/// `dad eval` arguments.
+plain!(FitArgs => dad::commands::fit::FitArgs { learner; data in write: set, out, force, quiet });
+
+/// A saved model and the trajectories to run it on, shared by `dad eval` and `dad predict`.
 #[derive(Debug, clap::Args)]
-pub struct EvalArgs {
+pub struct ModelDataArgs {
     /// A model saved by `dad fit` (`dad.model.json`, `initial.model.json`).
     #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
@@ -68,6 +69,14 @@ pub struct EvalArgs {
     /// Only the trajectories of this split (`train`, `validation`, `test`).
     #[arg(long, value_name = "SPLIT")]
     pub split: Option<String>,
+}
+
+/// `dad eval` arguments.
+#[derive(Debug, clap::Args)]
+pub struct EvalArgs {
+    /// The model and the data.
+    #[command(flatten)]
+    pub on: ModelDataArgs,
     /// Write `summary.csv`, `trajectories.csv` and `horizon.csv` into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -76,26 +85,43 @@ pub struct EvalArgs {
     pub force: bool,
 }
 
-plain!(EvalArgs => dad::commands::eval::EvalArgs { model, split, out, force; data });
+impl From<EvalArgs> for dad::commands::eval::EvalArgs {
+    fn from(a: EvalArgs) -> Self {
+        let ModelDataArgs { model, data, split } = a.on;
+        let (data, out, force) = (data.into(), a.out, a.force);
+        Self {
+            model,
+            data,
+            split,
+            out,
+            force,
+        }
+    }
+}
 
 /// `dad predict` arguments.
 #[derive(Debug, clap::Args)]
 pub struct PredictArgs {
-    /// A model saved by `dad fit`.
-    #[arg(long, value_name = "FILE")]
-    pub model: PathBuf,
-    /// The data file and its columns (default: the columns the model was fitted on).
+    /// The model and the data.
     #[command(flatten)]
-    pub data: DataArgs,
-    /// Only the trajectories of this split (`train`, `validation`, `test`).
-    #[arg(long, value_name = "SPLIT")]
-    pub split: Option<String>,
+    pub on: ModelDataArgs,
     /// Output file (default: stdout).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 
-plain!(PredictArgs => dad::commands::predict::PredictArgs { model, split, out; data });
+impl From<PredictArgs> for dad::commands::predict::PredictArgs {
+    fn from(a: PredictArgs) -> Self {
+        let ModelDataArgs { model, data, split } = a.on;
+        let (data, out) = (data.into(), a.out);
+        Self {
+            model,
+            data,
+            split,
+            out,
+        }
+    }
+}
 
 /// `dad simulate` arguments.
 #[derive(Debug, clap::Args)]
@@ -180,12 +206,15 @@ pub struct SweepArgs {
     /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT when set, else the whole sweep.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Overrides, output folder, threads (shared by all points), quiet, force.
+    /// Overrides, output folder, quiet, force.
     #[command(flatten)]
-    pub exec: ExecArgs,
+    pub write: WriteArgs,
+    /// Worker threads, shared by all points (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
-plain!(SweepArgs => dad::sweep::SweepArgs { config, seeds, grid, shard in exec: set, out, threads, quiet, force });
+plain!(SweepArgs => dad::sweep::SweepArgs { config, seeds, grid, shard, threads in write: set, out, quiet, force });
 
 /// `dad sweep`'s help of `--out`.
 pub const SWEEP_OUT: &str = "Sweep folder (default `results/<experiment.name>-sweep`)";
@@ -211,15 +240,18 @@ pub struct RunArgs {
     /// The config files, run together on one pool (each into its own folder); omitted,
     /// the embedded cartpole experiment runs.
     pub configs: Vec<PathBuf>,
-    /// Overrides, output folder, threads, quiet, force.
+    /// Overrides, output folder, quiet, force.
     #[command(flatten)]
-    pub exec: ExecArgs,
+    pub write: WriteArgs,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Also write trajectories.csv: every trajectory collected on the true system.
     #[arg(long)]
     pub save_trajectories: bool,
 }
 
-plain!(RunArgs => dad::experiment::RunArgs { configs, save_trajectories in exec: set, out, threads, quiet, force });
+plain!(RunArgs => dad::experiment::RunArgs { configs, threads, save_trajectories in write: set, out, quiet, force });
 
 /// `dad run`'s help of `--out`.
 pub const RUN_OUT: &str = "Output folder (default `results/<experiment.name>`); with several \
@@ -227,19 +259,17 @@ pub const RUN_OUT: &str = "Output folder (default `results/<experiment.name>`); 
 /// `dad run`'s help of `--force`.
 pub const RUN_FORCE: &str = "Write into an output folder that holds results of a different config";
 
-/// What `dad run` and `dad sweep` share. Each words the help of `--out` and `--force` for
-/// itself (`mut_arg` on its [`super::Command`] variant, with the texts above).
+/// What the commands that write results share (`dad run`, `dad sweep`, `dad fit`). Each
+/// words the help for itself where these texts do not fit (`mut_arg` on its
+/// [`super::Command`] variant, with the texts above).
 #[derive(Debug, clap::Args)]
-pub struct ExecArgs {
+pub struct WriteArgs {
     /// Override a key (in every point of a sweep): `--set experiment.trials=2` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Where to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Worker threads, shared by all points of a sweep (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
     /// No progress bar, no summary on stdout.
     #[arg(long)]
     pub quiet: bool,

@@ -42,6 +42,10 @@ pub enum Command {
     /// Combine a sharded sweep's finished points into sweep.csv and summary.csv.
     Merge(args::MergeArgs),
     /// Fit a learner without and with DaD on a trajectory file; save both models.
+    #[command(mut_arg("set", |a| a.help(args::FIT_SET)))]
+    #[command(mut_arg("out", |a| a.help(args::FIT_OUT)))]
+    #[command(mut_arg("force", |a| a.help(args::FIT_FORCE)))]
+    #[command(mut_arg("quiet", |a| a.help(args::FIT_QUIET)))]
     Fit(args::FitArgs),
     /// Multi-step and per-horizon error of a saved model on a trajectory file.
     Eval(args::EvalArgs),

@@ -247,14 +247,15 @@ mod tests {
     use super::*;
     use crate::dad::no_projection;
     use crate::learn::ridge::RidgeModel;
+    use crate::learn::Learned;
     use crate::learn::Standardizer;
     use faer::{Col, Mat};
 
     /// x' = x + 0.1 (one state, one control, ignored).
-    fn drift() -> RidgeModel {
+    fn drift() -> Learned {
         let mut w = Mat::zeros(3, 1);
         w[(2, 0)] = 0.1;
-        RidgeModel::new(
+        Learned::Ridge(RidgeModel::new(
             w,
             Standardizer {
                 mean: vec![0.0; 2],
@@ -262,7 +263,7 @@ mod tests {
             },
             1,
             1,
-        )
+        ))
     }
 
     #[test]

@@ -37,6 +37,23 @@ impl Status {
     }
 }
 
+impl Status {
+    /// The status a trials.csv `status` cell names ([`Status::name`] read back): the four
+    /// names, `fit_failed: <why>`, and any other text as a synthesis failure's reason.
+    pub fn from_name(name: &str) -> Status {
+        match name {
+            "ok" => Status::Ok,
+            "crashed" => Status::Crashed,
+            "diverged" => Status::Diverged,
+            "unavailable" => Status::Unavailable,
+            other => match other.strip_prefix("fit_failed: ") {
+                Some(why) => Status::FitFailed(why.into()),
+                None => Status::SynthesisFailed(other.into()),
+            },
+        }
+    }
+}
+
 impl fmt::Display for Status {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name())
@@ -65,5 +82,19 @@ mod tests {
         );
         assert_eq!(Status::SynthesisFailed(" a\tb ".into()).name(), "a b");
         assert!(Status::Diverged == "diverged");
+    }
+
+    #[test]
+    fn a_written_name_reads_back_as_its_status() {
+        for s in [
+            Status::Ok,
+            Status::Crashed,
+            Status::Diverged,
+            Status::Unavailable,
+            Status::FitFailed("singular matrix".into()),
+            Status::SynthesisFailed("riccati did not converge".into()),
+        ] {
+            assert_eq!(Status::from_name(&s.name()), s);
+        }
     }
 }

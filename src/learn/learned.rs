@@ -42,15 +42,18 @@ impl Learned {
     }
 }
 
+/// The one [`Model`] of the learners' models: each call goes to the variant's own method.
 impl Model for Learned {
     fn state_dim(&self) -> usize {
-        each!(self, m => m.state_dim())
+        each!(self, m => m.n_x)
     }
     fn control_dim(&self) -> usize {
-        each!(self, m => m.control_dim())
+        each!(self, m => m.n_u)
     }
     fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        each!(self, m => m.predict(x, u))
+        let mut out = Col::zeros(self.state_dim());
+        self.predict_to(x, u, out.as_mut());
+        out
     }
     fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         each!(self, m => m.jacobians(x, u))
@@ -58,14 +61,8 @@ impl Model for Learned {
     fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, out: ColMut<'_, f64>) {
         each!(self, m => m.predict_to(x, u, out))
     }
-    fn jacobians_along(&self, xs: &[Col<f64>], us: &[Col<f64>]) -> Vec<(Mat<f64>, Mat<f64>)> {
-        each!(self, m => m.jacobians_along(xs, us))
-    }
     fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         each!(self, m => m.predict_batch(x, u, out))
-    }
-    fn rollout(&self, x0: ColRef<'_, f64>, us: &[Col<f64>]) -> Vec<Col<f64>> {
-        each!(self, m => m.rollout(x0, us))
     }
     fn fitted(&self) -> Option<Fitted<'_>> {
         Some(self.view())

@@ -291,8 +291,8 @@ impl SavedModel {
     fn of_unchecked(model: &dyn Model) -> Result<SavedModel, ModelFileError> {
         match model.fitted().ok_or(ModelFileError::Unsupported)? {
             Fitted::Ridge(m) => Ok(SavedModel::Ridge {
-                n_x: m.state_dim(),
-                n_u: m.control_dim(),
+                n_x: m.n_x,
+                n_u: m.n_u,
                 mean: m.scaler.mean.clone(),
                 std: m.scaler.std.clone(),
                 weights: Matrix::from_mat(m.weights.as_ref()),
@@ -300,8 +300,8 @@ impl SavedModel {
             Fitted::Rff(m) => {
                 let f = m.features();
                 Ok(SavedModel::Rff {
-                    n_x: m.state_dim(),
-                    n_u: m.control_dim(),
+                    n_x: m.n_x,
+                    n_u: m.n_u,
                     mean: m.scaler().mean.clone(),
                     std: m.scaler().std.clone(),
                     include_linear: m.include_linear(),

@@ -224,6 +224,10 @@ mod tests {
                     } else {
                         c / 100.0
                     },
+                    validation_error: f64::NAN,
+                    dataset_size: 0,
+                    status: crate::dagger::Status::Ok,
+                    seconds: 0.0,
                 })
                 .collect(),
         }

@@ -37,26 +37,8 @@ pub enum ReportError {
     Write(String),
 }
 
-/// One trials.csv row (the columns the report reads).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
-    /// Trial index.
-    pub trial: u32,
-    /// Method or reference.
-    pub method: String,
-    /// DAgger iteration.
-    pub iteration: usize,
-    /// The iteration's own cost.
-    pub cost: f64,
-    /// Best-so-far cost on the selecting roll-outs.
-    pub best_cost: f64,
-    /// The returned policy's cost on fresh roll-outs.
-    pub fresh_cost: f64,
-    /// Share of evaluation roll-outs that survived.
-    pub stable_fraction: f64,
-    /// Multi-step error on held-out test trajectories.
-    pub test_error: f64,
-}
+/// One trials.csv row, read back as the run recorded it ([`crate::output::read_trials`]).
+pub type Row = crate::dagger::IterationRecord;
 
 /// A finished experiment.
 #[derive(Debug, Clone)]
@@ -216,8 +198,8 @@ pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
     let (config, source) =
         load_str(&label, &text, &[]).map_err(|e| bad("config.toml", e.to_string()))?;
     let spec = validate(config, &source).map_err(|e| bad("config.toml", e.to_string()))?;
-    let rows =
-        read_trials(&dir.join("trials.csv")).map_err(|e| bad("trials.csv", e.to_string()))?;
+    let rows = crate::output::read_trials(&dir.join("trials.csv"))
+        .map_err(|e| bad("trials.csv", e.to_string()))?;
     if rows.is_empty() {
         return Err(bad("trials.csv", "no rows".into()));
     }
@@ -228,72 +210,4 @@ pub fn load(dir: &Path) -> Result<Experiment, ReportError> {
         config: spec.config,
         rows,
     })
-}
-
-/// Why trials.csv could not be read (the caller names the file).
-#[derive(Debug, thiserror::Error)]
-enum TrialsError {
-    /// The file cannot be opened.
-    #[error("cannot read: {0}")]
-    Open(#[source] csv::Error),
-    /// The header or a record is not CSV.
-    #[error("{0}")]
-    Csv(#[source] csv::Error),
-    /// A column the report needs is missing.
-    #[error("no column {0}")]
-    NoColumn(&'static str),
-    /// A cell that does not parse.
-    #[error("row {row}: bad {column} {value:?}")]
-    BadCell {
-        /// File line of the row (the header is 1).
-        row: usize,
-        /// The column.
-        column: &'static str,
-        /// The cell.
-        value: String,
-    },
-}
-
-/// Parses trials.csv by column name.
-fn read_trials(path: &Path) -> Result<Vec<Row>, TrialsError> {
-    let mut reader = csv::Reader::from_path(path).map_err(TrialsError::Open)?;
-    let headers = reader.headers().map_err(TrialsError::Csv)?.clone();
-    let col = |name: &'static str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or(TrialsError::NoColumn(name))
-    };
-    let c = [
-        col("trial")?,
-        col("method")?,
-        col("iteration")?,
-        col("cost")?,
-        col("best_cost")?,
-        col("fresh_cost")?,
-        col("stable_fraction")?,
-        col("test_error")?,
-    ];
-    let mut rows = Vec::new();
-    for (line, record) in reader.records().enumerate() {
-        let r = record.map_err(TrialsError::Csv)?;
-        let cell = |i: usize| r.get(c[i]).unwrap_or("");
-        let at = |column: &'static str, i: usize| TrialsError::BadCell {
-            row: line + 2,
-            column,
-            value: cell(i).to_string(),
-        };
-        let float = |i: usize, what: &'static str| cell(i).parse::<f64>().map_err(|_| at(what, i));
-        rows.push(Row {
-            trial: cell(0).parse().map_err(|_| at("trial", 0))?,
-            method: cell(1).to_string(),
-            iteration: cell(2).parse().map_err(|_| at("iteration", 2))?,
-            cost: float(3, "cost")?,
-            best_cost: float(4, "best_cost")?,
-            fresh_cost: float(5, "fresh_cost")?,
-            stable_fraction: float(6, "stable_fraction")?,
-            test_error: float(7, "test_error")?,
-        });
-    }
-    Ok(rows)
 }

@@ -3,12 +3,12 @@
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
-use faer::{Accum, Col, ColMut, ColRef, Mat, MatRef};
+use faer::{Accum, ColMut, ColRef, Mat, MatRef};
 
 use super::block::{self, PredictLayout};
 use super::RandomFeatures;
 use crate::learn::features::clear_avx_upper;
-use crate::learn::{Model, Standardizer};
+use crate::learn::Standardizer;
 
 /// A fitted RFF delta model: x̂' = x + Wᵀ[φ(z̃); z̃; 1] with z̃ = (z − μ)/s standardised.
 #[derive(Debug, Clone)]
@@ -19,8 +19,8 @@ pub struct RffModel {
     /// the intercept.
     weights: Mat<f64>,
     include_linear: bool,
-    n_x: usize,
-    n_u: usize,
+    pub(crate) n_x: usize,
+    pub(crate) n_u: usize,
     /// The same model laid out for the lane kernels (derived from the fields above).
     pub(super) layout: PredictLayout,
 }
@@ -121,21 +121,12 @@ impl RffModel {
     }
 }
 
-impl Model for RffModel {
-    fn state_dim(&self) -> usize {
-        self.n_x
-    }
-    fn control_dim(&self) -> usize {
-        self.n_u
-    }
-    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        let mut out = Col::zeros(self.n_x);
-        self.predict_to(x, u, out.as_mut());
-        out
-    }
-
-    /// One state through the batch kernel, so it has the bits of any batch holding it.
-    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+/// The prediction and the Jacobians, which [`Learned`](crate::learn::Learned)'s [`Model`](crate::learn::Model) calls (the one
+/// `Model` of the learners' models).
+impl RffModel {
+    /// [`Model::predict_to`](crate::learn::Model::predict_to): one state through the batch kernel, so it has the bits of
+    /// any batch holding it.
+    pub fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         assert!(
             x.nrows() == self.n_x && u.nrows() == self.n_u && out.nrows() == self.n_x,
             "rff model of (n, m) = ({}, {}) called with ({}, {})",
@@ -153,8 +144,9 @@ impl Model for RffModel {
         }
     }
 
-    /// Every state of the batch at once on lanes (`block::predict`).
-    fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+    /// [`Model::predict_batch`](crate::learn::Model::predict_batch): every state of the batch at once on lanes
+    /// (`block::predict`).
+    pub fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         let b = x.len().checked_div(self.n_x).unwrap_or(0);
         assert!(
             x.len() == b * self.n_x && u.len() == b * self.n_u && out.len() == x.len(),
@@ -166,8 +158,9 @@ impl Model for RffModel {
         block::predict(crate::simd::isa(), &self.layout, x, u, out);
     }
 
-    /// ∂Δ/∂z̃ = Wφᵀ·diag(−√(2/D)·sin(Ωz̃ + b))·Ω (+ W_zᵀ), then ÷ s_j for raw units, + I on x.
-    fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+    /// [`Model::jacobians`](crate::learn::Model::jacobians): ∂Δ/∂z̃ = Wφᵀ·diag(−√(2/D)·sin(Ωz̃ + b))·Ω (+ W_zᵀ), then ÷ s_j
+    /// for raw units, + I on x.
+    pub fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         clear_avx_upper();
         let (n, m) = (self.n_x, self.n_u);
         let d = n + m;
@@ -212,7 +205,7 @@ impl Model for RffModel {
 
 impl RffModel {
     /// True when `o` has bit-identical parameters: features (Ω, b, σ), standardisation,
-    /// weights, layout ([`Model::bit_identical`] of [`crate::learn::Learned`]).
+    /// weights, layout ([`Model::bit_identical`](crate::learn::Model::bit_identical) of [`crate::learn::Learned`]).
     pub fn same_parameters(&self, o: &RffModel) -> bool {
         let (f, g) = (&self.features, &o.features);
         (self.n_x, self.n_u, self.include_linear) == (o.n_x, o.n_u, o.include_linear)

@@ -14,11 +14,11 @@
 
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
-use faer::{Accum, Col, ColMut, ColRef, Mat};
+use faer::{Accum, ColMut, ColRef, Mat};
 use serde::{Deserialize, Serialize};
 
 use super::normal::NormalEquations;
-use super::{check_pairs, Fit, FitError, Learned, Learner, Model, Standardizer};
+use super::{check_pairs, Fit, FitError, Learned, Learner, Standardizer};
 use crate::check::Invalid;
 use crate::data::PairSet;
 
@@ -196,8 +196,8 @@ pub struct RidgeModel {
     pub weights: Mat<f64>,
     /// Input standardisation.
     pub scaler: Standardizer,
-    n_x: usize,
-    n_u: usize,
+    pub(crate) n_x: usize,
+    pub(crate) n_u: usize,
     /// ∂Δ/∂z in raw input units, n × d (W[..d]ᵀ scaled by 1/σ).
     raw_jacobian: Mat<f64>,
     /// The weights in raw input units, row-major ((d + 1) × n): row j < d is W_j / σ_j, the
@@ -260,7 +260,7 @@ impl RidgeModel {
         }
     }
 
-    /// [`Model::predict_batch`] for n = N: [`RidgeModel::predict_n`] pair by pair, compiled
+    /// [`Model::predict_batch`](crate::learn::Model::predict_batch) for n = N: [`RidgeModel::predict_n`] pair by pair, compiled
     /// for AVX when the processor has it (4-wide instead of 2-wide multiplies and adds).
     /// The same operations in the same order either way, so the same bits: Rust never fuses
     /// a multiply and an add, and FMA is not enabled.
@@ -353,19 +353,11 @@ impl RidgeModel {
     }
 }
 
-impl Model for RidgeModel {
-    fn state_dim(&self) -> usize {
-        self.n_x
-    }
-    fn control_dim(&self) -> usize {
-        self.n_u
-    }
-    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        let mut out = Col::zeros(self.n_x);
-        self.predict_to(x, u, out.as_mut());
-        out
-    }
-    fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
+/// The prediction and the Jacobians, which [`Learned`](crate::learn::Learned)'s [`Model`](crate::learn::Model) calls (the one
+/// `Model` of the learners' models).
+impl RidgeModel {
+    /// [`Model::predict_to`](crate::learn::Model::predict_to).
+    pub fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         // The common state sizes get sums held in registers; the rest, and strided views, a
         // heap buffer. Both do the same arithmetic in the same order (the same bits).
         let done = match self.n_x {
@@ -383,7 +375,8 @@ impl Model for RidgeModel {
             self.accumulate(x, u, out);
         }
     }
-    fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+    /// [`Model::predict_batch`](crate::learn::Model::predict_batch).
+    pub fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         match self.n_x {
             1 => self.predict_batch_n::<1>(x, u, out),
             2 => self.predict_batch_n::<2>(x, u, out),
@@ -406,7 +399,8 @@ impl Model for RidgeModel {
             }
         }
     }
-    fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
+    /// [`Model::jacobians`](crate::learn::Model::jacobians) (constant: the model is linear).
+    pub fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         let n = self.n_x;
         let a = Mat::from_fn(n, n, |i, j| {
             self.raw_jacobian[(i, j)] + if i == j { 1.0 } else { 0.0 }
@@ -419,7 +413,7 @@ impl Model for RidgeModel {
 impl RidgeModel {
     /// True when `o` has bit-identical weights, standardisation and dimensions (the rest is
     /// derived from them), so every prediction and Jacobian agree bit for bit
-    /// ([`Model::bit_identical`] of [`crate::learn::Learned`]).
+    /// ([`Model::bit_identical`](crate::learn::Model::bit_identical) of [`crate::learn::Learned`]).
     pub fn same_parameters(&self, o: &RidgeModel) -> bool {
         (self.n_x, self.n_u) == (o.n_x, o.n_u)
             && super::same_mat_bits(self.weights.as_ref(), o.weights.as_ref())

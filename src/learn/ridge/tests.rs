@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::learn::normal::solve_ridge;
+use crate::learn::Model;
 use rand::{Rng, SeedableRng};
 
 fn linear_pairs(n: usize, noise: f64, seed: u64) -> PairSet {
