@@ -5,6 +5,12 @@ mod cli;
 
 use clap::Parser;
 
+/// mimalloc instead of glibc's malloc: the numerics allocate many small matrices (faer's
+/// `Mat::from_fn` in the planners' passes, one column per state), and glibc spent 12 % of a
+/// cartpole run in malloc/free (perf). Results do not depend on the allocator.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let parsed = cli::Cli::parse();
     if let Err(e) = cli::dispatch(parsed) {
