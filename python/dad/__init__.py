@@ -66,13 +66,21 @@ def _pair(value: Any, name: str) -> Tuple[list, list]:
     return _as_list(value[0], f"{name}[0]", 2), _as_list(value[1], f"{name}[1]", 2)
 
 
+_PANDAS: Any = None  # the pandas module, False when it is not installed, None before the first look
+
+
 def _table(columns: Dict[str, Any]):
-    """A pandas DataFrame when pandas is installed, else the dict of arrays."""
-    try:
-        import pandas as pd  # noqa: PLC0415
-    except ImportError:
-        return columns
-    return pd.DataFrame(columns)
+    """A pandas DataFrame when pandas is installed, else the dict of arrays. pandas is
+    looked for once (a failed import is not cached by Python and costs ~50 µs a call)."""
+    global _PANDAS
+    if _PANDAS is None:
+        try:
+            import pandas  # noqa: PLC0415
+
+            _PANDAS = pandas
+        except ImportError:
+            _PANDAS = False
+    return _PANDAS.DataFrame(columns) if _PANDAS else columns
 
 
 class Fit:

@@ -12,6 +12,11 @@ mod settings;
 
 use pyo3::prelude::*;
 
+/// The engine's allocator, as in the `dad` binary (Rust allocations only; NumPy and Python
+/// keep theirs).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The extension module.
 #[pymodule]
 fn _dad(m: &Bound<'_, PyModule>) -> PyResult<()> {
