@@ -90,6 +90,21 @@ pub fn isa() -> Isa {
     })
 }
 
+/// How a batch of `b` items is split between vector widths: `(first, rest)` — the first
+/// `first` items on `isa`, the others on `rest`. With AVX-512 a remainder of at most 4
+/// items after the full 8-lane groups goes to AVX2's 4 lanes: a short batch is a chain of
+/// dependent operations, and 4-lane instructions have the shorter latencies (the cartpole's
+/// control period of 1–4 states: 38–41 µs on AVX2 against 49–53 µs on AVX-512). Kernels give
+/// the same bits on every width, so the split changes the speed only.
+pub fn split_lanes(isa: Isa, b: usize) -> (usize, Isa) {
+    let rest = b % 8;
+    if isa == Isa::Avx512 && (1..=4).contains(&rest) && Isa::Avx2.is_supported() {
+        (b - rest, Isa::Avx2)
+    } else {
+        (b, isa)
+    }
+}
+
 /// Defines `$name(isa, args…)` that runs the lane kernel `$kernel::<V>(args…)` compiled for
 /// `isa` (falling back to the portable build when the processor lacks it), with V the
 /// instruction set's [`lanes::Lanes`] type. The only way into the AVX lane types.
@@ -129,5 +144,21 @@ mod tests {
         assert!(Isa::supported().contains(&Isa::Portable));
         assert_eq!(Isa::Avx512.lanes(), 8);
         assert_eq!(Isa::Avx2.lanes(), 4);
+    }
+
+    #[test]
+    fn only_a_short_remainder_leaves_avx512() {
+        let avx2 = if Isa::Avx2.is_supported() {
+            Isa::Avx2
+        } else {
+            Isa::Avx512
+        };
+        let narrow = |b: usize| if avx2 == Isa::Avx2 { b / 8 * 8 } else { b };
+        assert_eq!(split_lanes(Isa::Avx512, 4), (narrow(4), avx2));
+        assert_eq!(split_lanes(Isa::Avx512, 12), (narrow(12), avx2));
+        assert_eq!(split_lanes(Isa::Avx512, 7), (7, Isa::Avx512));
+        assert_eq!(split_lanes(Isa::Avx512, 16), (16, Isa::Avx512));
+        assert_eq!(split_lanes(Isa::Avx2, 3), (3, Isa::Avx2));
+        assert_eq!(split_lanes(Isa::Portable, 3), (3, Isa::Portable));
     }
 }

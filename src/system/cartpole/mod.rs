@@ -431,7 +431,11 @@ impl System for Cartpole {
                 }
             }
         }
-        integrate_batch(crate::simd::isa(), self, x, &force);
+        let isa = crate::simd::isa();
+        let (first, rest) = crate::simd::split_lanes(isa, b);
+        let (x_first, x_rest) = x.split_at_mut(first * 4);
+        integrate_batch(isa, self, x_first, &force[..first]);
+        integrate_batch(rest, self, x_rest, &force[first..]);
         if let Some(rngs) = rngs {
             for (s, rng) in x.chunks_exact_mut(4).zip(rngs.iter_mut()) {
                 for (v, sd) in s.iter_mut().zip(&self.transition_noise_std) {
