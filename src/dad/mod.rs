@@ -24,7 +24,7 @@ use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
 use crate::check::Invalid;
-use crate::data::{values, PairSet, Trajectory};
+use crate::data::{PairSet, Trajectory};
 use crate::learn::{FitError, Learner, Model};
 use crate::rng::TrialRng;
 pub use fitter::{holdout_split, learner_seed, FitKind, Fitted, Fitter};
@@ -368,7 +368,8 @@ impl Dad {
         };
         let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
         let mut val_buf = Rollouts::default();
-        let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), validation, project);
+        val_buf.prepare(n_x, n_u, validation);
+        let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), project);
         let chosen = |(aligned, offset): (f64, f64)| match selection_metric {
             ErrorMetric::Aligned => aligned,
             ErrorMetric::Offset => offset,
@@ -410,6 +411,7 @@ impl Dad {
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0_sel);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
         let mut rollouts = Rollouts::default();
+        rollouts.prepare(n_x, n_u, segments);
         // At most one synthetic pair per training step and iteration: reserve it once rather
         // than growing (and copying) the aggregated set every iteration.
         let per_iteration: usize = segments.iter().map(Trajectory::len).sum();
@@ -426,14 +428,12 @@ impl Dad {
             if same_set {
                 std::mem::swap(&mut rollouts, &mut val_buf);
             } else {
-                rollouts.run(model.as_ref(), segments, project);
+                rollouts.run_prepared(model.as_ref(), project);
             }
-            let errors: Vec<f64> = segments
-                .iter()
-                .enumerate()
-                .map(|(k, s)| match filter_metric {
-                    ErrorMetric::Aligned => rollouts.aligned_error(k, s),
-                    ErrorMetric::Offset => rollouts.offset_error(k, s),
+            let errors: Vec<f64> = (0..segments.len())
+                .map(|k| match filter_metric {
+                    ErrorMetric::Aligned => rollouts.aligned_error(k),
+                    ErrorMetric::Offset => rollouts.offset_error(k),
                 })
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
@@ -448,13 +448,13 @@ impl Dad {
             for (k, s) in segments.iter().enumerate() {
                 for t in synthetic_from..rollouts.len(k).min(s.len()) {
                     generated += 1;
-                    let (xh, next) = (rollouts.state(k, t), values(&s.states[t + 1]));
+                    let (xh, next) = (rollouts.state(k, t), rollouts.truth(k, t + 1));
                     let dev = rollouts::squared_distance(next, xh).sqrt();
                     if dev.is_finite()
                         && dev < self.power_filter * power
                         && dev < self.error_filter * rollout_err
                     {
-                        new.push_values(xh, values(&s.controls[t]), next);
+                        new.push_values(xh, rollouts.control(k, t), next);
                     }
                 }
             }
@@ -492,7 +492,7 @@ impl Dad {
                 Ok(m) => Arc::new(m),
                 Err(_) => break,
             };
-            let (offset, aligned) = val_buf.mean_errors(model.as_ref(), validation, project);
+            let (offset, aligned) = val_buf.mean_errors(model.as_ref(), project);
             let err = chosen((aligned, offset));
             iterations.push(DadIteration {
                 iteration: n,

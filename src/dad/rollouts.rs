@@ -46,7 +46,7 @@ pub fn rollout(
 pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
     let mut r = Rollouts::default();
     r.run(model, std::slice::from_ref(tr), project);
-    r.aligned_error(0, tr)
+    r.aligned_error(0)
 }
 
 /// The authors' error of one trajectory: sqrt(mean over k = 0..T−1 of ‖x̂_k − x_{k+1}‖²),
@@ -55,7 +55,7 @@ pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<
 pub fn trajectory_offset_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
     let mut r = Rollouts::default();
     r.run(model, std::slice::from_ref(tr), project);
-    r.offset_error(0, tr)
+    r.offset_error(0)
 }
 
 /// Mean of [`trajectory_offset_error`] over `trajectories` (NaN when there are none).
@@ -64,9 +64,9 @@ pub fn multistep_offset_error(
     trajectories: &[Trajectory],
     project: Projection<'_>,
 ) -> f64 {
-    Rollouts::default()
-        .mean_errors(model, trajectories, project)
-        .0
+    let mut r = Rollouts::default();
+    r.prepare(model.state_dim(), model.control_dim(), trajectories);
+    r.mean_errors(model, project).0
 }
 
 /// Mean of [`trajectory_error`] over `trajectories` (NaN when there are none).
@@ -75,7 +75,9 @@ pub fn multistep_error(
     trajectories: &[Trajectory],
     project: Projection<'_>,
 ) -> f64 {
-    Rollouts::default().multistep_error(model, trajectories, project)
+    let mut r = Rollouts::default();
+    r.prepare(model.state_dim(), model.control_dim(), trajectories);
+    r.mean_errors(model, project).1
 }
 
 /// ‖a − b‖², summed in coordinate order.
@@ -87,23 +89,39 @@ pub(super) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
 /// one [`Model::predict_batch`], then step t + 1. A roll-out is a chain of dependent
 /// predictions; a batch of independent ones costs one call instead of B and lets the
 /// processor overlap them. Each roll-out gets the same bits as alone (`predict_batch` is
-/// `predict_to` pair by pair). The buffers are kept, so repeated roll-outs of the same
-/// trajectories (DaD's iterations) allocate nothing.
+/// `predict_to` pair by pair).
+///
+/// The set is prepared once ([`Rollouts::prepare`]: its true states and controls copied
+/// time-major, step t of every trajectory side by side) and rolled out by any number of
+/// models ([`Rollouts::run_prepared`]: DaD's iterations), so a roll-out reads contiguous
+/// memory and allocates nothing.
 #[derive(Default)]
 pub(super) struct Rollouts {
-    /// State dimension n of the last run.
+    /// State and control dimensions n, m of the prepared set.
     n: usize,
-    /// Trajectories B of the last run.
+    m: usize,
+    /// Trajectories B of the prepared set.
     count: usize,
-    /// Time-major states: x̂_t of trajectory k at `((t · B) + k) · n`, t = 0..=max T.
+    /// The longest T of the set.
+    max_steps: usize,
+    /// Time-major true states: x_t of trajectory k at `((t · B) + k) · n`, t = 0..=max T
+    /// (zeros past a trajectory's end).
+    truth: Vec<f64>,
+    /// Time-major controls: u_t of trajectory k at `((t · B) + k) · m`.
+    controls: Vec<f64>,
+    /// T_k, and the number of states T_k + 1, of each trajectory.
+    steps: Vec<usize>,
+    state_count: Vec<usize>,
+    /// Whether trajectory k has an x_0 of n entries (its roll-out starts only then).
+    starts: Vec<bool>,
+    /// Time-major predicted states x̂_t, laid out as `truth`.
     states: Vec<f64>,
     /// States filled per trajectory (x̂_0 included).
     len: Vec<usize>,
     /// False once a trajectory's prediction was not finite (its roll-out stops there).
     alive: Vec<bool>,
-    /// Per step: the trajectories still rolling, and their states, controls and
-    /// predictions back to back (states and predictions are gathered only when some
-    /// trajectory has stopped).
+    /// Per step when some trajectory has stopped: those still rolling, and their states,
+    /// controls and predictions back to back.
     active: Vec<usize>,
     x: Vec<f64>,
     u: Vec<f64>,
@@ -118,44 +136,91 @@ impl Rollouts {
         trajectories: &[Trajectory],
         project: Projection<'_>,
     ) {
-        let (n, b) = (model.state_dim(), trajectories.len());
-        let steps = trajectories.iter().map(Trajectory::len).max().unwrap_or(0);
-        (self.n, self.count) = (n, b);
-        self.states.resize((steps + 1) * b * n, 0.0);
+        self.prepare(model.state_dim(), model.control_dim(), trajectories);
+        self.run_prepared(model, project);
+    }
+
+    /// Copies `trajectories` (states of n, controls of m) time-major for
+    /// [`Rollouts::run_prepared`].
+    pub(super) fn prepare(&mut self, n: usize, m: usize, trajectories: &[Trajectory]) {
+        let b = trajectories.len();
+        let max = trajectories.iter().map(Trajectory::len).max().unwrap_or(0);
+        (self.n, self.m, self.count, self.max_steps) = (n, m, b, max);
+        self.truth.clear();
+        self.truth.resize((max + 1) * b * n, 0.0);
+        self.controls.clear();
+        self.controls.resize(max * b * m, 0.0);
+        self.steps.clear();
+        self.state_count.clear();
+        self.starts.clear();
+        for (k, tr) in trajectories.iter().enumerate() {
+            for (t, x) in tr.states.iter().enumerate().take(max + 1) {
+                let x = values(x);
+                let at = (t * b + k) * n;
+                let c = x.len().min(n);
+                self.truth[at..at + c].copy_from_slice(&x[..c]);
+            }
+            for (t, u) in tr.controls.iter().enumerate() {
+                let u = values(u);
+                let at = (t * b + k) * m;
+                let c = u.len().min(m);
+                self.controls[at..at + c].copy_from_slice(&u[..c]);
+            }
+            self.steps.push(tr.len());
+            self.state_count.push(tr.states.len());
+            self.starts
+                .push(tr.states.first().is_some_and(|x| x.nrows() == n));
+        }
+    }
+
+    /// Rolls `model` out along every trajectory of the prepared set.
+    pub(super) fn run_prepared(&mut self, model: &dyn Model, project: Projection<'_>) {
+        let (n, m, b) = (self.n, self.m, self.count);
+        self.states.resize((self.max_steps + 1) * b * n, 0.0);
         self.len.clear();
         self.alive.clear();
-        for (k, tr) in trajectories.iter().enumerate() {
-            let x0 = tr.states.first().map(values).filter(|x| x.len() == n);
-            if let Some(x0) = x0 {
-                self.states[k * n..(k + 1) * n].copy_from_slice(x0);
+        for k in 0..b {
+            if self.starts[k] {
+                self.states[k * n..(k + 1) * n].copy_from_slice(&self.truth[k * n..(k + 1) * n]);
             }
-            self.len.push(usize::from(x0.is_some()));
-            self.alive.push(x0.is_some());
+            self.len.push(usize::from(self.starts[k]));
+            self.alive.push(self.starts[k]);
         }
-        for t in 0..steps {
+        // Until the shortest trajectory ends or one stops, every trajectory steps.
+        let shortest = self.steps.iter().copied().min().unwrap_or(0);
+        let mut all_alive = self.starts.iter().all(|&s| s);
+        for t in 0..self.max_steps {
+            let everyone = all_alive && t < shortest;
             self.active.clear();
-            self.u.clear();
-            for (k, tr) in trajectories.iter().enumerate() {
-                if self.alive[k] && t < tr.len() {
-                    self.active.push(k);
-                    // Pushed one by one: a copy call per control costs more than its entries.
-                    for &v in values(&tr.controls[t]) {
-                        self.u.push(v);
-                    }
+            if !everyone {
+                self.active
+                    .extend((0..b).filter(|&k| self.alive[k] && t < self.steps[k]));
+                if self.active.is_empty() {
+                    break;
                 }
             }
-            if self.active.is_empty() {
-                break;
-            }
-            crate::profile::PREDICTIONS.add(self.active.len());
+            crate::profile::PREDICTIONS.add(if everyone { b } else { self.active.len() });
             let (done, rest) = self.states.split_at_mut((t + 1) * b * n);
             let (x, next) = (&done[t * b * n..], &mut rest[..b * n]);
+            let u = &self.controls[t * b * m..(t + 1) * b * m];
+            if everyone {
+                model.predict_batch(x, u, next);
+                for (k, xk) in next.chunks_exact_mut(n.max(1)).enumerate().take(b) {
+                    project(xk);
+                    self.len[k] += 1;
+                    self.alive[k] = xk.iter().all(|v| v.is_finite());
+                    all_alive &= self.alive[k];
+                }
+                continue;
+            }
             if self.active.len() == b {
-                model.predict_batch(x, &self.u, next);
+                model.predict_batch(x, u, next);
             } else {
                 self.x.clear();
+                self.u.clear();
                 for &k in &self.active {
                     self.x.extend_from_slice(&x[k * n..(k + 1) * n]);
+                    self.u.extend_from_slice(&u[k * m..(k + 1) * m]);
                 }
                 self.out.resize(self.x.len(), 0.0);
                 model.predict_batch(&self.x, &self.u, &mut self.out);
@@ -183,19 +248,31 @@ impl Rollouts {
         &self.states[i..i + self.n]
     }
 
-    /// The aligned error of trajectory k's last roll-out against `tr` (see
-    /// [`trajectory_error`]).
-    pub(super) fn aligned_error(&self, k: usize, tr: &Trajectory) -> f64 {
-        if tr.is_empty() {
+    /// The true x_t of trajectory k of the prepared set (t ≤ T_k).
+    pub(super) fn truth(&self, k: usize, t: usize) -> &[f64] {
+        let i = (t * self.count + k) * self.n;
+        &self.truth[i..i + self.n]
+    }
+
+    /// The recorded u_t of trajectory k of the prepared set (t < T_k).
+    pub(super) fn control(&self, k: usize, t: usize) -> &[f64] {
+        let i = (t * self.count + k) * self.m;
+        &self.controls[i..i + self.m]
+    }
+
+    /// The aligned error of trajectory k's last roll-out (see [`trajectory_error`]).
+    pub(super) fn aligned_error(&self, k: usize) -> f64 {
+        let steps = self.steps[k];
+        if steps == 0 {
             return 0.0;
         }
-        if self.len[k] < tr.states.len() || !self.alive[k] {
+        if self.len[k] < self.state_count[k] || !self.alive[k] {
             return f64::INFINITY;
         }
-        let s: f64 = (1..tr.states.len())
-            .map(|t| squared_distance(values(&tr.states[t]), self.state(k, t)))
+        let s: f64 = (1..self.state_count[k])
+            .map(|t| squared_distance(self.truth(k, t), self.state(k, t)))
             .sum();
-        let e = (s / tr.len() as f64).sqrt();
+        let e = (s / steps as f64).sqrt();
         if e.is_finite() {
             e
         } else {
@@ -203,19 +280,19 @@ impl Rollouts {
         }
     }
 
-    /// The offset error of trajectory k's last roll-out against `tr` (see
-    /// [`trajectory_offset_error`]).
-    pub(super) fn offset_error(&self, k: usize, tr: &Trajectory) -> f64 {
-        if tr.is_empty() {
+    /// The offset error of trajectory k's last roll-out (see [`trajectory_offset_error`]).
+    pub(super) fn offset_error(&self, k: usize) -> f64 {
+        let steps = self.steps[k];
+        if steps == 0 {
             return 0.0;
         }
-        if self.len[k] < tr.len() {
+        if self.len[k] < steps {
             return f64::INFINITY;
         }
-        let s: f64 = (0..tr.len())
-            .map(|t| squared_distance(values(&tr.states[t + 1]), self.state(k, t)))
+        let s: f64 = (0..steps)
+            .map(|t| squared_distance(self.truth(k, t + 1), self.state(k, t)))
             .sum();
-        let e = (s / tr.len() as f64).sqrt();
+        let e = (s / steps as f64).sqrt();
         if e.is_finite() {
             e
         } else {
@@ -223,42 +300,21 @@ impl Rollouts {
         }
     }
 
-    /// Both means over `trajectories` from one roll-out each: (offset, aligned), the
-    /// aligned one with the bits of [`multistep_error`]; NaN when there are none.
-    pub(super) fn mean_errors(
-        &mut self,
-        model: &dyn Model,
-        trajectories: &[Trajectory],
-        project: Projection<'_>,
-    ) -> (f64, f64) {
-        if trajectories.is_empty() {
+    /// Rolls `model` out along the prepared set and returns both mean errors over it:
+    /// (offset, aligned), the aligned one with the bits of [`multistep_error`]; NaN when
+    /// the set is empty.
+    pub(super) fn mean_errors(&mut self, model: &dyn Model, project: Projection<'_>) -> (f64, f64) {
+        if self.count == 0 {
             return (f64::NAN, f64::NAN);
         }
-        self.run(model, trajectories, project);
-        let b = trajectories.len() as f64;
+        self.run_prepared(model, project);
+        let b = self.count as f64;
         let (mut offset, mut aligned) = (0.0, 0.0);
-        for (k, tr) in trajectories.iter().enumerate() {
-            offset += self.offset_error(k, tr);
-            aligned += self.aligned_error(k, tr);
+        for k in 0..self.count {
+            offset += self.offset_error(k);
+            aligned += self.aligned_error(k);
         }
         (offset / b, aligned / b)
-    }
-
-    /// [`multistep_error`] with these buffers.
-    pub(super) fn multistep_error(
-        &mut self,
-        model: &dyn Model,
-        trajectories: &[Trajectory],
-        project: Projection<'_>,
-    ) -> f64 {
-        if trajectories.is_empty() {
-            return f64::NAN;
-        }
-        self.run(model, trajectories, project);
-        (0..trajectories.len())
-            .map(|k| self.aligned_error(k, &trajectories[k]))
-            .sum::<f64>()
-            / trajectories.len() as f64
     }
 }
 
@@ -344,7 +400,7 @@ mod tests {
                 r.run(model, &trs, project);
                 let want = one_by_one(model, &trs, project);
                 for (k, tr) in trs.iter().enumerate() {
-                    let got = r.aligned_error(k, tr);
+                    let got = r.aligned_error(k);
                     assert_eq!(got.to_bits(), want[k].to_bits(), "trajectory {k}");
                     assert_eq!(
                         got.to_bits(),
@@ -357,7 +413,7 @@ mod tests {
         // empty one costs nothing.
         let mut r = Rollouts::default();
         r.run(&Halving, &trs, &no_projection);
-        assert!(r.aligned_error(4, &trs[4]).is_infinite());
-        assert_eq!(r.aligned_error(2, &trs[2]), 0.0);
+        assert!(r.aligned_error(4).is_infinite());
+        assert_eq!(r.aligned_error(2), 0.0);
     }
 }
