@@ -48,6 +48,19 @@ def main():
     print(f"| `dad.fit` (Rust engine, in process) | {md * 1e3:.2f} ms |")
     print(f"| NumPy reference (`python/bench/reference.py`) | {mr * 1e3:.2f} ms |")
     print(f"ratio reference / dad.fit: {mr / md:.1f}×")
+    # Where dad.fit's time goes: alone (warm caches), and without the DaD iterations.
+    alone = median_ms(lambda: dad.fit(xs, us), runs)
+    none = median_ms(lambda: dad.fit(xs, us, settings={"dad": {"iterations": 0}}), runs)
+    print(f"dad.fit alone: {alone:.2f} ms; with 0 DaD iterations: {none:.2f} ms")
+
+
+def median_ms(call, runs):
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times) * 1e3
 
 
 if __name__ == "__main__":
