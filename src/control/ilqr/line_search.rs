@@ -11,10 +11,9 @@
 use faer::prelude::*;
 use faer::{Col, Mat};
 
-use super::{Ilqr, Plan, Squash};
+use super::{Ilqr, Plan, Problem};
+#[cfg(doc)]
 use crate::learn::Model;
-use crate::system::System;
-use crate::task::Task;
 
 /// The descent direction of one backward pass about `plan`: feed-forward terms k_t (m),
 /// gains K_t (m × n) and the predicted decrease of a full step.
@@ -37,14 +36,9 @@ struct Lane {
 
 impl Ilqr {
     /// The first acceptable step along `dir` (see the module doc), or `None`.
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn line_search(
         &self,
-        model: &dyn Model,
-        sys: &dyn System,
-        task: &Task,
-        squash: &Squash,
-        x0: &Col<f64>,
+        p: &Problem<'_>,
         dir: &Direction<'_>,
         zeros: &[Col<f64>],
     ) -> Option<Plan> {
@@ -55,12 +49,12 @@ impl Ilqr {
             let (cost, predicted) = (dir.plan.cost, alpha * dir.expected.max(0.0));
             p.cost < cost && (cost - p.cost) >= 1e-4 * predicted.min(cost - p.cost + 1.0)
         };
-        for group in alphas.chunks(model.batch_width().max(1)) {
+        for group in alphas.chunks(p.model.batch_width().max(1)) {
             let plans = if let [alpha] = group {
                 let step = Some((dir.plan, dir.ks, dir.gains, *alpha));
-                vec![self.forward(model, sys, task, squash, x0, step, zeros)]
+                vec![self.forward(p, step, zeros)]
             } else {
-                self.forward_lanes(model, sys, task, squash, x0, dir, group)
+                self.forward_lanes(p, dir, group)
             };
             for (&alpha, p) in group.iter().zip(plans) {
                 if let Some(p) = p.filter(|p| accept(alpha, p)) {
@@ -73,17 +67,19 @@ impl Ilqr {
 
     /// [`Ilqr::forward`] for every step size of `alphas` at once: the roll-outs advance
     /// together, one batch prediction per time step over the candidates still finite.
-    #[allow(clippy::too_many_arguments)]
     fn forward_lanes(
         &self,
-        model: &dyn Model,
-        sys: &dyn System,
-        task: &Task,
-        squash: &Squash,
-        x0: &Col<f64>,
+        p: &Problem<'_>,
         dir: &Direction<'_>,
         alphas: &[f64],
     ) -> Vec<Option<Plan>> {
+        let Problem {
+            model,
+            sys,
+            task,
+            squash,
+            x0,
+        } = *p;
         let (horizon, n) = (dir.plan.vs.len(), model.state_dim());
         let mut lanes: Vec<Lane> = alphas
             .iter()

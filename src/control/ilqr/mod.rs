@@ -227,6 +227,17 @@ impl Policy for IlqrPolicy {
     }
 }
 
+/// What every roll-out of one [`Ilqr::plan_report`] shares: the model rolled out, the
+/// system (its cost terms and projection), the task, the control squashing and x_0.
+#[derive(Clone, Copy)]
+struct Problem<'a> {
+    model: &'a dyn Model,
+    sys: &'a dyn System,
+    task: &'a Task,
+    squash: &'a Squash,
+    x0: &'a Col<f64>,
+}
+
 impl Ilqr {
     fn stage_cost(
         &self,
@@ -242,17 +253,14 @@ impl Ilqr {
     }
 
     /// Rolls the model forward with v_t = v̄_t + α k_t + K_t (x_t − x̄_t).
-    #[allow(clippy::too_many_arguments)]
-    fn forward(
-        &self,
-        model: &dyn Model,
-        sys: &dyn System,
-        task: &Task,
-        squash: &Squash,
-        x0: &Col<f64>,
-        base: Option<Step<'_>>,
-        vs0: &[Col<f64>],
-    ) -> Option<Plan> {
+    fn forward(&self, p: &Problem<'_>, base: Option<Step<'_>>, vs0: &[Col<f64>]) -> Option<Plan> {
+        let Problem {
+            model,
+            sys,
+            task,
+            squash,
+            x0,
+        } = *p;
         let horizon = vs0.len();
         let mut xs = Vec::with_capacity(horizon + 1);
         let mut vs = Vec::with_capacity(horizon);
@@ -314,13 +322,18 @@ impl Ilqr {
         let squash = Squash {
             bounds: sys.control_bounds(),
         };
+        let problem = Problem {
+            model,
+            sys,
+            task,
+            squash: &squash,
+            x0,
+        };
         let m = model.control_dim();
         let zeros = vec![Col::zeros(m); task.horizon];
-        let mut plan = self
-            .forward(model, sys, task, &squash, x0, None, &zeros)
-            .ok_or_else(|| {
-                ControlError::Diverged("roll-out of the zero control sequence is not finite".into())
-            })?;
+        let mut plan = self.forward(&problem, None, &zeros).ok_or_else(|| {
+            ControlError::Diverged("roll-out of the zero control sequence is not finite".into())
+        })?;
         let mut mu = self.mu_init;
         let mut gains = vec![Mat::zeros(m, model.state_dim()); task.horizon];
         let mut have_gains = false;
@@ -348,7 +361,7 @@ impl Ilqr {
                 gains: &ks_gain,
                 expected,
             };
-            let accepted = self.line_search(model, sys, task, &squash, x0, &dir, &zeros);
+            let accepted = self.line_search(&problem, &dir, &zeros);
             match accepted {
                 Some(p) => {
                     let rel = (plan.cost - p.cost) / plan.cost.abs().max(1e-300);

@@ -9,6 +9,8 @@ use super::block::{self, PredictLayout};
 use super::RandomFeatures;
 use crate::learn::features::clear_avx_upper;
 use crate::learn::Standardizer;
+#[cfg(doc)]
+use crate::learn::{Learned, Model};
 
 /// A fitted RFF delta model: x̂' = x + Wᵀ[φ(z̃); z̃; 1] with z̃ = (z − μ)/s standardised.
 #[derive(Debug, Clone)]
@@ -121,10 +123,10 @@ impl RffModel {
     }
 }
 
-/// The prediction and the Jacobians, which [`Learned`](crate::learn::Learned)'s [`Model`](crate::learn::Model) calls (the one
+/// The prediction and the Jacobians, which [`Learned`]'s [`Model`] calls (the one
 /// `Model` of the learners' models).
 impl RffModel {
-    /// [`Model::predict_to`](crate::learn::Model::predict_to): one state through the batch kernel, so it has the bits of
+    /// [`Model::predict_to`]: one state through the batch kernel, so it has the bits of
     /// any batch holding it.
     pub fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         assert!(
@@ -144,7 +146,7 @@ impl RffModel {
         }
     }
 
-    /// [`Model::predict_batch`](crate::learn::Model::predict_batch): every state of the batch at once on lanes
+    /// [`Model::predict_batch`]: every state of the batch at once on lanes
     /// (`block::predict`).
     pub fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         let b = x.len().checked_div(self.n_x).unwrap_or(0);
@@ -158,7 +160,7 @@ impl RffModel {
         block::predict(crate::simd::isa(), &self.layout, x, u, out);
     }
 
-    /// [`Model::jacobians`](crate::learn::Model::jacobians): ∂Δ/∂z̃ = Wφᵀ·diag(−√(2/D)·sin(Ωz̃ + b))·Ω (+ W_zᵀ), then ÷ s_j
+    /// [`Model::jacobians`]: ∂Δ/∂z̃ = Wφᵀ·diag(−√(2/D)·sin(Ωz̃ + b))·Ω (+ W_zᵀ), then ÷ s_j
     /// for raw units, + I on x.
     pub fn jacobians(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         clear_avx_upper();
@@ -205,7 +207,7 @@ impl RffModel {
 
 impl RffModel {
     /// True when `o` has bit-identical parameters: features (Ω, b, σ), standardisation,
-    /// weights, layout ([`Model::bit_identical`](crate::learn::Model::bit_identical) of [`crate::learn::Learned`]).
+    /// weights, layout ([`Model::bit_identical`] of [`crate::learn::Learned`]).
     pub fn same_parameters(&self, o: &RffModel) -> bool {
         let (f, g) = (&self.features, &o.features);
         (self.n_x, self.n_u, self.include_linear) == (o.n_x, o.n_u, o.include_linear)

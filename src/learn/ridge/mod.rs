@@ -18,6 +18,8 @@ use faer::{Accum, ColMut, ColRef, Mat};
 use serde::{Deserialize, Serialize};
 
 use super::normal::NormalEquations;
+#[cfg(doc)]
+use super::Model;
 use super::{check_pairs, Fit, FitError, Learned, Learner, Standardizer};
 use crate::check::Invalid;
 use crate::data::PairSet;
@@ -260,7 +262,7 @@ impl RidgeModel {
         }
     }
 
-    /// [`Model::predict_batch`](crate::learn::Model::predict_batch) for n = N: [`RidgeModel::predict_n`] pair by pair, compiled
+    /// [`Model::predict_batch`] for n = N: [`RidgeModel::predict_n`] pair by pair, compiled
     /// for AVX when the processor has it (4-wide instead of 2-wide multiplies and adds).
     /// The same operations in the same order either way, so the same bits: Rust never fuses
     /// a multiply and an add, and FMA is not enabled.
@@ -353,10 +355,10 @@ impl RidgeModel {
     }
 }
 
-/// The prediction and the Jacobians, which [`Learned`](crate::learn::Learned)'s [`Model`](crate::learn::Model) calls (the one
+/// The prediction and the Jacobians, which [`Learned`]'s [`Model`] calls (the one
 /// `Model` of the learners' models).
 impl RidgeModel {
-    /// [`Model::predict_to`](crate::learn::Model::predict_to).
+    /// [`Model::predict_to`].
     pub fn predict_to(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>, mut out: ColMut<'_, f64>) {
         // The common state sizes get sums held in registers; the rest, and strided views, a
         // heap buffer. Both do the same arithmetic in the same order (the same bits).
@@ -375,7 +377,7 @@ impl RidgeModel {
             self.accumulate(x, u, out);
         }
     }
-    /// [`Model::predict_batch`](crate::learn::Model::predict_batch).
+    /// [`Model::predict_batch`].
     pub fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         match self.n_x {
             1 => self.predict_batch_n::<1>(x, u, out),
@@ -399,7 +401,7 @@ impl RidgeModel {
             }
         }
     }
-    /// [`Model::jacobians`](crate::learn::Model::jacobians) (constant: the model is linear).
+    /// [`Model::jacobians`] (constant: the model is linear).
     pub fn jacobians(&self, _x: ColRef<'_, f64>, _u: ColRef<'_, f64>) -> (Mat<f64>, Mat<f64>) {
         let n = self.n_x;
         let a = Mat::from_fn(n, n, |i, j| {
@@ -413,7 +415,7 @@ impl RidgeModel {
 impl RidgeModel {
     /// True when `o` has bit-identical weights, standardisation and dimensions (the rest is
     /// derived from them), so every prediction and Jacobian agree bit for bit
-    /// ([`Model::bit_identical`](crate::learn::Model::bit_identical) of [`crate::learn::Learned`]).
+    /// ([`Model::bit_identical`] of [`crate::learn::Learned`]).
     pub fn same_parameters(&self, o: &RidgeModel) -> bool {
         (self.n_x, self.n_u) == (o.n_x, o.n_u)
             && super::same_mat_bits(self.weights.as_ref(), o.weights.as_ref())
