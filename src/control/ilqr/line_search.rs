@@ -73,19 +73,12 @@ impl Ilqr {
         dir: &Direction<'_>,
         alphas: &[f64],
     ) -> Vec<Option<Plan>> {
-        let Problem {
-            model,
-            sys,
-            task,
-            squash,
-            x0,
-        } = *p;
-        let (horizon, n) = (dir.plan.vs.len(), model.state_dim());
+        let (horizon, n) = (dir.plan.vs.len(), p.model.state_dim());
         let mut lanes: Vec<Lane> = alphas
             .iter()
             .map(|&alpha| Lane {
                 alpha,
-                xs: vec![x0.clone()],
+                xs: vec![p.x0.clone()],
                 vs: Vec::with_capacity(horizon),
                 us: Vec::with_capacity(horizon),
                 cost: 0.0,
@@ -99,8 +92,8 @@ impl Ilqr {
             for lane in lanes.iter_mut().filter(|l| l.alive) {
                 let dx = &lane.xs[t] - &dir.plan.xs[t];
                 let v = &dir.plan.vs[t] + Scale(lane.alpha) * &dir.ks[t] + &dir.gains[t] * &dx;
-                let (ut, _) = squash.apply(&v);
-                lane.cost += self.stage_cost(sys, task, t, &lane.xs[t], &v, &ut);
+                let (ut, _) = p.squash.apply(&v);
+                lane.cost += self.stage_cost(p.sys, p.task, t, &lane.xs[t], &v, &ut);
                 x.extend(lane.xs[t].iter());
                 u.extend(ut.iter());
                 lane.vs.push(v);
@@ -110,11 +103,11 @@ impl Ilqr {
                 break;
             }
             out.resize(x.len(), 0.0);
-            model.predict_batch(&x, &u, &mut out);
+            p.model.predict_batch(&x, &u, &mut out);
             let live = lanes.iter_mut().filter(|l| l.alive);
             for (lane, pred) in live.zip(out.chunks_exact(n.max(1))) {
                 let mut next = Col::from_fn(n, |i| pred[i]);
-                sys.project(crate::data::values_mut(&mut next));
+                p.sys.project(crate::data::values_mut(&mut next));
                 lane.alive = next.iter().all(|v| v.is_finite()) && lane.cost.is_finite();
                 lane.xs.push(next);
             }
@@ -125,7 +118,7 @@ impl Ilqr {
                 if !lane.alive {
                     return None;
                 }
-                let cost = lane.cost + task.terminal_cost(sys, lane.xs[horizon].as_ref());
+                let cost = lane.cost + p.task.terminal_cost(p.sys, lane.xs[horizon].as_ref());
                 cost.is_finite().then_some(Plan {
                     xs: lane.xs,
                     vs: lane.vs,

@@ -254,18 +254,11 @@ impl Ilqr {
 
     /// Rolls the model forward with v_t = v̄_t + α k_t + K_t (x_t − x̄_t).
     fn forward(&self, p: &Problem<'_>, base: Option<Step<'_>>, vs0: &[Col<f64>]) -> Option<Plan> {
-        let Problem {
-            model,
-            sys,
-            task,
-            squash,
-            x0,
-        } = *p;
         let horizon = vs0.len();
         let mut xs = Vec::with_capacity(horizon + 1);
         let mut vs = Vec::with_capacity(horizon);
         let mut us = Vec::with_capacity(horizon);
-        xs.push(x0.clone());
+        xs.push(p.x0.clone());
         let mut cost = 0.0;
         for t in 0..horizon {
             let v = match base {
@@ -275,10 +268,10 @@ impl Ilqr {
                     &plan.vs[t] + Scale(alpha) * &ks[t] + &gains[t] * &dx
                 }
             };
-            let (u, _) = squash.apply(&v);
-            cost += self.stage_cost(sys, task, t, &xs[t], &v, &u);
-            let mut next = model.predict(xs[t].as_ref(), u.as_ref());
-            sys.project(crate::data::values_mut(&mut next));
+            let (u, _) = p.squash.apply(&v);
+            cost += self.stage_cost(p.sys, p.task, t, &xs[t], &v, &u);
+            let mut next = p.model.predict(xs[t].as_ref(), u.as_ref());
+            p.sys.project(crate::data::values_mut(&mut next));
             if !next.iter().all(|x| x.is_finite()) || !cost.is_finite() {
                 return None;
             }
@@ -286,7 +279,7 @@ impl Ilqr {
             vs.push(v);
             us.push(u);
         }
-        cost += task.terminal_cost(sys, xs[horizon].as_ref());
+        cost += p.task.terminal_cost(p.sys, xs[horizon].as_ref());
         cost.is_finite().then_some(Plan { xs, vs, us, cost })
     }
 
