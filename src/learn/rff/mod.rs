@@ -27,6 +27,7 @@ use super::normal::NormalEquations;
 use super::{check_pairs, Fit, FitError, Learned, Learner, Standardizer};
 use crate::check::{self, Invalid};
 use crate::data::PairSet;
+use crate::simd::lanes::Lanes;
 
 /// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the products
 /// near peak; 256 rows of D = 1000 features is a 2 MB buffer, about the L2 size).
@@ -165,19 +166,15 @@ fn median_distance(pairs: &PairSet, scaler: &Standardizer, seed: u64) -> f64 {
     for (r, &i) in rows.iter().enumerate() {
         scaler.apply(pairs.input(i), &mut z[r * d..(r + 1) * d]);
     }
-    let mut sq = Vec::with_capacity(k * k.saturating_sub(1) / 2);
-    for a in 0..k {
-        let za = &z[a * d..(a + 1) * d];
-        for b in a + 1..k {
-            let zb = &z[b * d..(b + 1) * d];
-            sq.push(
-                za.iter()
-                    .zip(zb)
-                    .map(|(p, q)| (p - q) * (p - q))
-                    .sum::<f64>(),
-            );
+    // Column-major (input j of row r at j · k + r), so rows b, b + 1, … fill lanes.
+    let mut zt = vec![0.0; k * d];
+    for r in 0..k {
+        for j in 0..d {
+            zt[j * k + r] = z[r * d + j];
         }
     }
+    let mut sq = Vec::with_capacity(k * k.saturating_sub(1) / 2);
+    squared_distances(crate::simd::isa(), &zt, k, d, &mut sq);
     let fallback = (2.0 * d as f64).sqrt();
     if sq.is_empty() {
         return fallback;
@@ -190,6 +187,41 @@ fn median_distance(pairs: &PairSet, scaler: &Standardizer, seed: u64) -> f64 {
     } else {
         fallback
     }
+}
+
+/// ‖z_a − z_b‖² of every pair a < b of the k rows of `zt` (column-major, d columns), in
+/// the order (0, 1), (0, 2), …, (1, 2), …, appended to `out`: rows b, b + 1, … on lanes,
+/// each lane summing its d squared differences in column order, as the scalar loop does.
+#[inline(always)]
+fn squared_distances_kernel<V: Lanes>(zt: &[f64], k: usize, d: usize, out: &mut Vec<f64>) {
+    let w = V::LANES;
+    let mut lane = [0.0; 8];
+    for a in 0..k {
+        let mut b = a + 1;
+        while b < k {
+            let count = (k - b).min(w);
+            let mut acc = V::splat(0.0);
+            for j in 0..d {
+                let col = &zt[j * k..(j + 1) * k];
+                let zb = if count == w {
+                    V::load(&col[b..b + w])
+                } else {
+                    lane[..count].copy_from_slice(&col[b..b + count]);
+                    V::load(&lane)
+                };
+                let diff = V::splat(col[a]).sub(zb);
+                acc = acc.add(diff.mul(diff));
+            }
+            acc.store(&mut lane);
+            out.extend_from_slice(&lane[..count]);
+            b += count;
+        }
+    }
+}
+
+crate::simd::lane_dispatch! {
+    /// [`squared_distances_kernel`] on `isa`'s lanes (the same bits on every `isa`).
+    fn squared_distances(zt: &[f64], k: usize, d: usize, out: &mut Vec<f64>) => squared_distances_kernel
 }
 
 /// The random feature map φ(z) = √(2/D)·cos(Ωz + b) on standardised inputs.
@@ -451,3 +483,40 @@ pub use model::RffModel;
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod distance_tests {
+    use super::*;
+
+    #[test]
+    fn pair_distances_on_lanes_have_the_bits_of_the_scalar_loop_on_every_isa() {
+        // 37 rows: full lane groups and partial ones on 4 and 8 lanes.
+        let (k, d) = (37, 5);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let z: Vec<f64> = (0..k * d).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let mut want = Vec::new();
+        for a in 0..k {
+            for b in a + 1..k {
+                let (za, zb) = (&z[a * d..(a + 1) * d], &z[b * d..(b + 1) * d]);
+                want.push(
+                    za.iter()
+                        .zip(zb)
+                        .map(|(p, q)| (p - q) * (p - q))
+                        .sum::<f64>(),
+                );
+            }
+        }
+        let mut zt = vec![0.0; k * d];
+        for r in 0..k {
+            for j in 0..d {
+                zt[j * k + r] = z[r * d + j];
+            }
+        }
+        for isa in crate::simd::Isa::supported() {
+            let mut got = Vec::new();
+            squared_distances(isa, &zt, k, d, &mut got);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "{isa:?}");
+        }
+    }
+}
