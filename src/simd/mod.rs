@@ -92,10 +92,11 @@ pub fn isa() -> Isa {
 
 /// How a batch of `b` items is split between vector widths: `(first, rest)` — the first
 /// `first` items on `isa`, the others on `rest`. With AVX-512 a remainder of at most 4
-/// items after the full 8-lane groups goes to AVX2's 4 lanes: a short batch is a chain of
-/// dependent operations, and 4-lane instructions have the shorter latencies (the cartpole's
-/// control period of 1–4 states: 38–41 µs on AVX2 against 49–53 µs on AVX-512). Kernels give
-/// the same bits on every width, so the split changes the speed only.
+/// items after the full 8-lane groups goes to AVX2's 4 lanes, which were faster for so few
+/// (measured on this machine: the cartpole's control period of 1–4 states 38–41 µs on AVX2
+/// against 49–53 µs on AVX-512, its dual-number Jacobians of 4 states 116 against 205 µs;
+/// the kernels are throughput-bound: two interleaved chains per group took twice as long).
+/// Kernels give the same bits on every width, so the split changes the speed only.
 pub fn split_lanes(isa: Isa, b: usize) -> (usize, Isa) {
     let rest = b % 8;
     if isa == Isa::Avx512 && (1..=4).contains(&rest) && Isa::Avx2.is_supported() {
