@@ -186,33 +186,25 @@ impl Rollouts {
             self.len.push(usize::from(self.starts[k]));
             self.alive.push(self.starts[k]);
         }
-        // Until the shortest trajectory ends or one stops, every trajectory steps.
+        // Until the shortest trajectory ends or one stops, every trajectory steps (no
+        // per-trajectory test).
         let shortest = self.steps.iter().copied().min().unwrap_or(0);
         let mut all_alive = self.starts.iter().all(|&s| s);
         for t in 0..self.max_steps {
-            let everyone = all_alive && t < shortest;
             self.active.clear();
-            if !everyone {
+            if all_alive && t < shortest {
+                self.active.extend(0..b);
+            } else {
                 self.active
                     .extend((0..b).filter(|&k| self.alive[k] && t < self.steps[k]));
                 if self.active.is_empty() {
                     break;
                 }
             }
-            crate::profile::PREDICTIONS.add(if everyone { b } else { self.active.len() });
+            crate::profile::PREDICTIONS.add(self.active.len());
             let (done, rest) = self.states.split_at_mut((t + 1) * b * n);
             let (x, next) = (&done[t * b * n..], &mut rest[..b * n]);
             let u = &self.controls[t * b * m..(t + 1) * b * m];
-            if everyone {
-                model.predict_batch(x, u, next);
-                for (k, xk) in next.chunks_exact_mut(n.max(1)).enumerate().take(b) {
-                    project(xk);
-                    self.len[k] += 1;
-                    self.alive[k] = xk.iter().all(|v| v.is_finite());
-                    all_alive &= self.alive[k];
-                }
-                continue;
-            }
             if self.active.len() == b {
                 model.predict_batch(x, u, next);
             } else {
@@ -233,6 +225,7 @@ impl Rollouts {
                 project(xk);
                 self.len[k] += 1;
                 self.alive[k] = xk.iter().all(|v| v.is_finite());
+                all_alive &= self.alive[k];
             }
         }
     }

@@ -229,7 +229,6 @@ impl Policy for IlqrPolicy {
 
 /// What every roll-out of one [`Ilqr::plan_report`] shares: the model rolled out, the
 /// system (its cost terms and projection), the task, the control squashing and x_0.
-#[derive(Clone, Copy)]
 struct Problem<'a> {
     model: &'a dyn Model,
     sys: &'a dyn System,
