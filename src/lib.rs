@@ -41,6 +41,7 @@ pub mod lock;
 pub mod model_file;
 pub mod output;
 pub mod plot;
+pub mod pool;
 pub mod profile;
 pub mod registry;
 pub mod report;

@@ -108,6 +108,7 @@ pub fn rollouts(
         if active.is_empty() {
             break;
         }
+        crate::pool::lend();
         x.clear();
         u.clear();
         commands.clear();

@@ -21,6 +21,7 @@ const LAYERS: &[(&str, &[&str])] = &[
             "check",
             "rng",
             "profile",
+            "pool",
             "interrupt",
             "lock",
             "stats",

@@ -13,6 +13,12 @@
 //!   reference rows (they wait for the expert if it is still being built). The expert's
 //!   serial optimisation then no longer holds up the trials.
 //!
+//! Trial jobs lend their worker ([`crate::pool`]): between the time steps of their roll-outs
+//! they run pending tasks of other jobs, so the expert's Jacobians along its plan are shared
+//! between the workers while its serial chain (forward passes, backward passes) runs on
+//! one; a reference job waiting for the expert helps it the same way. The expert does not
+//! lend (README "Run time" has what this gives on two threads).
+//!
 //! A trial job builds the trial's data and runs every method's DAgger loop on it in lockstep
 //! (`dagger::run_methods`: identical iterations are computed once), then frees the data.
 //!
@@ -25,7 +31,6 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock, PoisonError};
 
 use indicatif::ProgressBar;
-use rayon::prelude::*;
 
 use super::{assemble, PointFailed, RunResult, TrialReferences};
 use crate::config::ExperimentSpec;
@@ -113,7 +118,7 @@ impl<'a> Point<'a> {
     /// The shared policies with the expert, built by the first job that asks.
     fn full(&self, experts: &ExpertCache) -> &Shared {
         self.shared
-            .get_or_init(|| Shared::build_cached(self.spec, experts))
+            .get_or_init(|| crate::pool::not_lending(|| Shared::build_cached(self.spec, experts)))
     }
 
     fn run(&self, job: Job, options: RunOptions, tick: &(dyn Fn() + Sync)) {
@@ -122,7 +127,7 @@ impl<'a> Point<'a> {
             Job::Expert => {
                 self.full(options.experts);
             }
-            Job::Trial(t) => {
+            Job::Trial(t) => crate::pool::lending(|| {
                 let shared = if self.loops_need_expert {
                     self.full(options.experts)
                 } else {
@@ -161,10 +166,18 @@ impl<'a> Point<'a> {
                 }
                 lock(&self.records).extend(records);
                 lock(&self.trajectories)[t] = kept;
-            }
+            }),
             Job::References(t) => {
-                let refs = reference_results(spec, self.full(options.experts), t as u32);
-                lock(&self.references).push((t as u32, refs));
+                // The Expert job was dispatched first: wait for it (helping it) unless it
+                // failed.
+                let built = crate::pool::help_until(|| match self.shared.get() {
+                    Some(shared) => Some(Some(shared)),
+                    None => lock(&self.failed).is_some().then_some(None),
+                });
+                if let Some(shared) = built {
+                    let refs = reference_results(spec, shared, t as u32);
+                    lock(&self.references).push((t as u32, refs));
+                }
             }
         }
     }
@@ -250,8 +263,10 @@ pub fn run_points_with<E: Send>(
     let stop = AtomicBool::new(false);
     let error: Mutex<Option<E>> = Mutex::new(None);
     let tick = || bar.inc(1);
-    let workers = rayon::current_num_threads().max(1);
-    (0..workers).into_par_iter().for_each(|_| loop {
+    // One worker loop per thread of the pool. A broadcast, unlike a parallel iterator, cannot
+    // hand a worker loop to a thread that is already inside a job (one waiting in a join,
+    // or lending, see `crate::pool`), which would nest the loop in that job.
+    rayon::broadcast(|_| loop {
         if stop.load(Ordering::Relaxed) {
             return;
         }
