@@ -58,22 +58,45 @@ impl FeatureRows {
     }
 
     /// cos(ω_k·z + b_k) for every padded feature k and lane: `z` holds the d inputs of the
-    /// lanes, `out` the `padded` results. Lane kernel (inline).
+    /// lanes, `out` the `padded` results. Two chunks at a time: eight independent
+    /// multiply-add chains per lane keep both FMA units busy (four cannot hide their
+    /// latency). Each feature's sum runs over j = 0..d in the same order either way.
+    /// Lane kernel (inline).
     #[inline(always)]
     fn cos_lanes<V: Lanes>(&self, z: &[V], out: &mut [V]) {
+        const PAIR: usize = 2 * FEATURE_CHUNK;
         let d = self.dim;
-        let chunks = self.omega.chunks_exact(d * FEATURE_CHUNK);
-        let phases = self.phase.as_chunks::<FEATURE_CHUNK>().0;
-        let outs = out.as_chunks_mut::<FEATURE_CHUNK>().0;
-        for ((w, ph), o) in chunks.zip(phases).zip(outs) {
+        let chunks = self.omega.chunks_exact(d * PAIR);
+        let tail_omega = chunks.remainder();
+        let phases = self.phase.as_chunks::<PAIR>();
+        let outs = out.as_chunks_mut::<PAIR>();
+        for ((w, ph), o) in chunks.zip(phases.0).zip(outs.0) {
+            let (w0, w1) = w.split_at(d * FEATURE_CHUNK);
             let mut pre = ph.map(V::splat);
-            for (zj, wj) in z.iter().zip(w.as_chunks::<FEATURE_CHUNK>().0) {
+            for ((zj, a), b) in z
+                .iter()
+                .zip(w0.as_chunks::<FEATURE_CHUNK>().0)
+                .zip(w1.as_chunks::<FEATURE_CHUNK>().0)
+            {
                 for i in 0..FEATURE_CHUNK {
-                    pre[i] = V::splat(wj[i]).mul_add(*zj, pre[i]);
+                    pre[i] = V::splat(a[i]).mul_add(*zj, pre[i]);
+                    pre[FEATURE_CHUNK + i] = V::splat(b[i]).mul_add(*zj, pre[FEATURE_CHUNK + i]);
                 }
             }
-            for i in 0..FEATURE_CHUNK {
+            for i in 0..PAIR {
                 o[i] = cos(pre[i]);
+            }
+        }
+        // An odd last chunk of four features.
+        if !tail_omega.is_empty() {
+            let mut pre: [V; FEATURE_CHUNK] = std::array::from_fn(|i| V::splat(phases.1[i]));
+            for (zj, a) in z.iter().zip(tail_omega.as_chunks::<FEATURE_CHUNK>().0) {
+                for i in 0..FEATURE_CHUNK {
+                    pre[i] = V::splat(a[i]).mul_add(*zj, pre[i]);
+                }
+            }
+            for (o, p) in outs.1.iter_mut().zip(pre) {
+                *o = cos(p);
             }
         }
     }
@@ -243,4 +266,37 @@ crate::simd::lane_dispatch! {
     /// x̂' = x + Wᵀψ([x, u]) for B states stored back to back (`x`, `out`: B·n; `u`: B·m),
     /// with the same bits for a state whatever the batch and `isa`.
     pub fn predict(p: &PredictLayout, x: &[f64], u: &[f64], out: &mut [f64]) => predict_kernel
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::RandomFeatures;
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn block_features_match_the_plain_feature_map_on_every_isa() {
+        // D = 41: padded to 11 chunks of four, so the last one runs alone in the kernel.
+        let map = RandomFeatures::draw(3, 41, 0.8, 4);
+        let rows = map.lane_rows();
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let n = 11; // not a multiple of any lane count
+        let z: Vec<f64> = (0..3 * n).map(|_| rng.random_range(-2.0..2.0)).collect();
+        for isa in crate::simd::Isa::supported() {
+            let mut psi = vec![f64::NAN; n * 41];
+            features(isa, &rows, map.scale(), &z, n, &mut psi, n);
+            for r in 0..n {
+                let mut want = vec![0.0; 41];
+                map.map(&z[3 * r..3 * r + 3], &mut want);
+                for (k, w) in want.iter().enumerate() {
+                    let got = psi[k * n + r];
+                    assert!(
+                        (got - w).abs() <= 1e-14,
+                        "{isa:?} row {r} feature {k}: {got} vs {w}"
+                    );
+                }
+            }
+        }
+    }
 }

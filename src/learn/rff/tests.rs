@@ -465,11 +465,12 @@ fn timing_fit_5000x25_d1000_and_predict() {
     );
 }
 
-/// A model of D = 37 features (not a multiple of the feature chunk) on 3 inputs, n = 2.
+/// A model of D = 41 features (not a multiple of the feature chunk; padded to 11 chunks, an
+/// odd number, so the kernels' last single chunk runs) on 3 inputs, n = 2.
 fn odd_model() -> Box<dyn Model> {
     let data = sine_pairs(500, 0.01, 21);
     let learner = Rff {
-        features: 37,
+        features: 41,
         ..Rff::default()
     };
     learner.fit(&data, 9).unwrap()
@@ -520,16 +521,16 @@ fn batched_predictions_match_the_formula_to_round_off() {
     let mut z = vec![0.0; 3];
     let raw = [x[0], x[1], u[0]];
     rff.scaler().apply(&raw, &mut z);
-    let mut phi = vec![0.0; 37];
+    let mut phi = vec![0.0; 41];
     rff.features().map(&z, &mut phi);
     let w = rff.weights();
     for i in 0..2 {
-        let mut want = x[i] + w[(37 + 3, i)];
-        for k in 0..37 {
+        let mut want = x[i] + w[(41 + 3, i)];
+        for k in 0..41 {
             want += w[(k, i)] * phi[k];
         }
         for j in 0..3 {
-            want += w[(37 + j, i)] * z[j];
+            want += w[(41 + j, i)] * z[j];
         }
         assert!(
             (got[i] - want).abs() <= 1e-12 * (1.0 + want.abs()),
