@@ -1,56 +1,153 @@
-//! Lending a busy worker to the rest of the rayon pool.
+//! Lending busy workers to the expert.
 //!
 //! The scheduler runs whole jobs (an expert, a trial) on the pool's workers, one job per
-//! worker at a time. Rayon splits a job's parallel parts (the expert's Jacobians along its
-//! plan, in tasks of 16 time steps) into tasks that only an *idle* worker steals; a worker
-//! deep in a long trial job never is, so the expert's Jacobians would run on the expert's
-//! worker alone and its serial chain would set the wall time of a run on few threads.
+//! worker at a time. The expert's iLQR is a serial chain (forward and backward passes) with
+//! one parallel part, the Jacobians along its plan; left to rayon, their tasks would be
+//! stolen only by an *idle* worker, and a worker deep in a long trial job never is, so on few
+//! threads the expert's chain set the wall time of a run.
 //!
-//! A job that may lend its worker runs inside [`lending`]; long loops in it call [`lend`]
-//! between steps, which then runs one pending task of another job, if there is one, before
-//! returning. Jobs on the critical path (the expert) do not lend, so stolen trial work never
-//! delays them. A worker that must wait for another job ([`help_until`]) runs its tasks
-//! meanwhile. Which worker runs a task never changes its result: every task computes the
-//! same bits wherever it runs.
+//! So the expert offers such work on a board ([`share`]: tasks 0..count, each taken once by
+//! whoever comes first), and the trial jobs, which run inside [`lending`], call [`lend`]
+//! between the time steps of their roll-outs: it runs the board's tasks, if there are any,
+//! before returning. Only the board is served — never a rayon task of another trial, which
+//! could be long and hold up the lender's own trial while its owner waits for it (that cost
+//! the helicopter, whose expert is an exact LQR, 14 % of its two-thread wall time when `lend`
+//! ran any pending rayon task). A worker waiting for the expert ([`help_until`]) serves the
+//! board too. Which worker runs a task never changes its result: every task computes the same
+//! bits wherever it runs.
 
 use std::cell::Cell;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 
 thread_local! {
     /// Whether the job running on this thread lends it ([`lending`]).
     static LENDING: Cell<bool> = const { Cell::new(false) };
 }
 
-/// Runs `job` with this thread lent to the pool: [`lend`] inside it runs other jobs' tasks.
-pub fn lending<R>(job: impl FnOnce() -> R) -> R {
-    struct Restore(bool);
-    impl Drop for Restore {
-        fn drop(&mut self) {
-            LENDING.with(|l| l.set(self.0));
+/// Work on the board: tasks anyone may take.
+trait Offer: Send + Sync {
+    /// Runs one untaken task; false when none is left.
+    fn run_next(&self) -> bool;
+}
+
+/// The offers of the experts being built, newest last.
+static BOARD: Mutex<Vec<Arc<dyn Offer>>> = Mutex::new(Vec::new());
+/// `BOARD.len()`, read without the lock by [`lend`].
+static OFFERS: AtomicUsize = AtomicUsize::new(0);
+
+fn board() -> std::sync::MutexGuard<'static, Vec<Arc<dyn Offer>>> {
+    BOARD.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Tasks 0..count of `task`, each run once, and their results.
+struct Shared<R, F> {
+    task: F,
+    next: AtomicUsize,
+    /// Tasks finished (or panicked) so far.
+    done: AtomicUsize,
+    results: Vec<Mutex<Option<R>>>,
+}
+
+impl<R: Send, F: Fn(usize) -> R + Send + Sync> Offer for Shared<R, F> {
+    fn run_next(&self) -> bool {
+        let i = self.next.fetch_add(1, Ordering::AcqRel);
+        if i >= self.results.len() {
+            return false;
+        }
+        // A panic in a lender's hands leaves the slot empty: the owner runs the task again
+        // itself, so the panic surfaces in the owner's job, not in the lender's.
+        if let Ok(r) = catch_unwind(AssertUnwindSafe(|| (self.task)(i))) {
+            *self.results[i]
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner) = Some(r);
+        }
+        self.done.fetch_add(1, Ordering::AcqRel);
+        true
+    }
+}
+
+/// `task(i)` for i = 0..count, in any order and on any thread, with the results in index
+/// order. The caller runs tasks until none is left untaken, while lending workers ([`lend`])
+/// and waiting ones ([`help_until`]) take others; it then waits for the ones they hold.
+/// Each task must give the same result wherever it runs.
+pub fn share<R, F>(count: usize, task: F) -> Vec<R>
+where
+    R: Send + 'static,
+    F: Fn(usize) -> R + Send + Sync + 'static,
+{
+    let job = Arc::new(Shared {
+        task,
+        next: AtomicUsize::new(0),
+        done: AtomicUsize::new(0),
+        results: (0..count).map(|_| Mutex::new(None)).collect(),
+    });
+    let offer: Arc<dyn Offer> = job.clone();
+    {
+        let mut b = board();
+        b.push(offer.clone());
+        OFFERS.store(b.len(), Ordering::Release);
+    }
+    while job.run_next() {}
+    {
+        let mut b = board();
+        b.retain(|o| !Arc::ptr_eq(o, &offer));
+        OFFERS.store(b.len(), Ordering::Release);
+    }
+    while job.done.load(Ordering::Acquire) < count {
+        std::thread::yield_now();
+    }
+    (0..count)
+        .map(|i| {
+            let slot = job.results[i]
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .take();
+            slot.unwrap_or_else(|| (job.task)(i))
+        })
+        .collect()
+}
+
+/// Runs the board's tasks until none is left untaken; true when it ran any.
+fn serve_board() -> bool {
+    if OFFERS.load(Ordering::Acquire) == 0 {
+        return false;
+    }
+    let offers: Vec<Arc<dyn Offer>> = board().clone();
+    let mut ran = false;
+    for offer in offers {
+        // Board tasks run with lending off (they belong to a job on the critical path).
+        while not_lending(|| offer.run_next()) {
+            ran = true;
         }
     }
+    ran
+}
+
+/// Runs `job` with this thread lent to the experts: [`lend`] inside it serves the board.
+pub fn lending<R>(job: impl FnOnce() -> R) -> R {
     let _restore = Restore(LENDING.with(|l| l.replace(true)));
     job()
 }
 
-/// Inside [`lending`] on a rayon worker: runs one pending task of the pool, if any (another
-/// job's parallel part; a task stolen this way does not lend in turn). Elsewhere: nothing.
-/// Costs about a failed steal (well under a microsecond) when there is nothing to run.
+/// Inside [`lending`]: runs the board's tasks until none is left untaken. Elsewhere, or with
+/// an empty board (one atomic load): nothing.
 pub fn lend() {
     if LENDING.with(Cell::get) {
-        // The stolen task runs with lending off: it may belong to a job on the critical path.
-        let _ = not_lending(rayon::yield_now);
+        serve_board();
     }
 }
 
-/// Waits until `ready` gives a value, running other jobs' pending tasks meanwhile instead of
-/// blocking (a worker that waits for the expert helps build it); sleeps 50 µs whenever
-/// there is nothing to run.
+/// Waits until `ready` gives a value, serving the board meanwhile (a worker that waits for
+/// the expert helps build it) and, when it is empty, running a pending rayon task; sleeps
+/// 50 µs whenever there is nothing to run.
 pub fn help_until<T>(mut ready: impl FnMut() -> Option<T>) -> T {
     loop {
         if let Some(v) = ready() {
             return v;
         }
-        if not_lending(rayon::yield_now) != Some(rayon::Yield::Executed) {
+        if !serve_board() && not_lending(rayon::yield_now) != Some(rayon::Yield::Executed) {
             std::thread::sleep(std::time::Duration::from_micros(50));
         }
     }
@@ -58,74 +155,140 @@ pub fn help_until<T>(mut ready: impl FnMut() -> Option<T>) -> T {
 
 /// Runs `f` with lending off on this thread (restored afterwards).
 pub fn not_lending<R>(f: impl FnOnce() -> R) -> R {
-    struct Restore(bool);
-    impl Drop for Restore {
-        fn drop(&mut self) {
-            LENDING.with(|l| l.set(self.0));
-        }
-    }
     let _restore = Restore(LENDING.with(|l| l.replace(false)));
     f()
+}
+
+/// Puts the lending flag back when dropped.
+struct Restore(bool);
+impl Drop for Restore {
+    fn drop(&mut self) {
+        LENDING.with(|l| l.set(self.0));
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::atomic::AtomicBool;
+    use std::thread::ThreadId;
     use std::time::{Duration, Instant};
 
+    /// Spins until `flag` is set or 20 s have passed.
+    fn wait_for(flag: &AtomicBool) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while !flag.load(Ordering::Acquire) && Instant::now() < deadline {
+            std::hint::spin_loop();
+        }
+    }
+
+    /// `share` of 8 tasks on this thread while another thread lends; task 0 (the owner's
+    /// first) waits until the lender has run a task. Returns the results, the threads that
+    /// produced them and whether the lender ran any.
+    fn shared_with_a_lender(panic_off_owner: bool) -> (Vec<usize>, Vec<ThreadId>, bool) {
+        let lender_ran = Arc::new(AtomicBool::new(false));
+        let finished = Arc::new(AtomicBool::new(false));
+        let owner = std::thread::current().id();
+        let lender = {
+            let (ran, finished) = (lender_ran.clone(), finished.clone());
+            std::thread::spawn(move || {
+                lending(|| {
+                    while !finished.load(Ordering::Acquire) {
+                        lend();
+                    }
+                });
+                ran.load(Ordering::Acquire)
+            })
+        };
+        let flag = lender_ran.clone();
+        let out = share(8, move |i| {
+            let me = std::thread::current().id();
+            if me == owner && i == 0 {
+                wait_for(&flag);
+            }
+            if me != owner {
+                flag.store(true, Ordering::Release);
+                assert!(!panic_off_owner, "a task that fails away from its owner");
+            }
+            (i * i, me)
+        });
+        finished.store(true, Ordering::Release);
+        let ran = lender.join().expect("the lender does not panic");
+        let (values, threads) = out.into_iter().unzip();
+        (values, threads, ran)
+    }
+
     #[test]
-    fn a_lending_job_runs_a_task_that_another_job_left_pending() {
+    fn a_lending_job_runs_the_boards_tasks_and_the_results_stay_in_order() {
+        let (values, threads, ran) = shared_with_a_lender(false);
+        assert!(ran, "the lender ran none of the tasks");
+        assert_eq!(values, (0..8).map(|i| i * i).collect::<Vec<_>>());
+        let me = std::thread::current().id();
+        assert!(
+            threads.iter().any(|t| *t != me),
+            "every task ran on the owner"
+        );
+        assert_eq!(OFFERS.load(Ordering::Acquire), board().len());
+    }
+
+    #[test]
+    fn a_task_that_panics_in_a_lenders_hands_is_run_again_by_its_owner() {
+        let (values, threads, ran) = shared_with_a_lender(true);
+        assert!(ran);
+        assert_eq!(values, (0..8).map(|i| i * i).collect::<Vec<_>>());
+        let me = std::thread::current().id();
+        assert!(threads.iter().all(|t| *t == me));
+    }
+
+    #[test]
+    fn lend_runs_no_rayon_task_of_another_job() {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
             .expect("a pool of two threads");
-        let deadline = Instant::now() + Duration::from_secs(20);
-        let (task_done, lender_started) = (AtomicBool::new(false), AtomicBool::new(false));
-        let (lender, runner) = (AtomicUsize::new(usize::MAX), AtomicUsize::new(usize::MAX));
-        let wait = |flag: &AtomicBool| {
-            while !flag.load(Ordering::Acquire) && Instant::now() < deadline {
-                std::hint::spin_loop();
-            }
-        };
-        // One worker splits off a task (pending on its own deque) and then waits outside
-        // rayon until the task has run; the other is inside a lending job that only calls
-        // `lend`, so it can run the task only through `lend`.
+        let (lender_started, done) = (AtomicBool::new(false), AtomicBool::new(false));
+        let (lender, runner) = (
+            AtomicUsize::new(usize::MAX),
+            AtomicUsize::new(usize::MAX - 1),
+        );
+        // One worker leaves a task pending on its deque for 300 ms while the other lends.
         pool.install(|| {
             rayon::join(
                 || {
-                    wait(&lender_started);
+                    wait_for(&lender_started);
                     rayon::join(
-                        || wait(&task_done),
+                        || std::thread::sleep(Duration::from_millis(300)),
                         || {
-                            let me = rayon::current_thread_index().unwrap_or(usize::MAX - 1);
-                            runner.store(me, Ordering::Release);
-                            task_done.store(true, Ordering::Release);
+                            runner.store(
+                                rayon::current_thread_index().unwrap_or(9),
+                                Ordering::Release,
+                            )
                         },
                     );
+                    done.store(true, Ordering::Release);
                 },
                 || {
-                    let me = rayon::current_thread_index().unwrap_or(usize::MAX - 1);
-                    lender.store(me, Ordering::Release);
+                    lender.store(
+                        rayon::current_thread_index().unwrap_or(8),
+                        Ordering::Release,
+                    );
                     lender_started.store(true, Ordering::Release);
                     lending(|| {
-                        while !task_done.load(Ordering::Acquire) && Instant::now() < deadline {
+                        while !done.load(Ordering::Acquire) {
                             lend();
                         }
                     });
                 },
             );
         });
-        assert!(task_done.load(Ordering::Acquire));
-        assert_eq!(
+        assert_ne!(
             runner.load(Ordering::Acquire),
-            lender.load(Ordering::Acquire),
-            "the pending task ran on its own worker, not on the lending one"
+            lender.load(Ordering::Acquire)
         );
     }
 
     #[test]
-    fn lend_outside_a_lending_job_runs_nothing_and_the_flag_is_restored() {
+    fn lend_outside_a_lending_job_does_nothing_and_the_flag_is_restored() {
         assert!(!LENDING.with(Cell::get));
         lending(|| {
             assert!(LENDING.with(Cell::get));

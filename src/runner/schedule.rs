@@ -260,6 +260,8 @@ pub fn run_points_with<E: Send>(
         .flat_map(|(p, point)| point.jobs().into_iter().map(move |j| (p, j)))
         .collect();
     let next = AtomicUsize::new(0);
+    // Jobs that have ended (run, failed or skipped).
+    let finished = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let error: Mutex<Option<E>> = Mutex::new(None);
     let tick = || bar.inc(1);
@@ -271,6 +273,10 @@ pub fn run_points_with<E: Send>(
             return;
         }
         let Some(&(p, job)) = jobs.get(next.fetch_add(1, Ordering::Relaxed)) else {
+            // No job left to start: help the ones still running until they end.
+            crate::pool::help_until(|| {
+                (finished.load(Ordering::Acquire) == jobs.len()).then_some(())
+            });
             return;
         };
         let point = &points[p];
@@ -281,6 +287,7 @@ pub fn run_points_with<E: Send>(
                 lock(&point.failed).get_or_insert(message);
             }
         }
+        finished.fetch_add(1, Ordering::AcqRel);
         if point.remaining.fetch_sub(1, Ordering::AcqRel) != 1 || lock(&point.failed).is_some() {
             continue;
         }

@@ -463,30 +463,33 @@ impl System for Cartpole {
         let (_, a, b) = self.step_with_jacobians([x[0], x[1], x[2], x[3]], u[0]);
         Some((a, b))
     }
-    /// On lanes of dual numbers (lanes = time steps), groups of 16 steps in parallel.
+    /// On lanes of dual numbers (lanes = time steps), groups of 16 steps shared with the
+    /// workers that lend themselves ([`crate::pool::share`]).
     fn step_jacobians_along(
         &self,
         xs: &[Col<f64>],
         us: &[Col<f64>],
     ) -> Option<Vec<(Mat<f64>, Mat<f64>)>> {
-        use rayon::prelude::*;
         let s: Vec<f64> = xs.iter().flat_map(|x| (0..4).map(move |i| x[i])).collect();
         let u: Vec<f64> = us.iter().map(|u| u[0]).collect();
-        let mut out = vec![0.0; u.len() * JACOBIAN_WIDTH];
-        // 16 steps a task: two groups of 8 lanes, enough work to be worth a steal.
+        // 16 steps a task (two groups of 8 lanes), offered to the workers that lend
+        // themselves (`crate::pool`): the expert's serial chain waits for these.
         const STEPS: usize = 16;
-        out.par_chunks_mut(STEPS * JACOBIAN_WIDTH)
-            .zip(s.par_chunks(STEPS * 4))
-            .zip(u.par_chunks(STEPS))
-            .for_each(|((o, s), u)| {
-                // The horizon's last few steps on AVX2 (simd::split_lanes): 4 states took
-                // 116 µs there against 205 µs on AVX-512's 8 lanes.
-                let isa = crate::simd::isa();
-                let (first, rest) = crate::simd::split_lanes(isa, u.len());
-                let (o1, o2) = o.split_at_mut(first * JACOBIAN_WIDTH);
-                jacobians_batch(isa, self, &s[..first * 4], &u[..first], o1);
-                jacobians_batch(rest, self, &s[first * 4..], &u[first..], o2);
-            });
+        let (c, steps) = (self.clone(), u.len());
+        let chunks = crate::pool::share(steps.div_ceil(STEPS), move |k| {
+            let (s, u) = (&s[k * STEPS * 4..], &u[k * STEPS..]);
+            let (s, u) = (&s[..s.len().min(STEPS * 4)], &u[..u.len().min(STEPS)]);
+            let mut o = vec![0.0; u.len() * JACOBIAN_WIDTH];
+            // The horizon's last few steps on AVX2 (simd::split_lanes): 4 states took
+            // 116 µs there against 205 µs on AVX-512's 8 lanes.
+            let isa = crate::simd::isa();
+            let (first, rest) = crate::simd::split_lanes(isa, u.len());
+            let (o1, o2) = o.split_at_mut(first * JACOBIAN_WIDTH);
+            jacobians_batch(isa, &c, &s[..first * 4], &u[..first], o1);
+            jacobians_batch(rest, &c, &s[first * 4..], &u[first..], o2);
+            o
+        });
+        let out: Vec<f64> = chunks.concat();
         Some(
             out.chunks_exact(JACOBIAN_WIDTH)
                 .map(|o| {
