@@ -14,10 +14,11 @@
 //!   serial optimisation then no longer holds up the trials.
 //!
 //! Trial jobs lend their worker ([`crate::pool`]): between the time steps of their roll-outs
-//! they run pending tasks of other jobs, so the expert's Jacobians along its plan are shared
-//! between the workers while its serial chain (forward passes, backward passes) runs on
-//! one; a reference job waiting for the expert helps it the same way. The expert does not
-//! lend (README "Run time" has what this gives on two threads).
+//! they take tasks the expert offers (its Jacobians along the plan), so those are shared
+//! between the workers while the expert's serial chain (forward and backward passes) runs
+//! on one; a reference job waiting for the expert, and a worker with no job left, serve
+//! them too. The expert does not lend (README "Run time" has what this gives on two
+//! threads).
 //!
 //! A trial job builds the trial's data and runs every method's DAgger loop on it in lockstep
 //! (`dagger::run_methods`: identical iterations are computed once), then frees the data.
