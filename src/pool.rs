@@ -89,6 +89,15 @@ where
         b.push(offer.clone());
         OFFERS.store(b.len(), Ordering::Release);
     }
+    // Outside the scheduler's jobs (a command that builds an expert alone) the pool's other
+    // workers are idle, and idle workers take rayon tasks, not the board: give them some
+    // that serve this job. Nobody waits for them; one that starts late finds no task left.
+    if rayon::current_thread_index().is_some() {
+        for _ in 1..rayon::current_num_threads().min(count) {
+            let job = job.clone();
+            rayon::spawn(move || while job.run_next() {});
+        }
+    }
     while job.run_next() {}
     {
         let mut b = board();
@@ -167,6 +176,15 @@ impl Drop for Restore {
     }
 }
 
+/// Held by every unit test that counts who ran the board's tasks, and by unit tests whose
+/// jobs lend (a scheduler run): the board is global to the test process, so a lender of one
+/// test would otherwise take another test's tasks.
+#[cfg(test)]
+pub(crate) fn board_test() -> std::sync::MutexGuard<'static, ()> {
+    static BOARD_TESTS: Mutex<()> = Mutex::new(());
+    BOARD_TESTS.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -220,6 +238,7 @@ mod tests {
 
     #[test]
     fn a_lending_job_runs_the_boards_tasks_and_the_results_stay_in_order() {
+        let _board = board_test();
         let (values, threads, ran) = shared_with_a_lender(false);
         assert!(ran, "the lender ran none of the tasks");
         assert_eq!(values, (0..8).map(|i| i * i).collect::<Vec<_>>());
@@ -233,11 +252,39 @@ mod tests {
 
     #[test]
     fn a_task_that_panics_in_a_lenders_hands_is_run_again_by_its_owner() {
+        let _board = board_test();
         let (values, threads, ran) = shared_with_a_lender(true);
         assert!(ran);
         assert_eq!(values, (0..8).map(|i| i * i).collect::<Vec<_>>());
         let me = std::thread::current().id();
         assert!(threads.iter().all(|t| *t == me));
+    }
+
+    #[test]
+    fn idle_workers_of_the_pool_take_part_without_the_board() {
+        let _board = board_test();
+        let pool = Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(2)
+                .build()
+                .expect("a pool of two threads"),
+        );
+        // Task 0 waits until the pool's other worker has run a task (lenders of other tests
+        // serve the same board, so only a worker of this pool counts).
+        let other_ran = Arc::new(AtomicBool::new(false));
+        let (flag, inner) = (other_ran.clone(), pool.clone());
+        pool.install(move || {
+            let owner = std::thread::current().id();
+            share(4, move |i| {
+                let me = std::thread::current().id();
+                if me == owner && i == 0 {
+                    wait_for(&flag);
+                } else if me != owner && inner.current_thread_index().is_some() {
+                    flag.store(true, Ordering::Release);
+                }
+            })
+        });
+        assert!(other_ran.load(Ordering::Acquire));
     }
 
     #[test]

@@ -149,6 +149,8 @@ iterations = 5
             bad.ends_with("system.toy.damping: must be in [0, 10] (got -1)"),
             "{bad}"
         );
+        // Its trial jobs lend their workers: keep the pool's tests of the board apart.
+        let _board = crate::pool::board_test();
         let result = crate::runner::run(&spec, &indicatif::ProgressBar::hidden(), false).unwrap();
         let last: Vec<_> = result
             .records
