@@ -24,6 +24,21 @@ use std::sync::{Arc, Mutex, PoisonError};
 thread_local! {
     /// Whether the job running on this thread lends it ([`lending`]).
     static LENDING: Cell<bool> = const { Cell::new(false) };
+    /// Whether this thread is one of the scheduler's workers ([`scheduled`]).
+    static SCHEDULED: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `worker` as one of the scheduler's workers: [`share`] inside it uses the board
+/// (where lending jobs and waiting workers find the tasks) instead of rayon.
+pub fn scheduled<R>(worker: impl FnOnce() -> R) -> R {
+    struct Unset(bool);
+    impl Drop for Unset {
+        fn drop(&mut self) {
+            SCHEDULED.with(|s| s.set(self.0));
+        }
+    }
+    let _unset = Unset(SCHEDULED.with(|s| s.replace(true)));
+    worker()
 }
 
 /// Work on the board: tasks anyone may take.
@@ -69,14 +84,21 @@ impl<R: Send, F: Fn(usize) -> R + Send + Sync> Offer for Shared<R, F> {
 }
 
 /// `task(i)` for i = 0..count, in any order and on any thread, with the results in index
-/// order. The caller runs tasks until none is left untaken, while lending workers ([`lend`])
-/// and waiting ones ([`help_until`]) take others; it then waits for the ones they hold.
-/// Each task must give the same result wherever it runs.
+/// order. On a scheduler worker ([`scheduled`]) the tasks go on the board: the caller runs
+/// tasks until none is left untaken, while lending workers ([`lend`]) and waiting ones
+/// ([`help_until`]) take others; it then waits for the ones they hold. Elsewhere they run as
+/// a rayon parallel iterator. Each task must give the same result wherever it runs.
 pub fn share<R, F>(count: usize, task: F) -> Vec<R>
 where
     R: Send + 'static,
     F: Fn(usize) -> R + Send + Sync + 'static,
 {
+    if !SCHEDULED.with(Cell::get) {
+        // Outside the scheduler's jobs nobody lends, and the pool's other workers are idle:
+        // a parallel iterator is what they take.
+        use rayon::prelude::*;
+        return (0..count).into_par_iter().map(task).collect();
+    }
     let job = Arc::new(Shared {
         task,
         next: AtomicUsize::new(0),
@@ -88,15 +110,6 @@ where
         let mut b = board();
         b.push(offer.clone());
         OFFERS.store(b.len(), Ordering::Release);
-    }
-    // Outside the scheduler's jobs (a command that builds an expert alone) the pool's other
-    // workers are idle, and idle workers take rayon tasks, not the board: give them some
-    // that serve this job. Nobody waits for them; one that starts late finds no task left.
-    if rayon::current_thread_index().is_some() {
-        for _ in 1..rayon::current_num_threads().min(count) {
-            let job = job.clone();
-            rayon::spawn(move || while job.run_next() {});
-        }
     }
     while job.run_next() {}
     {
@@ -219,16 +232,18 @@ mod tests {
             })
         };
         let flag = lender_ran.clone();
-        let out = share(8, move |i| {
-            let me = std::thread::current().id();
-            if me == owner && i == 0 {
-                wait_for(&flag);
-            }
-            if me != owner {
-                flag.store(true, Ordering::Release);
-                assert!(!panic_off_owner, "a task that fails away from its owner");
-            }
-            (i * i, me)
+        let out = scheduled(|| {
+            share(8, move |i| {
+                let me = std::thread::current().id();
+                if me == owner && i == 0 {
+                    wait_for(&flag);
+                }
+                if me != owner {
+                    flag.store(true, Ordering::Release);
+                    assert!(!panic_off_owner, "a task that fails away from its owner");
+                }
+                (i * i, me)
+            })
         });
         finished.store(true, Ordering::Release);
         let ran = lender.join().expect("the lender does not panic");
@@ -261,30 +276,15 @@ mod tests {
     }
 
     #[test]
-    fn idle_workers_of_the_pool_take_part_without_the_board() {
+    fn outside_the_scheduler_share_is_a_parallel_map_in_order() {
         let _board = board_test();
-        let pool = Arc::new(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(2)
-                .build()
-                .expect("a pool of two threads"),
+        let squares = share(100, |i| i * i);
+        assert_eq!(squares, (0..100).map(|i| i * i).collect::<Vec<_>>());
+        assert_eq!(
+            OFFERS.load(Ordering::Acquire),
+            0,
+            "nothing went on the board"
         );
-        // Task 0 waits until the pool's other worker has run a task (lenders of other tests
-        // serve the same board, so only a worker of this pool counts).
-        let other_ran = Arc::new(AtomicBool::new(false));
-        let (flag, inner) = (other_ran.clone(), pool.clone());
-        pool.install(move || {
-            let owner = std::thread::current().id();
-            share(4, move |i| {
-                let me = std::thread::current().id();
-                if me == owner && i == 0 {
-                    wait_for(&flag);
-                } else if me != owner && inner.current_thread_index().is_some() {
-                    flag.store(true, Ordering::Release);
-                }
-            })
-        });
-        assert!(other_ran.load(Ordering::Acquire));
     }
 
     #[test]

@@ -269,33 +269,36 @@ pub fn run_points_with<E: Send>(
     // One worker loop per thread of the pool. A broadcast, unlike a parallel iterator, cannot
     // hand a worker loop to a thread that is already inside a job (one waiting in a join,
     // or lending, see `crate::pool`), which would nest the loop in that job.
-    rayon::broadcast(|_| loop {
-        if stop.load(Ordering::Relaxed) {
-            return;
-        }
-        let Some(&(p, job)) = jobs.get(next.fetch_add(1, Ordering::Relaxed)) else {
-            // No job left to start: help the ones still running until they end.
-            crate::pool::help_until(|| {
-                (finished.load(Ordering::Acquire) == jobs.len()).then_some(())
-            });
-            return;
-        };
-        let point = &points[p];
-        if lock(&point.failed).is_none() {
-            let ran = catch_unwind(AssertUnwindSafe(|| point.run(job, options, &tick)));
-            if let Err(payload) = ran {
-                let message = panic_message(payload.as_ref());
-                lock(&point.failed).get_or_insert(message);
+    rayon::broadcast(|_| {
+        crate::pool::scheduled(|| loop {
+            if stop.load(Ordering::Relaxed) {
+                return;
             }
-        }
-        finished.fetch_add(1, Ordering::AcqRel);
-        if point.remaining.fetch_sub(1, Ordering::AcqRel) != 1 || lock(&point.failed).is_some() {
-            continue;
-        }
-        if let Err(e) = done(p, point.result()) {
-            stop.store(true, Ordering::Relaxed);
-            lock(&error).get_or_insert(e);
-        }
+            let Some(&(p, job)) = jobs.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                // No job left to start: help the ones still running until they end.
+                crate::pool::help_until(|| {
+                    (finished.load(Ordering::Acquire) == jobs.len()).then_some(())
+                });
+                return;
+            };
+            let point = &points[p];
+            if lock(&point.failed).is_none() {
+                let ran = catch_unwind(AssertUnwindSafe(|| point.run(job, options, &tick)));
+                if let Err(payload) = ran {
+                    let message = panic_message(payload.as_ref());
+                    lock(&point.failed).get_or_insert(message);
+                }
+            }
+            finished.fetch_add(1, Ordering::AcqRel);
+            if point.remaining.fetch_sub(1, Ordering::AcqRel) != 1 || lock(&point.failed).is_some()
+            {
+                continue;
+            }
+            if let Err(e) = done(p, point.result()) {
+                stop.store(true, Ordering::Relaxed);
+                lock(&error).get_or_insert(e);
+            }
+        })
     });
     bar.finish_and_clear();
     if let Some(e) = error.into_inner().unwrap_or_else(PoisonError::into_inner) {
