@@ -6,8 +6,9 @@
 //! stolen only by an *idle* worker, and a worker deep in a long trial job never is, so on few
 //! threads the expert's chain set the wall time of a run.
 //!
-//! So the expert offers such work on a board ([`share`]: tasks 0..count, each taken once by
-//! whoever comes first), and the trial jobs, which run inside [`lending`], call [`lend`]
+//! So on the scheduler's workers ([`scheduled`]) the expert offers such work on a board
+//! ([`share`]: tasks 0..count, each taken once by whoever comes first; elsewhere `share` is a
+//! plain rayon parallel map), and the trial jobs, which run inside [`lending`], call [`lend`]
 //! between the time steps of their roll-outs: it runs the board's tasks, if there are any,
 //! before returning. Only the board is served — never a rayon task of another trial, which
 //! could be long and hold up the lender's own trial while its owner waits for it (that cost
