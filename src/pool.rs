@@ -21,6 +21,7 @@ use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::LocalKey;
 
 thread_local! {
     /// Whether the job running on this thread lends it ([`lending`]).
@@ -32,14 +33,19 @@ thread_local! {
 /// Runs `worker` as one of the scheduler's workers: [`share`] inside it uses the board
 /// (where lending jobs and waiting workers find the tasks) instead of rayon.
 pub fn scheduled<R>(worker: impl FnOnce() -> R) -> R {
-    struct Unset(bool);
-    impl Drop for Unset {
+    with_flag(&SCHEDULED, true, worker)
+}
+
+/// Runs `f` with the thread-local `flag` set to `value`, restored afterwards (on unwind too).
+fn with_flag<R>(flag: &'static LocalKey<Cell<bool>>, value: bool, f: impl FnOnce() -> R) -> R {
+    struct Restore(&'static LocalKey<Cell<bool>>, bool);
+    impl Drop for Restore {
         fn drop(&mut self) {
-            SCHEDULED.with(|s| s.set(self.0));
+            self.0.with(|c| c.set(self.1));
         }
     }
-    let _unset = Unset(SCHEDULED.with(|s| s.replace(true)));
-    worker()
+    let _restore = Restore(flag, flag.with(|c| c.replace(value)));
+    f()
 }
 
 /// Work on the board: tasks anyone may take.
@@ -150,8 +156,7 @@ fn serve_board() -> bool {
 
 /// Runs `job` with this thread lent to the experts: [`lend`] inside it serves the board.
 pub fn lending<R>(job: impl FnOnce() -> R) -> R {
-    let _restore = Restore(LENDING.with(|l| l.replace(true)));
-    job()
+    with_flag(&LENDING, true, job)
 }
 
 /// Inside [`lending`]: runs the board's tasks until none is left untaken. Elsewhere, or with
@@ -178,16 +183,7 @@ pub fn help_until<T>(mut ready: impl FnMut() -> Option<T>) -> T {
 
 /// Runs `f` with lending off on this thread (restored afterwards).
 pub fn not_lending<R>(f: impl FnOnce() -> R) -> R {
-    let _restore = Restore(LENDING.with(|l| l.replace(false)));
-    f()
-}
-
-/// Puts the lending flag back when dropped.
-struct Restore(bool);
-impl Drop for Restore {
-    fn drop(&mut self) {
-        LENDING.with(|l| l.set(self.0));
-    }
+    with_flag(&LENDING, false, f)
 }
 
 /// Held by every unit test that counts who ran the board's tasks, and by unit tests whose

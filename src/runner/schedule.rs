@@ -267,8 +267,8 @@ pub fn run_points_with<E: Send>(
     let error: Mutex<Option<E>> = Mutex::new(None);
     let tick = || bar.inc(1);
     // One worker loop per thread of the pool. A broadcast, unlike a parallel iterator, cannot
-    // hand a worker loop to a thread that is already inside a job (one waiting in a join,
-    // or lending, see `crate::pool`), which would nest the loop in that job.
+    // hand a worker loop to a thread that is already inside a job (one waiting in a join
+    // runs pending tasks), which would nest the loop in that job.
     rayon::broadcast(|_| {
         crate::pool::scheduled(|| loop {
             if stop.load(Ordering::Relaxed) {
