@@ -20,7 +20,7 @@
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::thread::LocalKey;
 
 thread_local! {
@@ -59,12 +59,18 @@ static BOARD: Mutex<Vec<Arc<dyn Offer>>> = Mutex::new(Vec::new());
 /// `BOARD.len()`, read without the lock by [`lend`].
 static OFFERS: AtomicUsize = AtomicUsize::new(0);
 
-fn board() -> std::sync::MutexGuard<'static, Vec<Arc<dyn Offer>>> {
-    BOARD.lock().unwrap_or_else(PoisonError::into_inner)
+/// The lock of `m`, also when a panicking holder poisoned it (every critical section here
+/// leaves its data whole).
+fn locked<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn board() -> MutexGuard<'static, Vec<Arc<dyn Offer>>> {
+    locked(&BOARD)
 }
 
 /// Tasks 0..count of `task`, each run once, and their results.
-struct Shared<R, F> {
+struct Tasks<R, F> {
     task: F,
     next: AtomicUsize,
     /// Tasks finished (or panicked) so far.
@@ -72,7 +78,7 @@ struct Shared<R, F> {
     results: Vec<Mutex<Option<R>>>,
 }
 
-impl<R: Send, F: Fn(usize) -> R + Send + Sync> Offer for Shared<R, F> {
+impl<R: Send, F: Fn(usize) -> R + Send + Sync> Offer for Tasks<R, F> {
     fn run_next(&self) -> bool {
         let i = self.next.fetch_add(1, Ordering::AcqRel);
         if i >= self.results.len() {
@@ -81,9 +87,7 @@ impl<R: Send, F: Fn(usize) -> R + Send + Sync> Offer for Shared<R, F> {
         // A panic in a lender's hands leaves the slot empty: the owner runs the task again
         // itself, so the panic surfaces in the owner's job, not in the lender's.
         if let Ok(r) = catch_unwind(AssertUnwindSafe(|| (self.task)(i))) {
-            *self.results[i]
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner) = Some(r);
+            *locked(&self.results[i]) = Some(r);
         }
         self.done.fetch_add(1, Ordering::AcqRel);
         true
@@ -106,7 +110,7 @@ where
         use rayon::prelude::*;
         return (0..count).into_par_iter().map(task).collect();
     }
-    let job = Arc::new(Shared {
+    let job = Arc::new(Tasks {
         task,
         next: AtomicUsize::new(0),
         done: AtomicUsize::new(0),
@@ -129,10 +133,7 @@ where
     }
     (0..count)
         .map(|i| {
-            let slot = job.results[i]
-                .lock()
-                .unwrap_or_else(PoisonError::into_inner)
-                .take();
+            let slot = locked(&job.results[i]).take();
             slot.unwrap_or_else(|| (job.task)(i))
         })
         .collect()
@@ -190,9 +191,9 @@ pub fn not_lending<R>(f: impl FnOnce() -> R) -> R {
 /// jobs lend (a scheduler run): the board is global to the test process, so a lender of one
 /// test would otherwise take another test's tasks.
 #[cfg(test)]
-pub(crate) fn board_test() -> std::sync::MutexGuard<'static, ()> {
+pub(crate) fn board_test() -> MutexGuard<'static, ()> {
     static BOARD_TESTS: Mutex<()> = Mutex::new(());
-    BOARD_TESTS.lock().unwrap_or_else(PoisonError::into_inner)
+    locked(&BOARD_TESTS)
 }
 
 #[cfg(test)]
