@@ -460,7 +460,9 @@ impl Fit for RffFit {
         }
         let lambda = self.alpha * self.stats.rows as f64;
         let penalty = vec![lambda; self.width()];
-        let weights = self.statistics().solve(&penalty);
+        let weights = self
+            .statistics()
+            .solve(&penalty, &|| self.statistics().gram);
         // The factorisation's products may leave the AVX state dirty for the caller.
         clear_avx_upper();
         Ok(Learned::Rff(RffModel::new(

@@ -147,7 +147,9 @@ impl RffModel {
     }
 
     /// [`Model::predict_batch`]: every state of the batch at once on lanes
-    /// (`block::predict`).
+    /// (`block::predict`); with AVX-512 a remainder of at most 4 states after the full
+    /// 8-lane groups goes to AVX2's 4 lanes ([`crate::simd::split_lanes`]: half the wasted
+    /// lanes for batches of 2, 4, 10, …; the same bits).
     pub fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         let b = x.len().checked_div(self.n_x).unwrap_or(0);
         assert!(
@@ -157,7 +159,15 @@ impl RffModel {
             u.len(),
             out.len()
         );
-        block::predict(crate::simd::isa(), &self.layout, x, u, out);
+        let (n, m) = (self.n_x, self.n_u);
+        let (wide, rest) = crate::simd::split_lanes(crate::simd::isa(), b);
+        let (x0, x1) = x.split_at(wide * n);
+        let (u0, u1) = u.split_at(wide * m);
+        let (o0, o1) = out.split_at_mut(wide * n);
+        block::predict(crate::simd::isa(), &self.layout, x0, u0, o0);
+        if wide < b {
+            block::predict(rest, &self.layout, x1, u1, o1);
+        }
     }
 
     /// [`Model::jacobians`]: ∂Δ/∂z̃ = Wφᵀ·diag(−√(2/D)·sin(Ωz̃ + b))·Ω (+ W_zᵀ), then ÷ s_j

@@ -177,7 +177,10 @@ impl Fit for RidgeFit {
     }
 
     fn solve(&self) -> Result<Learned, FitError> {
-        let w = self.stats.clone().solve(&self.penalty)?;
+        let w = self
+            .stats
+            .clone()
+            .solve(&self.penalty, &|| self.stats.gram.clone())?;
         Ok(Learned::Ridge(RidgeModel::new(
             w,
             self.scaler.clone(),
