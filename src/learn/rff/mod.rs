@@ -413,9 +413,20 @@ impl RffFit {
         clear_avx_upper();
     }
 
-    /// G and C of every row added so far, the pending ones included.
+    /// G (its lower triangle; the strict upper one zero) and C of every row added so far,
+    /// the pending ones included. Copies only the triangle the solve reads (faer's `clone`
+    /// goes entry by entry).
     fn statistics(&self) -> NormalEquations {
-        let mut stats = self.stats.clone();
+        let p = self.stats.gram.nrows();
+        let mut gram = Mat::zeros(p, p);
+        gram.copy_from_triangular_lower(&self.stats.gram);
+        let mut cross = Mat::zeros(p, self.stats.cross.ncols());
+        cross.copy_from(&self.stats.cross);
+        let mut stats = NormalEquations {
+            gram,
+            cross,
+            rows: self.stats.rows,
+        };
         self.accumulate(&self.pending_z, &self.pending_y, &mut stats);
         stats
     }
