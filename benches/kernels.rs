@@ -1,7 +1,9 @@
 //! The lane kernels and the Gram update: the cartpole's and the arm's batched control
 //! period per lane (each instruction set; the arm also against its scalar reference), RFF predictions of a block of states against one at a time, and
 //! the RFF Gram update in GFLOP/s (criterion's `elem/s` is FLOP/s there: the flops of the
-//! lower triangle of ΨᵀΨ and of ΨᵀY). `cargo bench --bench kernels`.
+//! lower triangle of ΨᵀΨ and of ΨᵀY), and the machine's peak rate of fused multiply-adds
+//! (`fma_peak`, GFLOP/s as `elem/s`), the ceiling those rates are judged against.
+//! `cargo bench --bench kernels`.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -168,5 +170,74 @@ fn gram_update(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cartpole_step, arm_step, rff_predict, gram_update);
+/// `rounds` × 16 independent chains of 8-lane fused multiply-adds (AVX-512): 256 flops per
+/// round, no memory traffic, as many chains as hide the FMA latency on both units.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn fma_chains_avx512(rounds: usize, a: f64, b: f64) -> f64 {
+    use std::arch::x86_64::*;
+    let (a, b) = (_mm512_set1_pd(a), _mm512_set1_pd(b));
+    let mut acc = [_mm512_set1_pd(0.0); 16];
+    for _ in 0..rounds {
+        for x in &mut acc {
+            *x = _mm512_fmadd_pd(a, *x, b);
+        }
+    }
+    acc.iter().map(|x| _mm512_reduce_add_pd(*x)).sum()
+}
+
+/// [`fma_chains_avx512`] on 4-lane AVX2 registers, 12 chains: 96 flops per round.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn fma_chains_avx2(rounds: usize, a: f64, b: f64) -> f64 {
+    use std::arch::x86_64::*;
+    let (a, b) = (_mm256_set1_pd(a), _mm256_set1_pd(b));
+    let mut acc = [_mm256_set1_pd(0.0); 12];
+    for _ in 0..rounds {
+        for x in &mut acc {
+            *x = _mm256_fmadd_pd(a, *x, b);
+        }
+    }
+    let mut lanes = [0.0; 4];
+    let mut sum = 0.0;
+    for x in acc {
+        // SAFETY: `lanes` holds 4 writable f64.
+        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), x) };
+        sum += lanes.iter().sum::<f64>();
+    }
+    sum
+}
+
+fn fma_peak(c: &mut Criterion) {
+    let rounds = 100_000;
+    let mut g = c.benchmark_group("fma_peak");
+    g.measurement_time(Duration::from_secs(3));
+    #[cfg(target_arch = "x86_64")]
+    {
+        if Isa::Avx512.is_supported() {
+            g.throughput(Throughput::Elements((rounds * 256) as u64));
+            g.bench_function("avx512/16_chains", |b| {
+                // SAFETY: the processor supports AVX-512 F (checked).
+                b.iter(|| unsafe { fma_chains_avx512(rounds, black_box(0.999_999), 1e-3) })
+            });
+        }
+        if Isa::Avx2.is_supported() {
+            g.throughput(Throughput::Elements((rounds * 96) as u64));
+            g.bench_function("avx2/12_chains", |b| {
+                // SAFETY: the processor supports AVX2 and FMA (checked).
+                b.iter(|| unsafe { fma_chains_avx2(rounds, black_box(0.999_999), 1e-3) })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    cartpole_step,
+    arm_step,
+    rff_predict,
+    gram_update,
+    fma_peak
+);
 criterion_main!(benches);
