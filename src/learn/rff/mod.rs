@@ -420,11 +420,9 @@ impl RffFit {
         let p = self.stats.gram.nrows();
         let mut gram = Mat::zeros(p, p);
         gram.copy_from_triangular_lower(&self.stats.gram);
-        let mut cross = Mat::zeros(p, self.stats.cross.ncols());
-        cross.copy_from(&self.stats.cross);
         let mut stats = NormalEquations {
             gram,
-            cross,
+            cross: self.stats.cross.clone(),
             rows: self.stats.rows,
         };
         self.accumulate(&self.pending_z, &self.pending_y, &mut stats);

@@ -148,8 +148,8 @@ impl RffModel {
 
     /// [`Model::predict_batch`]: every state of the batch at once on lanes
     /// (`block::predict`); with AVX-512 a remainder of at most 4 states after the full
-    /// 8-lane groups goes to AVX2's 4 lanes ([`crate::simd::split_lanes`]: half the wasted
-    /// lanes for batches of 2, 4, 10, …; the same bits).
+    /// 8-lane groups goes to AVX2's 4 lanes ([`crate::simd::split_lanes`]: fewer idle lanes
+    /// for batches of 2, 4, 10, …; the same bits).
     pub fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         let b = x.len().checked_div(self.n_x).unwrap_or(0);
         assert!(
