@@ -108,13 +108,37 @@ fn wild_lanes<V: Lanes>(x: V, s: V, c: V) -> (V, V) {
             (ss[l], cs[l]) = (0.0, 1.0);
         } else if x.is_finite() && x.abs() > HUGE {
             // fmod is exact; the remainder is of x modulo 2π as rounded, not of the true 2π.
-            let (s, c) = sin_cos_reduced(x % std::f64::consts::TAU);
+            let (s, c) = sin_cos_reduced(fmod_tau(x));
             (ss[l], cs[l]) = (s, c);
         } else if x.is_nan() || x.abs() > REDUCED_LIMIT {
             (ss[l], cs[l]) = x.sin_cos();
         }
     }
     (V::load(&ss), V::load(&cs))
+}
+
+/// `x % τ` (fmod by the double nearest 2π) for finite 2²⁷ < |x| < 2⁵³, with the same bits
+/// and a few operations instead of the library's bit-by-bit long division. The quotient
+/// q = trunc(|x|/τ) is off by at most one (|x|/τ < 2⁵¹ rounds by ≤ 1/8); a − q·τ with the
+/// product split exactly (q·τ = p + e, `mul_add`) is exact when it lies in [−τ, 2τ), since
+/// the true remainder is a multiple of τ's ulp 2⁻⁵⁰ below 8; one step of q corrects it.
+/// Inline, so a dispatched kernel's `mul_add` is one instruction.
+#[inline(always)]
+fn fmod_tau(x: f64) -> f64 {
+    const TAU: f64 = std::f64::consts::TAU;
+    let a = x.abs();
+    let rem = |q: f64| {
+        let p = q * TAU;
+        (a - p) - q.mul_add(TAU, -p)
+    };
+    let q = (a / TAU).trunc();
+    let mut r = rem(q);
+    if r < 0.0 {
+        r = rem(q - 1.0);
+    } else if r >= TAU {
+        r = rem(q + 1.0);
+    }
+    r.copysign(x)
 }
 
 /// cos of every lane (the cos half of [`sin_cos`], the same bits).
@@ -155,6 +179,8 @@ crate::simd::lane_dispatch! {
 mod tests {
     use super::*;
     use crate::simd::Isa;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// Arguments over the cartpole's and the features' ranges, edges included.
     fn arguments() -> Vec<f64> {
@@ -212,6 +238,45 @@ mod tests {
             assert_eq!(sin_cos(x), (0.0, 1.0));
         }
         assert!(sin_cos(f64::INFINITY).0.is_nan());
+    }
+
+    #[test]
+    fn the_quick_fmod_has_the_bits_of_fmod() {
+        let tau = std::f64::consts::TAU;
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut xs: Vec<f64> = (0..200_000)
+            .map(|_| {
+                let e = rng.random_range(27.0..53.0);
+                let x = 2f64.powf(e) * rng.random_range(1.0..2.0);
+                if rng.random_bool(0.5) {
+                    -x
+                } else {
+                    x
+                }
+            })
+            .filter(|x| x.abs() > HUGE && x.abs() < PHASELESS)
+            .collect();
+        // Multiples of τ and their neighbours (remainders 0, just below τ, just above 0).
+        for k in [2.2e7, 1e9, 3.3e12, 1.4e15] {
+            let m = (k * tau).round();
+            for x in [
+                m,
+                m.next_up(),
+                m.next_down(),
+                (k.round() * tau),
+                -(k.round() * tau),
+            ] {
+                xs.push(x);
+            }
+        }
+        xs.extend([
+            HUGE.next_up(),
+            PHASELESS.next_down(),
+            -PHASELESS.next_down(),
+        ]);
+        for x in xs {
+            assert_eq!(fmod_tau(x).to_bits(), (x % tau).to_bits(), "x = {x:e}");
+        }
     }
 
     #[test]
