@@ -58,48 +58,76 @@ impl FeatureRows {
     }
 
     /// cos(ω_k·z + b_k) for every padded feature k and lane: `z` holds the d inputs of the
-    /// lanes, `out` the `padded` results. Two chunks at a time: eight independent
-    /// multiply-add chains per lane keep both FMA units busy (four cannot hide their
-    /// latency). Each feature's sum runs over j = 0..d in the same order either way.
-    /// Lane kernel (inline).
+    /// lanes (input j's lanes at `j · LANES`), `out` the `padded` results (feature k's lanes
+    /// at `k · LANES`). Two chunks at a time: eight independent multiply-add chains per lane
+    /// keep both FMA units busy (four cannot hide their latency). Each feature's sum runs
+    /// over j = 0..d in the same order either way. Lane kernel (inline).
     #[inline(always)]
-    fn cos_lanes<V: Lanes>(&self, z: &[V], out: &mut [V]) {
+    fn cos_lanes<V: Lanes>(&self, z: &[f64], out: &mut [f64]) {
         const PAIR: usize = 2 * FEATURE_CHUNK;
-        let d = self.dim;
+        let (d, l) = (self.dim, V::LANES);
         let chunks = self.omega.chunks_exact(d * PAIR);
         let tail_omega = chunks.remainder();
         let phases = self.phase.as_chunks::<PAIR>();
-        let outs = out.as_chunks_mut::<PAIR>();
-        for ((w, ph), o) in chunks.zip(phases.0).zip(outs.0) {
+        let mut outs = out.chunks_exact_mut(PAIR * l);
+        for ((w, ph), o) in chunks.zip(phases.0).zip(&mut outs) {
             let (w0, w1) = w.split_at(d * FEATURE_CHUNK);
             let mut pre = ph.map(V::splat);
             for ((zj, a), b) in z
-                .iter()
+                .chunks_exact(l)
                 .zip(w0.as_chunks::<FEATURE_CHUNK>().0)
                 .zip(w1.as_chunks::<FEATURE_CHUNK>().0)
             {
+                let zj = V::load(zj);
                 for i in 0..FEATURE_CHUNK {
-                    pre[i] = V::splat(a[i]).mul_add(*zj, pre[i]);
-                    pre[FEATURE_CHUNK + i] = V::splat(b[i]).mul_add(*zj, pre[FEATURE_CHUNK + i]);
+                    pre[i] = V::splat(a[i]).mul_add(zj, pre[i]);
+                    pre[FEATURE_CHUNK + i] = V::splat(b[i]).mul_add(zj, pre[FEATURE_CHUNK + i]);
                 }
             }
-            for i in 0..PAIR {
-                o[i] = cos(pre[i]);
+            for (i, p) in pre.into_iter().enumerate() {
+                cos(p).store(&mut o[i * l..]);
             }
         }
         // An odd last chunk of four features.
         if !tail_omega.is_empty() {
             let mut pre: [V; FEATURE_CHUNK] = std::array::from_fn(|i| V::splat(phases.1[i]));
-            for (zj, a) in z.iter().zip(tail_omega.as_chunks::<FEATURE_CHUNK>().0) {
+            for (zj, a) in z
+                .chunks_exact(l)
+                .zip(tail_omega.as_chunks::<FEATURE_CHUNK>().0)
+            {
+                let zj = V::load(zj);
                 for i in 0..FEATURE_CHUNK {
-                    pre[i] = V::splat(a[i]).mul_add(*zj, pre[i]);
+                    pre[i] = V::splat(a[i]).mul_add(zj, pre[i]);
                 }
             }
-            for (o, p) in outs.1.iter_mut().zip(pre) {
-                *o = cos(p);
+            let o = outs.into_remainder();
+            for (i, p) in pre.into_iter().enumerate() {
+                cos(p).store(&mut o[i * l..]);
             }
         }
     }
+}
+
+thread_local! {
+    /// Each thread's scratch for the lane kernels (inputs and features of a group of
+    /// states), grown as needed and reused, so a batch allocates and clears nothing.
+    static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// This thread's scratch with at least `len` values (taken out of the thread-local; give it
+/// back with [`give_back`]). The hot loops stay in the calling kernel: a closure passed
+/// into the thread-local would be compiled without the kernel's vector instructions.
+fn take_scratch(len: usize) -> Vec<f64> {
+    let mut buf = SCRATCH.with_borrow_mut(std::mem::take);
+    if buf.len() < len {
+        buf.resize(len, 0.0);
+    }
+    buf
+}
+
+/// Returns the scratch taken by [`take_scratch`] for the next kernel call on this thread.
+fn give_back(buf: Vec<f64>) {
+    SCRATCH.with_borrow_mut(|b| *b = buf);
 }
 
 /// Writes s·cos(Ωz_r + b) of rows r = 0..rows of `z` (row-major, d per row) into column k
@@ -114,26 +142,29 @@ fn features_kernel<V: Lanes>(
     ld: usize,
 ) {
     let (d, w) = (f.dim, V::LANES);
-    let mut zl = vec![V::splat(0.0); d];
-    let mut cs = vec![V::splat(0.0); f.padded];
-    let mut lane = [0.0; 8];
-    let mut r0 = 0;
-    while r0 < rows {
-        let k = (rows - r0).min(w);
-        for (j, zj) in zl.iter_mut().enumerate() {
-            for (l, v) in lane.iter_mut().enumerate().take(w) {
-                *v = z[(r0 + l.min(k - 1)) * d + j];
+    let mut scratch = take_scratch((d + f.padded) * w);
+    {
+        let (zl, rest) = scratch.split_at_mut(d * w);
+        let cs = &mut rest[..f.padded * w];
+        let mut lane = [0.0; 8];
+        let mut r0 = 0;
+        while r0 < rows {
+            let k = (rows - r0).min(w);
+            for (j, zj) in zl.chunks_exact_mut(w).enumerate() {
+                for (l, v) in zj.iter_mut().enumerate() {
+                    *v = z[(r0 + l.min(k - 1)) * d + j];
+                }
             }
-            *zj = V::load(&lane);
+            f.cos_lanes::<V>(zl, cs);
+            let s = V::splat(scale);
+            for (c, v) in cs.chunks_exact(w).take(f.count).enumerate() {
+                V::load(v).mul(s).store(&mut lane);
+                psi[c * ld + r0..c * ld + r0 + k].copy_from_slice(&lane[..k]);
+            }
+            r0 += k;
         }
-        f.cos_lanes(&zl, &mut cs);
-        let s = V::splat(scale);
-        for (c, v) in cs.iter().take(f.count).enumerate() {
-            v.mul(s).store(&mut lane);
-            psi[c * ld + r0..c * ld + r0 + k].copy_from_slice(&lane[..k]);
-        }
-        r0 += k;
     }
+    give_back(scratch);
 }
 
 crate::simd::lane_dispatch! {
@@ -213,53 +244,60 @@ fn predict_kernel<V: Lanes>(p: &PredictLayout, x: &[f64], u: &[f64], out: &mut [
     let (n, d, w) = (p.n, p.rows.dim, V::LANES);
     let m = d - n;
     let states = x.len().checked_div(n).unwrap_or(0);
-    let mut zl = vec![V::splat(0.0); d];
-    let mut cs = vec![V::splat(0.0); p.rows.padded];
     let feature_w = p.rows.padded * OUTPUT_CHUNK;
-    let mut lane = [0.0; 8];
-    let mut s0 = 0;
-    while s0 < states {
-        let k = (states - s0).min(w);
-        for (j, zj) in zl.iter_mut().enumerate() {
-            for (l, v) in lane.iter_mut().enumerate().take(w) {
-                let s = s0 + l.min(k - 1);
-                *v = if j < n {
-                    x[s * n + j]
-                } else {
-                    u[s * m + j - n]
-                };
+    let mut scratch = take_scratch((d + p.rows.padded) * w);
+    {
+        let (zl, rest) = scratch.split_at_mut(d * w);
+        let cs = &mut rest[..p.rows.padded * w];
+        let mut lane = [0.0; 8];
+        let mut s0 = 0;
+        while s0 < states {
+            let k = (states - s0).min(w);
+            for (j, zj) in zl.chunks_exact_mut(w).enumerate() {
+                for (l, v) in lane.iter_mut().enumerate().take(w) {
+                    let s = s0 + l.min(k - 1);
+                    *v = if j < n {
+                        x[s * n + j]
+                    } else {
+                        u[s * m + j - n]
+                    };
+                }
+                V::load(&lane)
+                    .sub(V::splat(p.mean[j]))
+                    .div(V::splat(p.std[j]))
+                    .store(zj);
             }
-            *zj = V::load(&lane)
-                .sub(V::splat(p.mean[j]))
-                .div(V::splat(p.std[j]));
+            p.rows.cos_lanes::<V>(zl, cs);
+            let blocks = p.linear.chunks_exact(d * OUTPUT_CHUNK);
+            let feats = p.weights.chunks_exact(feature_w);
+            let intercepts = p.intercept.as_chunks::<OUTPUT_CHUNK>().0;
+            for (o, ((lin, wf), b)) in blocks.zip(feats).zip(intercepts).enumerate() {
+                let mut acc = b.map(V::splat);
+                for (zj, wj) in zl.chunks_exact(w).zip(lin.as_chunks::<OUTPUT_CHUNK>().0) {
+                    let zj = V::load(zj);
+                    for i in 0..OUTPUT_CHUNK {
+                        acc[i] = V::splat(wj[i]).mul_add(zj, acc[i]);
+                    }
+                }
+                for (c, wk) in cs.chunks_exact(w).zip(wf.as_chunks::<OUTPUT_CHUNK>().0) {
+                    let c = V::load(c);
+                    for i in 0..OUTPUT_CHUNK {
+                        acc[i] = V::splat(wk[i]).mul_add(c, acc[i]);
+                    }
+                }
+                let first = o * OUTPUT_CHUNK;
+                for (i, a) in acc.iter().enumerate().take(n.saturating_sub(first)) {
+                    a.store(&mut lane);
+                    for (l, v) in lane.iter().enumerate().take(k) {
+                        let at = (s0 + l) * n + first + i;
+                        out[at] = x[at] + v;
+                    }
+                }
+            }
+            s0 += k;
         }
-        p.rows.cos_lanes(&zl, &mut cs);
-        let blocks = p.linear.chunks_exact(d * OUTPUT_CHUNK);
-        let feats = p.weights.chunks_exact(feature_w);
-        let intercepts = p.intercept.as_chunks::<OUTPUT_CHUNK>().0;
-        for (o, ((lin, wf), b)) in blocks.zip(feats).zip(intercepts).enumerate() {
-            let mut acc = b.map(V::splat);
-            for (zj, wj) in zl.iter().zip(lin.as_chunks::<OUTPUT_CHUNK>().0) {
-                for i in 0..OUTPUT_CHUNK {
-                    acc[i] = V::splat(wj[i]).mul_add(*zj, acc[i]);
-                }
-            }
-            for (c, wk) in cs.iter().zip(wf.as_chunks::<OUTPUT_CHUNK>().0) {
-                for i in 0..OUTPUT_CHUNK {
-                    acc[i] = V::splat(wk[i]).mul_add(*c, acc[i]);
-                }
-            }
-            let first = o * OUTPUT_CHUNK;
-            for (i, a) in acc.iter().enumerate().take(n.saturating_sub(first)) {
-                a.store(&mut lane);
-                for (l, v) in lane.iter().enumerate().take(k) {
-                    let at = (s0 + l) * n + first + i;
-                    out[at] = x[at] + v;
-                }
-            }
-        }
-        s0 += k;
     }
+    give_back(scratch);
 }
 
 crate::simd::lane_dispatch! {
