@@ -190,14 +190,32 @@ fn median_distance(pairs: &PairSet, scaler: &Standardizer, seed: u64) -> f64 {
 }
 
 /// ‖z_a − z_b‖² of every pair a < b of the k rows of `zt` (column-major, d columns), in
-/// the order (0, 1), (0, 2), …, (1, 2), …, appended to `out`: rows b, b + 1, … on lanes,
-/// each lane summing its d squared differences in column order, as the scalar loop does.
+/// the order (0, 1), (0, 2), …, (1, 2), …, appended to `out`: rows b, b + 1, … on lanes (four
+/// vectors of them at a time while they last), each lane summing its d squared differences
+/// in column order, as the scalar loop does.
 #[inline(always)]
 fn squared_distances_kernel<V: Lanes>(zt: &[f64], k: usize, d: usize, out: &mut Vec<f64>) {
+    /// Lane groups summed together: independent add chains hide the adds' latency.
+    const GROUPS: usize = 4;
     let w = V::LANES;
     let mut lane = [0.0; 8];
     for a in 0..k {
         let mut b = a + 1;
+        while k - b >= GROUPS * w {
+            let mut acc = [V::splat(0.0); GROUPS];
+            for col in zt.chunks_exact(k).take(d) {
+                let za = V::splat(col[a]);
+                for (g, x) in acc.iter_mut().enumerate() {
+                    let diff = za.sub(V::load(&col[b + g * w..]));
+                    *x = x.add(diff.mul(diff));
+                }
+            }
+            for x in acc {
+                x.store(&mut lane);
+                out.extend_from_slice(&lane[..w]);
+            }
+            b += GROUPS * w;
+        }
         while b < k {
             let count = (k - b).min(w);
             let mut acc = V::splat(0.0);
