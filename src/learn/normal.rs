@@ -108,17 +108,7 @@ pub fn solve_penalized_owned(
             gram[(i, i)] += l;
         }
         if factor_in_place(gram.as_mut()) {
-            let mut w = cross.clone();
-            let par = faer::get_global_parallelism();
-            let mut mem =
-                MemBuffer::new(llt::solve::solve_in_place_scratch::<f64>(p, w.ncols(), par));
-            llt::solve::solve_in_place_with_conj(
-                gram.as_ref(),
-                Conj::No,
-                w.as_mut(),
-                par,
-                MemStack::new(&mut mem),
-            );
+            let w = solve_factored(&gram, cross);
             if w.is_all_finite() {
                 return Ok(w);
             }
@@ -149,6 +139,26 @@ fn factor_in_place(a: MatMut<'_, f64>) -> bool {
         Default::default(),
     )
     .is_ok()
+}
+
+/// W = (L Lᵀ)⁻¹ C from the factor L in the lower triangle of `l` (faer's steps and defaults,
+/// as `Llt::solve` takes them).
+fn solve_factored(l: &Mat<f64>, cross: &Mat<f64>) -> Mat<f64> {
+    let par = faer::get_global_parallelism();
+    let mut w = cross.clone();
+    let mut mem = MemBuffer::new(llt::solve::solve_in_place_scratch::<f64>(
+        l.nrows(),
+        w.ncols(),
+        par,
+    ));
+    llt::solve::solve_in_place_with_conj(
+        l.as_ref(),
+        Conj::No,
+        w.as_mut(),
+        par,
+        MemStack::new(&mut mem),
+    );
+    w
 }
 
 #[cfg(test)]
