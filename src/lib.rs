@@ -36,6 +36,7 @@ pub mod diagnose;
 pub mod error;
 pub mod experiment;
 pub mod interrupt;
+pub mod kind;
 pub mod learn;
 pub mod lock;
 pub mod model_file;

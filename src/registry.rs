@@ -1,116 +1,25 @@
-//! The registry: the closed kind enums whose TOML key picks a component, written once each
-//! in `registry!` below: the variant (and its TOML name), the `dad list` line, and from
-//! them `name`, `validate`, `build` and the `dad list` table. Adding a system is its file
-//! (the parameter struct, `validate`, `impl System`, `impl Registered`), a `mod` line in
-//! `system/mod.rs`, and one line here.
-
-use std::sync::Arc;
+//! The registry: the closed kind enums whose TOML key picks a component, each written once
+//! as a block of `kind::registry!` lines (the variant and its TOML name, the `dad list`
+//! line; from them `name`, `validate`, `build` and the `dad list` table). The systems' block
+//! is in `system/mod.rs`, where each line also declares the system's module, so adding a
+//! system is its file and one line there; the learners' and controllers' blocks are here.
 
 use faer::Col;
-use serde::{Deserialize, Serialize};
 
 use crate::control::ilqr::Ilqr;
 use crate::control::lqr::Lqr;
 use crate::control::open_loop::OpenLoop;
 use crate::control::Controller;
+use crate::kind::{entry, registry};
 use crate::learn::rff::Rff;
 use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
-use crate::system::arm::Arm;
-use crate::system::cartpole::{Cartpole, Nominal};
-use crate::system::defaults::Registered;
-use crate::system::erratic::Erratic;
-use crate::system::helicopter::Helicopter;
-use crate::system::System;
+use crate::system::cartpole::Nominal;
 use crate::task::Task;
 
 pub use crate::check::Invalid;
-
-/// One kind enum (`[kind.<name>]`) from its list of `Variant(Params) = "name", "about";`
-/// lines: the enum (serde, the TOML key picks the variant), `name`, `validate` (each
-/// parameter struct's own), `build` (an `Arc` of the kind's trait) and the kind's `dad list`
-/// entries, in order. A line may carry `#[cfg(...)]` (the test-only toy system).
-macro_rules! registry {
-    (
-        $(#[doc = $doc:literal])*
-        $enum:ident: $kind:literal => $trait:ident, $params:path {
-            $(
-                $(#[doc = $vdoc:literal])*
-                $(#[cfg($cfg:meta)])?
-                $variant:ident($ty:ty) = $name:literal, $about:literal;
-            )+
-        }
-    ) => {
-        $(#[doc = $doc])*
-        #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-        pub enum $enum {
-            $(
-                $(#[doc = $vdoc])*
-                $(#[cfg($cfg)])?
-                #[serde(rename = $name)]
-                $variant($ty),
-            )+
-        }
-
-        impl $enum {
-            /// Registry name (the TOML key).
-            pub fn name(&self) -> &'static str {
-                match self {
-                    $( $(#[cfg($cfg)])? $enum::$variant(_) => $name, )+
-                }
-            }
-            /// Checks the parameters.
-            ///
-            /// # Errors
-            /// The first invalid key.
-            pub fn validate(&self) -> Result<(), Invalid> {
-                match self {
-                    $( $(#[cfg($cfg)])? $enum::$variant(c) => c.validate(), )+
-                }
-            }
-            /// Builds the component.
-            pub fn build(&self) -> Arc<dyn $trait> {
-                match self {
-                    $( $(#[cfg($cfg)])? $enum::$variant(c) => Arc::new(c.clone()), )+
-                }
-            }
-            /// The parameters, as the kind's parameter trait.
-            pub fn params(&self) -> &dyn $params {
-                match self {
-                    $( $(#[cfg($cfg)])? $enum::$variant(c) => c, )+
-                }
-            }
-            /// The `dad list` entries of this kind, each at its defaults.
-            // One `push` per line: a `#[cfg]` can sit on a statement, not on a `vec![]` item.
-            #[allow(clippy::vec_init_then_push)]
-            fn entries() -> Vec<Entry> {
-                let mut v = Vec::new();
-                $(
-                    $(#[cfg($cfg)])?
-                    v.push(entry($kind, $name, $about, &<$ty>::default()));
-                )+
-                v
-            }
-        }
-    };
-}
-
-registry! {
-    /// `[system.<name>]`.
-    SystemConfig: "system" => System, Registered {
-        /// Cartpole swing-up (Fig. 2).
-        Cartpole(Cartpole) = "cartpole", "cartpole swing-up, RK4 (Fig. 2)";
-        /// Helicopter hover, 21-D (Fig. 3, 6).
-        Helicopter(Helicopter) = "helicopter", "helicopter hover, 21-D error-state (Fig. 3, 6)";
-        /// Videre Erratic differential-drive base, pose observed (Fig. 4).
-        Erratic(Erratic) = "erratic", "Videre Erratic base: velocity lag, limits, wheel slip; pose (x, y, θ) observed (Fig. 4)";
-        /// Baxter left arm, 7 joints under torque control (Fig. 5).
-        Baxter(Arm) = "baxter", "Baxter left arm, 7 joints, torque control against gravity, actuator noise (Fig. 5)";
-        /// A toy linear system (tests only: the one-file, one-line check of the registry).
-        #[cfg(test)]
-        Toy(crate::system::toy::Toy) = "toy", "a toy linear system (tests only)";
-    }
-}
+pub use crate::kind::Entry;
+pub use crate::system::SystemConfig;
 
 registry! {
     /// `[learner.<name>]`.
@@ -147,15 +56,18 @@ impl Default for ControllerConfig {
 }
 
 impl SystemConfig {
-    /// The system's default task over `horizon` steps ([`Registered::default_task`]).
+    /// The system's default task over `horizon` steps
+    /// ([`crate::system::defaults::Registered::default_task`]).
     pub fn default_task(&self, horizon: usize) -> Task {
         self.params().default_task(horizon)
     }
-    /// The reference tracked without `task.goal` ([`Registered::default_reference`]).
+    /// The reference tracked without `task.goal`
+    /// ([`crate::system::defaults::Registered::default_reference`]).
     pub fn default_reference(&self, horizon: usize, nominal: &Nominal) -> Vec<Col<f64>> {
         self.params().default_reference(horizon, nominal)
     }
-    /// Whether `task.nominal` applies ([`Registered::has_nominal`]).
+    /// Whether `task.nominal` applies
+    /// ([`crate::system::defaults::Registered::has_nominal`]).
     pub fn has_nominal(&self) -> bool {
         self.params().has_nominal()
     }
@@ -168,38 +80,6 @@ impl LearnerConfig {
         if let LearnerConfig::Ridge(r) = self {
             r.penalty.get_or_insert(preset.ridge_penalty());
         }
-    }
-}
-
-/// One `dad list` entry: kind, name, one-line description, and its default parameters as TOML.
-pub struct Entry {
-    /// `system`, `learner`, `controller` or `exploration`.
-    pub kind: &'static str,
-    /// Registry name.
-    pub name: &'static str,
-    /// What it is.
-    pub about: &'static str,
-    /// `[kind.name]` with every parameter at its default.
-    pub defaults: String,
-}
-
-fn entry<T: Serialize>(
-    kind: &'static str,
-    name: &'static str,
-    about: &'static str,
-    value: &T,
-) -> Entry {
-    let mut outer = toml::Table::new();
-    let mut inner = toml::Table::new();
-    if let Ok(toml::Value::Table(t)) = toml::Value::try_from(value) {
-        inner.insert(name.to_string(), toml::Value::Table(t));
-    }
-    outer.insert(kind.to_string(), toml::Value::Table(inner));
-    Entry {
-        kind,
-        name,
-        about,
-        defaults: toml::to_string(&outer).unwrap_or_default(),
     }
 }
 
@@ -259,6 +139,8 @@ pub fn entries() -> Vec<Entry> {
 
 #[cfg(test)]
 mod tests {
+    use serde::Deserialize;
+
     use super::*;
     use crate::control::explore::ExplorationConfig;
 

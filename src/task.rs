@@ -3,7 +3,7 @@
 
 use faer::{Col, ColRef};
 
-use crate::system::System;
+use crate::system::plant::System;
 
 /// Horizon, reference trajectory and quadratic cost weights.
 ///

@@ -19,6 +19,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "foundation",
         &[
             "check",
+            "kind",
             "rng",
             "profile",
             "pool",
@@ -70,14 +71,27 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The code of a file without comments and without its `#[cfg(test)]` module (tests sit at
-/// the bottom of each file).
+/// The code of a file without comments and without its `#[cfg(test)] mod` (tests sit at
+/// the bottom of each file; a `#[cfg(test)]` on anything else, such as the toy system's
+/// registry line, does not end the code).
 fn code(text: &str) -> String {
-    let body = match text.find("#[cfg(test)]") {
-        Some(i) => &text[..i],
-        None => text,
-    };
-    body.lines()
+    let mut end = text.len();
+    let mut at = 0;
+    while let Some(i) = text[at..].find("#[cfg(test)]") {
+        let start = at + i;
+        let rest = text[start + "#[cfg(test)]".len()..].trim_start();
+        if rest.starts_with("mod ") {
+            end = start;
+            break;
+        }
+        at = start + 1;
+    }
+    without_comments(&text[..end])
+}
+
+/// `text` with every `//` comment cut from its line.
+fn without_comments(text: &str) -> String {
+    text.lines()
         .map(|l| match l.find("//") {
             Some(i) => &l[..i],
             None => l,
@@ -418,12 +432,15 @@ fn string_errors_are_found_in_signatures_closures_and_statics_only() {
         // fn commented() -> Result<(), String>\n\
         type R = Result<u8, String>;\n\
         #[cfg(test)]\n\
+        fn test_only_but_not_in_the_test_module() -> Result<(), String> {}\n\
+        #[cfg(test)]\n\
+        mod tests {\n\
         fn in_tests() -> Result<(), String> {}\n";
     let lines: Vec<String> = string_results(&code(sample))
         .iter()
         .map(|l| l.split(':').next().unwrap_or("").to_string())
         .collect();
-    assert_eq!(lines, ["1", "2", "3", "6", "7", "10"]);
+    assert_eq!(lines, ["1", "2", "3", "6", "7", "10", "12"]);
     assert_eq!(
         result_error_types("fn f() -> Result<Vec<(u8, String)>, io::Error>"),
         ["io::Error"]
@@ -448,5 +465,31 @@ fn no_file_of_src_is_longer_than_600_lines() {
         !g.files.is_empty() && long.is_empty(),
         "files over {MAX_LINES} lines:\n{}",
         long.join("\n")
+    );
+}
+
+/// ARCHITECTURE.md's checklist: a system is one new file and one registry line. The toy
+/// system (`src/system/toy.rs`, tests only) is named by exactly one line of code outside its
+/// own file, tests included: its line in the systems' block of `src/system/mod.rs`, which
+/// also declares its module.
+#[test]
+fn the_toy_system_is_one_file_and_one_registry_line() {
+    let g = graph();
+    let toy = g.src.join("system").join("toy.rs");
+    assert!(g.files.contains(&toy), "src/system/toy.rs is missing");
+    let mut naming = Vec::new();
+    for f in g.files.iter().filter(|f| **f != toy) {
+        let text = without_comments(&std::fs::read_to_string(f).unwrap());
+        for line in text.lines() {
+            let words = line.split(|c: char| !(c.is_alphanumeric() || c == '_'));
+            if words.into_iter().any(|w| w == "toy" || w == "Toy") {
+                naming.push(format!("{}: {}", rel(&g, f), line.trim()));
+            }
+        }
+    }
+    assert_eq!(
+        naming,
+        [r#"system/mod.rs: Toy(toy::Toy) = "toy", "a toy linear system (tests only)";"#],
+        "the lines of src/ that name the toy system, outside its file"
     );
 }

@@ -9,7 +9,7 @@ use super::arm::Arm;
 use super::cartpole::{Cartpole, Nominal};
 use super::erratic::Erratic;
 use super::helicopter::Helicopter;
-use super::System;
+use super::plant::System;
 use crate::task::Task;
 
 /// A system the registry can build from its parameters: its defaults for the task.

@@ -27,7 +27,7 @@ use faer::{Col, ColRef};
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::System;
+use super::plant::System;
 use crate::check::Invalid;
 use crate::rng::TrialRng;
 

@@ -1,7 +1,7 @@
 //! A toy system, for tests only: the registry's promise that a system is one file plus one
-//! registry line (`registry.rs`: `Toy(...) = "toy", ...;` under `#[cfg(test)]`). A damped
-//! double integrator x = (p, v), u = force, x_{t+1} = A x_t + B u_t + w_t, dt = 0.1; the
-//! task drives it to rest at the origin. The test below runs the whole loop on it.
+//! registry line (`system/mod.rs`: `Toy(toy::Toy) = "toy", ...;` under `#[cfg(test)]`).
+//! A damped double integrator x = (p, v), u = force, x_{t+1} = A x_t + B u_t + w_t,
+//! dt = 0.1; the task drives it to rest at the origin. The test below runs the whole loop on it.
 
 use faer::{Col, ColRef};
 use rand_distr::{Distribution, StandardNormal};
@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::cartpole::Nominal;
 use super::defaults::Registered;
-use super::System;
+use super::plant::System;
 use crate::check::{self, Invalid};
 use crate::rng::TrialRng;
 use crate::task::Task;

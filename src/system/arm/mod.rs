@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 
 use self::dynamics::{Chain, Joints, DOF};
 use self::params::LEFT_ARM;
-use super::System;
+use super::plant::System;
 use crate::check::Invalid;
 use crate::rng::TrialRng;
 

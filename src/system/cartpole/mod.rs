@@ -17,7 +17,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::dual::{Dual, Real};
-use super::System;
+use super::plant::System;
 use crate::check::Invalid;
 use crate::rng::TrialRng;
 use crate::simd::lanes::Lanes;

@@ -18,7 +18,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::{StateErrorFn, System};
+use super::plant::{StateErrorFn, System};
 use crate::check::Invalid;
 use crate::rng::TrialRng;
 use crate::task::Task;
