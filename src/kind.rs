@@ -8,9 +8,11 @@
 use serde::Serialize;
 
 /// One kind enum (`[kind.<name>]`) from its list of `Variant(Params) = "name", "about";`
-/// lines: the enum (serde, the TOML key picks the variant), `name`, `validate` (each
-/// parameter struct's own), `build` (an `Arc` of the kind's trait), `params` and the kind's
-/// `dad list` entries, in order. A line may carry `#[cfg(...)]` (the test-only toy system).
+/// lines: the enum (serde, the TOML key picks the variant), `name`, the kind's `dad list`
+/// entries in order, and, with `=> Trait, ParamsTrait` after the kind, `validate` (each
+/// parameter struct's own), `build` (an `Arc` of the kind's trait) and `params`. Without
+/// them (exploration, whose policies are built and checked by hand) only the names and the
+/// entries. A line may carry `#[cfg(...)]` (the test-only toy system).
 ///
 /// With `declaring modules` after the parameter trait, each line names its type as
 /// `module::Type` and also declares `pub mod module;` (with the line's `#[cfg]`), in the
@@ -52,24 +54,18 @@ macro_rules! registry {
             )+
         }
     ) => {
-        $(#[doc = $doc])*
-        #[derive(Debug, Clone, ::serde::Serialize, ::serde::Deserialize, PartialEq)]
-        pub enum $enum {
-            $(
-                $(#[doc = $vdoc])*
-                $(#[cfg($cfg)])?
-                #[serde(rename = $name)]
-                $variant($ty),
-            )+
+        $crate::kind::registry! {
+            $(#[doc = $doc])*
+            $enum: $kind {
+                $(
+                    $(#[doc = $vdoc])*
+                    $(#[cfg($cfg)])?
+                    $variant($ty) = $name, $about;
+                )+
+            }
         }
 
         impl $enum {
-            /// Registry name (the TOML key).
-            pub fn name(&self) -> &'static str {
-                match self {
-                    $( $(#[cfg($cfg)])? $enum::$variant(_) => $name, )+
-                }
-            }
             /// Checks the parameters.
             ///
             /// # Errors
@@ -89,6 +85,36 @@ macro_rules! registry {
             pub fn params(&self) -> &dyn $params {
                 match self {
                     $( $(#[cfg($cfg)])? $enum::$variant(c) => c, )+
+                }
+            }
+        }
+    };
+    (
+        $(#[doc = $doc:literal])*
+        $enum:ident: $kind:literal {
+            $(
+                $(#[doc = $vdoc:literal])*
+                $(#[cfg($cfg:meta)])?
+                $variant:ident($ty:ty) = $name:literal, $about:literal;
+            )+
+        }
+    ) => {
+        $(#[doc = $doc])*
+        #[derive(Debug, Clone, ::serde::Serialize, ::serde::Deserialize, PartialEq)]
+        pub enum $enum {
+            $(
+                $(#[doc = $vdoc])*
+                $(#[cfg($cfg)])?
+                #[serde(rename = $name)]
+                $variant($ty),
+            )+
+        }
+
+        impl $enum {
+            /// Registry name (the TOML key).
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $( $(#[cfg($cfg)])? $enum::$variant(_) => $name, )+
                 }
             }
             /// The `dad list` entries of this kind, each at its defaults.

@@ -10,7 +10,7 @@ use crate::control::ilqr::Ilqr;
 use crate::control::lqr::Lqr;
 use crate::control::open_loop::OpenLoop;
 use crate::control::Controller;
-use crate::kind::{entry, registry};
+use crate::kind::registry;
 use crate::learn::rff::Rff;
 use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
@@ -98,42 +98,11 @@ pub fn list_text() -> String {
 /// Every registered component with its defaults, for `dad list`: systems, learners,
 /// controllers, then exploration policies.
 pub fn entries() -> Vec<Entry> {
-    use crate::control::explore::*;
+    use crate::control::explore::ExplorationConfig;
     let mut v = SystemConfig::entries();
     v.extend(LearnerConfig::entries());
     v.extend(ControllerConfig::entries());
-    v.extend([
-        entry(
-            "exploration",
-            "random",
-            "Gaussian commands around the zero/trim command",
-            &RandomExplore::default(),
-        ),
-        entry(
-            "exploration",
-            "expert",
-            "the controller on the true dynamics",
-            &ExpertExplore::default(),
-        ),
-        entry(
-            "exploration",
-            "expert_noisy",
-            "the expert plus Gaussian command noise",
-            &ExpertNoisyExplore::default(),
-        ),
-        entry(
-            "exploration",
-            "eps_random",
-            "current policy, perturbed with probability epsilon",
-            &EpsRandomExplore::default(),
-        ),
-        entry(
-            "exploration",
-            "none",
-            "no exploration roll-outs (Fig. 6b)",
-            &NoExplore::default(),
-        ),
-    ]);
+    v.extend(ExplorationConfig::entries());
     v
 }
 

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Policy;
 use crate::check::Invalid;
+use crate::kind::registry;
 use crate::rng::TrialRng;
 use crate::system::System;
 
@@ -78,20 +79,20 @@ impl Default for EpsRandomExplore {
 #[serde(deny_unknown_fields)]
 pub struct NoExplore {}
 
-/// `[exploration.<name>]`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum ExplorationConfig {
-    /// Gaussian commands around the zero/trim command.
-    Random(RandomExplore),
-    /// The expert policy.
-    Expert(ExpertExplore),
-    /// The expert plus Gaussian command noise.
-    ExpertNoisy(ExpertNoisyExplore),
-    /// The current policy with ε-random perturbations.
-    EpsRandom(EpsRandomExplore),
-    /// No exploration roll-outs.
-    None(NoExplore),
+registry! {
+    /// `[exploration.<name>]`.
+    ExplorationConfig: "exploration" {
+        /// Gaussian commands around the zero/trim command.
+        Random(RandomExplore) = "random", "Gaussian commands around the zero/trim command";
+        /// The expert policy.
+        Expert(ExpertExplore) = "expert", "the controller on the true dynamics";
+        /// The expert plus Gaussian command noise.
+        ExpertNoisy(ExpertNoisyExplore) = "expert_noisy", "the expert plus Gaussian command noise";
+        /// The current policy with ε-random perturbations.
+        EpsRandom(EpsRandomExplore) = "eps_random", "current policy, perturbed with probability epsilon";
+        /// No exploration roll-outs.
+        None(NoExplore) = "none", "no exploration roll-outs (Fig. 6b)";
+    }
 }
 
 impl Default for ExplorationConfig {
@@ -101,16 +102,6 @@ impl Default for ExplorationConfig {
 }
 
 impl ExplorationConfig {
-    /// Registry name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            ExplorationConfig::Random(_) => "random",
-            ExplorationConfig::Expert(_) => "expert",
-            ExplorationConfig::ExpertNoisy(_) => "expert_noisy",
-            ExplorationConfig::EpsRandom(_) => "eps_random",
-            ExplorationConfig::None(_) => "none",
-        }
-    }
     /// True when the expert is needed to build this policy.
     pub fn needs_expert(&self) -> bool {
         matches!(
