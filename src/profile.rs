@@ -23,8 +23,11 @@ pub struct Counter {
     flops: AtomicU64,
 }
 
-/// The RFF Gram update (`RffFit`'s block accumulation, features excluded).
+/// The RFF Gram update of full blocks (`RffFit`'s block accumulation, features excluded).
 pub static GRAM: Counter = Counter::new();
+/// The RFF Gram update of a partial last block, made into a copy of the statistics at each
+/// solve (the rows that wait for their block; features excluded).
+pub static GRAM_TAIL: Counter = Counter::new();
 
 impl Counter {
     /// A zero counter.
@@ -108,6 +111,11 @@ pub fn report() -> Option<String> {
     let mut out = format!(
         "profile: rff gram update: {calls} blocks, {s:.3} s, {rate:.1} GFLOP/s (per thread)\n"
     );
+    let (calls, s, rate) = GRAM_TAIL.read();
+    out.push_str(&format!(
+        "profile: rff gram update of partial blocks at solves: {calls} calls, {s:.3} s, \
+         {rate:.1} GFLOP/s (per thread)\n"
+    ));
     for t in [
         &SIM_STEPS,
         &PREDICTIONS,

@@ -374,7 +374,13 @@ impl RffFit {
     /// Adds the rows of `z` (row-major, d each; at most [`BLOCK_ROWS`]) and `y` (n each) to
     /// G and C of `stats` (not to its row count): Ψ by the lane kernels, then the lower
     /// triangle of ΨᵀΨ and ΨᵀY by faer products.
-    fn accumulate(&self, z: &[f64], y: &[f64], stats: &mut NormalEquations) {
+    fn accumulate(
+        &self,
+        z: &[f64],
+        y: &[f64],
+        stats: &mut NormalEquations,
+        counter: &crate::profile::Counter,
+    ) {
         let (d, n) = (self.n_x + self.n_u, self.n_x);
         let rows = z.len() / d.max(1);
         if rows == 0 {
@@ -406,7 +412,7 @@ impl RffFit {
         let ym = MatRef::from_row_major_slice(y, rows, n);
         // Flops done: the lower triangle (diagonal included) and the cross product.
         let flops = (rows * p * (p + 1) + 2 * rows * p * n) as u64;
-        crate::profile::GRAM.time(flops, || {
+        counter.time(flops, || {
             triangular::matmul(
                 &mut stats.gram,
                 BlockStructure::TriangularLower,
@@ -443,7 +449,12 @@ impl RffFit {
             cross: self.stats.cross.clone(),
             rows: self.stats.rows,
         };
-        self.accumulate(&self.pending_z, &self.pending_y, &mut stats);
+        self.accumulate(
+            &self.pending_z,
+            &self.pending_y,
+            &mut stats,
+            &crate::profile::GRAM_TAIL,
+        );
         stats
     }
 }
@@ -471,7 +482,7 @@ impl Fit for RffFit {
                     std::mem::take(&mut self.pending_y),
                 );
                 let mut stats = std::mem::replace(&mut self.stats, NormalEquations::zeros(0, 0));
-                self.accumulate(&z, &y, &mut stats);
+                self.accumulate(&z, &y, &mut stats, &crate::profile::GRAM);
                 self.stats = stats;
                 (self.pending_z, self.pending_y) = (z, y);
                 self.pending_z.clear();
