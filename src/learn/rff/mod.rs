@@ -333,6 +333,11 @@ impl RandomFeatures {
     }
 }
 
+thread_local! {
+    /// This thread's Ψ buffer of [`RffFit::accumulate`] (rows × p, reused from call to call).
+    static PSI: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Accumulated G = ΨᵀΨ (p × p, lower triangle only) and C = ΨᵀΔ (p × n) with
 /// ψ = [φ(z); z; 1] or [φ(z); 1], p = D (+ d) + 1. `add` panics on pairs of other
 /// dimensions than the first batch (a programming error, not a data error).
@@ -389,7 +394,11 @@ impl RffFit {
         let nf = self.features.count();
         let p = self.width();
         // Ψ column-major (column k at k · rows): features, linear columns, the constant.
-        let mut buf = vec![0.0; rows * p];
+        // Every entry is written below, so this thread's buffer from the last call serves
+        // without being cleared (a fresh 1 MB zeroed buffer per block cost memset and page
+        // faults).
+        let mut buf = PSI.with_borrow_mut(std::mem::take);
+        buf.resize(rows * p, 0.0);
         let scale = self.features.scale();
         block::features(
             crate::simd::isa(),
@@ -435,6 +444,7 @@ impl RffFit {
         });
         // The products leave the AVX state dirty; libm calls would crawl (NUMERICS §4.1).
         clear_avx_upper();
+        PSI.with_borrow_mut(|b| *b = buf);
     }
 
     /// G (its lower triangle; the strict upper one zero) and C of every row added so far,
