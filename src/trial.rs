@@ -131,12 +131,9 @@ impl Shared {
     /// `expert` reference rows need it, and a run builds it alongside the trials
     /// ([`Shared::without_expert`]).
     pub fn loops_need_expert(spec: &ExperimentSpec) -> bool {
-        use crate::control::explore::ExplorationConfig;
         let e = &spec.config.experiment;
-        matches!(
-            spec.config.exploration,
-            ExplorationConfig::Expert(_) | ExplorationConfig::ExpertNoisy(_)
-        ) || e.initial_expert_rollouts > 0
+        spec.config.exploration.needs_expert()
+            || e.initial_expert_rollouts > 0
             || e.test_policy == TestPolicy::Expert
     }
 

@@ -102,6 +102,11 @@ impl Default for ExplorationConfig {
 }
 
 impl ExplorationConfig {
+    /// True when the policy perturbs the current learned policy (ε-random), so it is built
+    /// anew for each DAgger iteration and its roll-outs count as the learned policy's.
+    pub fn follows_current(&self) -> bool {
+        matches!(self, ExplorationConfig::EpsRandom(_))
+    }
     /// True when the expert is needed to build this policy.
     pub fn needs_expert(&self) -> bool {
         matches!(

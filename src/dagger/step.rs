@@ -7,7 +7,6 @@ use std::sync::Arc;
 
 use super::Status;
 use crate::config::{ExperimentSpec, Method};
-use crate::control::explore::ExplorationConfig;
 use crate::control::{ControlError, Policy};
 use crate::dad::{learner_seed, multistep_error, ErrorMetric, Fitter, Validation};
 use crate::data::Trajectory;
@@ -239,16 +238,13 @@ impl Context<'_> {
         let fallback = shared.explore.as_ref().unwrap_or(&shared.random);
         let policy = current.unwrap_or(fallback).clone();
         let learned = current.is_some();
-        let (explore, explore_learned) = match &spec.config.exploration {
-            ExplorationConfig::EpsRandom(_) => (
-                spec.config.exploration.build(
-                    spec.system.clone(),
-                    shared.expert.as_ref().ok().cloned(),
-                    current.cloned(),
-                ),
-                learned,
-            ),
-            _ => (shared.explore.clone(), false),
+        let exploration = &spec.config.exploration;
+        let (explore, explore_learned) = if exploration.follows_current() {
+            let expert = shared.expert.as_ref().ok().cloned();
+            let built = exploration.build(spec.system.clone(), expert, current.cloned());
+            (built, learned)
+        } else {
+            (shared.explore.clone(), false)
         };
         // Without exploration (Fig. 6b) the same number of roll-outs come from the policy.
         let explore_learned = if explore.is_some() {
