@@ -95,6 +95,10 @@ pub static PREDICTIONS: Tally = Tally::new("model roll-out steps (batched calls,
 pub static FIT_ROWS: Tally = Tally::new("fit rows added (add calls, rows)");
 /// RFF fits started (items: the rows of the bandwidth heuristic's pairwise distances).
 pub static STARTS: Tally = Tally::new("rff starts (starts, bandwidth sample rows)");
+/// DaD iterations some of whose training roll-outs went non-finite, so that the error
+/// filter's threshold is the mean over the finite ones (items: the non-finite roll-outs).
+pub static DIVERGED: Tally =
+    Tally::new("dad iterations with non-finite training roll-outs (iterations, roll-outs)");
 /// Solves of a learner's normal equations (items: feature width p).
 pub static SOLVES: Tally = Tally::new("fit solves (solves, sum of widths)");
 /// iLQR backward passes (the expert's included).
@@ -121,6 +125,7 @@ pub fn report() -> Option<String> {
         &PREDICTIONS,
         &FIT_ROWS,
         &STARTS,
+        &DIVERGED,
         &SOLVES,
         &ILQR,
         &SYNTHESES,

@@ -437,6 +437,9 @@ impl Dad {
                 })
                 .collect();
             let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
+            if finite.len() < errors.len() {
+                crate::profile::DIVERGED.add(errors.len() - finite.len());
+            }
             let rollout_err = if finite.is_empty() {
                 0.0
             } else {
