@@ -1,9 +1,10 @@
 //! The macro that writes a closed kind enum (`[system.<name>]`, `[learner.<name>]`,
-//! `[controller.<name>]`) from one line per component, and the `dad list` entry it makes for
-//! each. It sits below the components so that `system/mod.rs` can hold the systems' block
-//! itself: there a component's registry line also declares its module, so a new system is
-//! one file plus one line (ARCHITECTURE.md, "Checklists"). `registry.rs` holds the other
-//! kinds' blocks and the `dad list` table.
+//! `[controller.<name>]`, `[exploration.<name>]`) from one line per component, and the
+//! `dad list` entry it makes for each. It sits below the components so that a component
+//! module can hold its kind's block itself: `system/mod.rs` (where each line also declares
+//! the system's module, so a new system is one file plus one line: ARCHITECTURE.md,
+//! "Checklists") and `control/explore.rs`; `registry.rs` holds the learners' and
+//! controllers' blocks and the `dad list` table.
 
 use serde::Serialize;
 

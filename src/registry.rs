@@ -1,8 +1,9 @@
 //! The registry: the closed kind enums whose TOML key picks a component, each written once
 //! as a block of `kind::registry!` lines (the variant and its TOML name, the `dad list`
-//! line; from them `name`, `validate`, `build` and the `dad list` table). The systems' block
-//! is in `system/mod.rs`, where each line also declares the system's module, so adding a
-//! system is its file and one line there; the learners' and controllers' blocks are here.
+//! line; from them `name`, `validate`, `build` and the `dad list` table). The learners' and
+//! controllers' blocks are here; the systems' block is in `system/mod.rs`, where each line
+//! also declares the system's module (adding a system is its file and one line there), and
+//! the exploration policies' in `control/explore.rs`.
 
 use faer::Col;
 
