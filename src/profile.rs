@@ -1,9 +1,9 @@
 //! Opt-in counters for measuring kernels inside a real run: with the environment variable
-//! `DAD_PROFILE=1`, `dad run` prints to stderr, at the end, the time and the flops of the
-//! RFF Gram updates (the lower triangle of ΨᵀΨ and ΨᵀY, one full block of rows a call) and
-//! their rate, and the counts of the work (true-system steps, model predictions, fit rows
-//! and solves, iLQR passes, syntheses) that `scripts/bench_reference.py` repeats. Off, a
-//! counter costs one relaxed load per call.
+//! `DAD_PROFILE=1`, `dad run` prints to stderr, at the end, the time, flops and rate of the
+//! RFF Gram updates (the lower triangle of ΨᵀΨ: full blocks of rows, and the partial blocks
+//! made at solves) and of the cross products ΨᵀY, and the counts of the work (true-system
+//! steps, model predictions, fit rows and solves, iLQR passes, syntheses) that
+//! `scripts/bench_reference.py` repeats. Off, a counter costs one relaxed load per call.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
@@ -23,11 +23,14 @@ pub struct Counter {
     flops: AtomicU64,
 }
 
-/// The RFF Gram update of full blocks (`RffFit`'s block accumulation, features excluded).
+/// The RFF Gram update G += ΨᵀΨ (its lower triangle) of full blocks (`RffFit`'s block
+/// accumulation; features and ΨᵀY excluded).
 pub static GRAM: Counter = Counter::new();
-/// The RFF Gram update of a partial last block, made into a copy of the statistics at each
-/// solve (the rows that wait for their block; features excluded).
+/// The same of a partial last block, made into a copy of the statistics at each solve (the
+/// rows that wait for their block).
 pub static GRAM_TAIL: Counter = Counter::new();
+/// The cross product C += ΨᵀY of every block, full or partial.
+pub static CROSS: Counter = Counter::new();
 
 impl Counter {
     /// A zero counter.
@@ -119,6 +122,11 @@ pub fn report() -> Option<String> {
     out.push_str(&format!(
         "profile: rff gram update of partial blocks at solves: {calls} calls, {s:.3} s, \
          {rate:.1} GFLOP/s (per thread)\n"
+    ));
+    let (calls, s, rate) = CROSS.read();
+    out.push_str(&format!(
+        "profile: rff cross product (all blocks): {calls} calls, {s:.3} s, {rate:.1} GFLOP/s \
+         (per thread)\n"
     ));
     for t in [
         &SIM_STEPS,

@@ -419,9 +419,9 @@ impl RffFit {
         buf[(p - 1) * rows..].fill(1.0);
         let psi = MatRef::from_column_major_slice(&buf, rows, p);
         let ym = MatRef::from_row_major_slice(y, rows, n);
-        // Flops done: the lower triangle (diagonal included) and the cross product.
-        let flops = (rows * p * (p + 1) + 2 * rows * p * n) as u64;
-        counter.time(flops, || {
+        // Flops done: the lower triangle (diagonal included), then the cross product.
+        let (gram_flops, cross_flops) = ((rows * p * (p + 1)) as u64, (2 * rows * p * n) as u64);
+        counter.time(gram_flops, || {
             triangular::matmul(
                 &mut stats.gram,
                 BlockStructure::TriangularLower,
@@ -433,6 +433,8 @@ impl RffFit {
                 1.0,
                 Par::Seq,
             );
+        });
+        crate::profile::CROSS.time(cross_flops, || {
             matmul(
                 &mut stats.cross,
                 Accum::Add,
