@@ -71,17 +71,26 @@ fn report_on_a_small_run_has_every_claim_and_the_numbers_of_trials_csv() {
 /// (trials set to 30), and a trials.csv whose final fresh costs are `dagger`, `half` and
 /// `dad` per trial.
 fn fake_result(dir: &Path, template: &Path, dagger: &[f64], half: &[f64], dad: &[f64]) {
+    fake_result_of(
+        dir,
+        template,
+        &[
+            ("dagger", dagger),
+            ("dagger_half", half),
+            ("dagger+dad", dad),
+        ],
+    );
+}
+
+/// [`fake_result`] with any methods (the reference rows `expert` and `zero` included).
+fn fake_result_of(dir: &Path, template: &Path, methods: &[(&str, &[f64])]) {
     std::fs::create_dir_all(dir).unwrap();
     let config = std::fs::read_to_string(template.join("config.toml"))
         .unwrap()
         .replace("trials = 2\n", "trials = 30\n");
     std::fs::write(dir.join("config.toml"), config).unwrap();
     let mut csv = String::from("trial,method,iteration,cost,best_cost,fresh_cost,stable_fraction,validation_error,test_error,dataset_size,status,seconds\n");
-    for (method, costs) in [
-        ("dagger", dagger),
-        ("dagger_half", half),
-        ("dagger+dad", dad),
-    ] {
+    for &(method, costs) in methods {
         for (t, c) in costs.iter().enumerate() {
             csv.push_str(&format!(
                 "{t},{method},0,{c},{c},{c},1,0.1,0.1,40,ok,0.001\n"
@@ -112,6 +121,60 @@ fn report_verdicts_follow_the_data() {
     assert!(verdict(&base, &better, &better, "split").ends_with("**split alone** |"));
     // No difference.
     assert!(verdict(&base, &base, &base, "same").ends_with("**not reproduced** |"));
+}
+
+#[test]
+fn the_expert_table_counts_the_trials_within_1_5_times_the_expert() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    let expert = vec![100.0; 30];
+    // 27 trials at 1.01× the expert, two at 8×, one at 300×.
+    let dagger: Vec<f64> = (0..30)
+        .map(|t| match t {
+            3 | 17 => 800.0,
+            25 => 30_000.0,
+            _ => 101.0,
+        })
+        .collect();
+    // Half at the expert, half at 1.5× (the bound counts as within) or just above it.
+    let at = |above: f64| -> Vec<f64> {
+        (0..30)
+            .map(|t| if t % 2 == 0 { 100.0 } else { 150.0 + above })
+            .collect()
+    };
+    let (on_bound, above) = (at(0.0), at(1.0));
+    let table_row = |dad: &[f64], name: &str, method: &str| {
+        let d = dir.path().join(name);
+        let methods: [(&str, &[f64]); 4] = [
+            ("dagger", &dagger),
+            ("dagger_half", &dagger),
+            ("dagger+dad", dad),
+            ("expert", &expert),
+        ];
+        fake_result_of(&d, &template, &methods);
+        let text = report(&[&d], &dir.path().join(format!("{name}.md")));
+        let head = text
+            .find("| fresh cost over the expert's, per trial |")
+            .unwrap_or_else(|| panic!("no expert table in\n{text}"));
+        text[head..]
+            .lines()
+            .find(|l| l.starts_with(&format!("| {method} |")))
+            .unwrap_or_else(|| panic!("no {method} row in\n{text}"))
+            .to_string()
+    };
+    assert_eq!(
+        table_row(&on_bound, "bound", "dagger"),
+        "| dagger | 30 | 27 | 1.010 | 300.0 |"
+    );
+    assert_eq!(
+        table_row(&on_bound, "bound", "dagger+dad"),
+        "| dagger+dad | 30 | 30 | 1.250 | 1.500 |"
+    );
+    assert_eq!(
+        table_row(&above, "above", "dagger+dad"),
+        "| dagger+dad | 30 | 15 | 1.255 | 1.510 |"
+    );
 }
 
 #[test]

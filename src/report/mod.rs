@@ -291,7 +291,54 @@ fn section(s: &mut String, e: &Experiment) {
             );
         }
     }
+    against_expert(s, e);
 }
+
+/// How close a method's final policy gets to the expert, trial by trial: the fresh cost over
+/// the expert's in the same trial (what "DAgger within 1.5× of the expert" is judged on),
+/// counted within [`NEAR_EXPERT`], with the median and the largest ratio, which a mean of
+/// costs hides.
+fn against_expert(s: &mut String, e: &Experiment) {
+    let methods = e.methods();
+    if !methods.iter().any(|m| m == "expert") {
+        return;
+    }
+    let expert = e.finals("expert", |r| r.fresh_cost);
+    let mut rows = Vec::new();
+    for m in ["dagger", "dagger_half", "dagger+dad"] {
+        if !methods.iter().any(|x| x == m) {
+            continue;
+        }
+        let own = e.finals(m, |r| r.fresh_cost);
+        let p = paired(&expert, &own);
+        let near = expert
+            .iter()
+            .zip(&own)
+            .filter(|(x, y)| **x > 0.0 && (*y / *x) <= NEAR_EXPERT)
+            .count();
+        rows.push(format!(
+            "| {m} | {} | {near} | {} | {} |",
+            p.n,
+            fmt(p.ratio_median),
+            fmt(p.ratio_max)
+        ));
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n| fresh cost over the expert's, per trial | trials | within {NEAR_EXPERT}× | median ratio | largest ratio |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for row in rows {
+        let _ = writeln!(s, "{row}");
+    }
+}
+
+/// The ratio to the expert's cost that counts as "within" it (issue: DAgger within 1.5× of
+/// the expert on `cartpole_rff`).
+pub const NEAR_EXPERT: f64 = 1.5;
 
 /// Runs `dad report` ([`run`]) and returns the line for stdout.
 ///
