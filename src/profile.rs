@@ -114,20 +114,21 @@ pub fn report() -> Option<String> {
     if !enabled() {
         return None;
     }
-    let (calls, s, rate) = GRAM.read();
-    let mut out = format!(
-        "profile: rff gram update: {calls} blocks, {s:.3} s, {rate:.1} GFLOP/s (per thread)\n"
-    );
-    let (calls, s, rate) = GRAM_TAIL.read();
-    out.push_str(&format!(
-        "profile: rff gram update of partial blocks at solves: {calls} calls, {s:.3} s, \
-         {rate:.1} GFLOP/s (per thread)\n"
-    ));
-    let (calls, s, rate) = CROSS.read();
-    out.push_str(&format!(
-        "profile: rff cross product (all blocks): {calls} calls, {s:.3} s, {rate:.1} GFLOP/s \
-         (per thread)\n"
-    ));
+    let mut out = String::new();
+    for (what, unit, counter) in [
+        ("rff gram update", "blocks", &GRAM),
+        (
+            "rff gram update of partial blocks at solves",
+            "calls",
+            &GRAM_TAIL,
+        ),
+        ("rff cross product (all blocks)", "calls", &CROSS),
+    ] {
+        let (calls, s, rate) = counter.read();
+        out.push_str(&format!(
+            "profile: {what}: {calls} {unit}, {s:.3} s, {rate:.1} GFLOP/s (per thread)\n"
+        ));
+    }
     for t in [
         &SIM_STEPS,
         &PREDICTIONS,
