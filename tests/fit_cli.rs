@@ -628,3 +628,54 @@ fn bad_settings_and_an_occupied_folder_exit_2() {
         .assert()
         .success();
 }
+
+#[test]
+fn the_initial_model_is_the_plain_fit_whether_or_not_dad_sub_samples() {
+    // `dad fit` takes DaD's first fit as the initial model when DaD fitted every pair, and
+    // fits it plainly when DaD sub-sampled (`max_train_pairs`): either way its errors are
+    // those of the learner on all training pairs, rolled out afresh.
+    use dad::commands::fit::{fit, FitConfig};
+    use dad::dad::{multistep_error, no_projection, Fitter};
+    let file = dad::demo::file_with_test(0, 10);
+    for (cap, subsampled) in [("200000", false), ("300", true)] {
+        let set = [
+            format!("dad.max_train_pairs={cap}"),
+            "dad.iterations=3".to_string(),
+        ];
+        let (cfg, _) = FitConfig::load(None, &set).unwrap();
+        let out = fit(&file, &cfg, "demo").unwrap();
+        assert_eq!(out.dad.plain_initial.is_none(), subsampled);
+        let learner = cfg.learner.build();
+        let fitter = Fitter {
+            learner: learner.as_ref(),
+            dad: &cfg.dad,
+            project: &no_projection,
+        };
+        let pick = |idx: &[usize]| -> Vec<Trajectory> {
+            idx.iter()
+                .map(|&i| file.trajectories[i].trajectory.clone())
+                .collect()
+        };
+        let plain = fitter.plain(&pick(&out.train), cfg.fit.seed).unwrap();
+        for (set, idx) in [
+            ("train", &out.train),
+            ("validation", &out.validation),
+            ("test", &out.test),
+        ] {
+            let want = multistep_error(plain.as_ref(), &pick(idx), &no_projection);
+            let row = out
+                .summary
+                .iter()
+                .find(|r| r.model == "initial" && r.set == set);
+            assert_eq!(
+                row.map(|r| r.error.to_bits()),
+                Some(want.to_bits()),
+                "{cap} {set}"
+            );
+        }
+        // Sub-sampled, DaD's own first model is another fit (its error differs).
+        let first = out.dad.iterations[0].validation_aligned_error;
+        let initial = out.summary[1].error;
+        assert_eq!(first.to_bits() != initial.to_bits(), subsampled, "{cap}");
+    }
+}

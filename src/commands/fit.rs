@@ -281,21 +281,42 @@ pub fn fit(
     let (tr, va, te) = (pick(&train), pick(&validation), pick(&test));
     let seed = cfg.fit.seed;
     // The initial model is the learner on DaD's training share, the DaD model Alg. 1 on it.
-    let initial = fitter
-        .fit_split(FitKind::PlainSplit, &tr, &va, seed, &mut rng)?
-        .model;
-    let dad = fitter
-        .fit_split(FitKind::Dad, &tr, &va, seed, &mut rng)?
-        .dad
-        .ok_or(FitCommandError::Fit(FitError::Empty))?;
+    // DaD's own first fit is that plain fit, bit for bit, unless it sub-sampled; the plain
+    // fit draws nothing from `rng`, so it is made only then (or to report its error first,
+    // as when it ran first).
+    let dad = match fitter.fit_split(FitKind::Dad, &tr, &va, seed, &mut rng) {
+        Ok(f) => f.dad.ok_or(FitCommandError::Fit(FitError::Empty))?,
+        Err(e) => {
+            fitter.plain(&tr, seed)?;
+            return Err(e.into());
+        }
+    };
+    let initial = match &dad.plain_initial {
+        Some(m) => m.clone(),
+        None => fitter.plain(&tr, seed)?,
+    };
+    // DaD measured its models on the validation set already (the same roll-outs).
+    let validated = |it: Option<usize>| {
+        it.and_then(|it| dad.iterations.get(it))
+            .map(|i| i.validation_aligned_error)
+    };
+    let initial_it = dad.plain_initial.as_ref().map(|_| 0);
     let mut summary = Vec::new();
-    for (name, model) in [("initial", &initial), ("dad", &dad.model)] {
+    for (name, model, it) in [
+        ("initial", &initial, initial_it),
+        ("dad", &dad.model, Some(dad.best_iteration)),
+    ] {
         for (set, trajs) in [("train", &tr), ("validation", &va), ("test", &te)] {
+            let known = if set == "validation" {
+                validated(it)
+            } else {
+                None
+            };
             summary.push(SummaryRow {
                 model: name,
                 set,
                 trajectories: trajs.len(),
-                error: multistep_error(model.as_ref(), trajs, &project),
+                error: known.unwrap_or_else(|| multistep_error(model.as_ref(), trajs, &project)),
             });
         }
     }

@@ -304,6 +304,10 @@ pub struct DadResult {
     pub validation_error: f64,
     /// One entry per iteration, the initial model first.
     pub iterations: Vec<DadIteration>,
+    /// The initial model (iteration 0) when it was fitted on every training pair, i.e. is
+    /// the learner's plain fit on the training trajectories bit for bit; `None` when DaD
+    /// fitted it on a sub-sample (`max_train_pairs`).
+    pub plain_initial: Option<Arc<dyn Model>>,
 }
 
 impl Dad {
@@ -367,6 +371,7 @@ impl Dad {
             None => learner.start(&data, seed)?,
         };
         let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
+        let plain_initial = (data.len() <= self.max_train_pairs).then(|| model.clone());
         let mut val_buf = Rollouts::default();
         val_buf.prepare(n_x, n_u, validation);
         let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), project);
@@ -451,12 +456,12 @@ impl Dad {
             for (k, s) in segments.iter().enumerate() {
                 for t in synthetic_from..rollouts.len(k).min(s.len()) {
                     generated += 1;
-                    let (xh, next) = (rollouts.state(k, t), rollouts.truth(k, t + 1));
-                    let dev = rollouts::squared_distance(next, xh).sqrt();
+                    let dev = rollouts.offset(k, t).sqrt();
                     if dev.is_finite()
                         && dev < self.power_filter * power
                         && dev < self.error_filter * rollout_err
                     {
+                        let (xh, next) = (rollouts.state(k, t), rollouts.truth(k, t + 1));
                         new.push_values(xh, rollouts.control(k, t), next);
                     }
                 }
@@ -514,6 +519,7 @@ impl Dad {
             best_iteration: best.1,
             validation_error: best.2,
             iterations,
+            plain_initial,
         })
     }
 }

@@ -80,8 +80,13 @@ pub fn multistep_error(
     r.mean_errors(model, project).1
 }
 
+/// Whether every entry of `v` is finite (no early exit, so it vectorises).
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
 /// ‖a − b‖², summed in coordinate order.
-pub(super) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum()
 }
 
@@ -126,6 +131,13 @@ pub(super) struct Rollouts {
     x: Vec<f64>,
     u: Vec<f64>,
     out: Vec<f64>,
+    /// ‖x_{t+1} − x̂_t‖² of the last run, time-major at `t · B + k`, for t < min(len_k, T_k)
+    /// (NaN past that): the offset error's terms and DaD's deviations, computed once.
+    offsets: Vec<f64>,
+    /// Σ_t ‖x_t − x̂_t‖² (t = 1..T_k) and Σ_t offsets of the last run, per trajectory (NaN
+    /// when a term is missing; see the errors).
+    aligned_sums: Vec<f64>,
+    offset_sums: Vec<f64>,
 }
 
 impl Rollouts {
@@ -220,14 +232,78 @@ impl Rollouts {
                     next[k * n..(k + 1) * n].copy_from_slice(pred);
                 }
             }
+            if self.active.len() == b {
+                // Every trajectory stepped: one finiteness test over the whole step, and the
+                // per-trajectory one only when it fails.
+                next.chunks_exact_mut(n.max(1)).for_each(project);
+                self.len.iter_mut().for_each(|l| *l += 1);
+                if !all_finite(next) {
+                    for (k, xk) in next.chunks_exact(n.max(1)).enumerate() {
+                        self.alive[k] = all_finite(xk);
+                    }
+                    all_alive = false;
+                }
+                continue;
+            }
             for &k in &self.active {
                 let xk = &mut next[k * n..(k + 1) * n];
                 project(xk);
                 self.len[k] += 1;
-                self.alive[k] = xk.iter().all(|v| v.is_finite());
+                self.alive[k] = all_finite(xk);
                 all_alive &= self.alive[k];
             }
         }
+        self.sum_errors();
+    }
+
+    /// Fills [`Rollouts::offsets`] and the per-trajectory sums of both errors' terms from
+    /// the last run, in one time-major pass: each trajectory's sums add its terms in time
+    /// order, as a sum over its own states would.
+    fn sum_errors(&mut self) {
+        let (n, b) = (self.n, self.count);
+        self.offsets.clear();
+        self.offsets.resize(self.max_steps * b, f64::NAN);
+        self.aligned_sums.clear();
+        self.aligned_sums.resize(b, 0.0);
+        self.offset_sums.clear();
+        self.offset_sums.resize(b, 0.0);
+        let w = n.max(1);
+        for t in 0..self.max_steps {
+            let states = &self.states[t * b * n..(t + 1) * b * n];
+            let truth = &self.truth[t * b * n..(t + 1) * b * n];
+            let next = &self.truth[(t + 1) * b * n..(t + 2) * b * n];
+            let row = &mut self.offsets[t * b..(t + 1) * b];
+            let it = states.chunks_exact(w).zip(truth.chunks_exact(w));
+            for (k, ((xh, x), x1)) in it.zip(next.chunks_exact(w)).enumerate() {
+                if t >= self.len[k] {
+                    continue;
+                }
+                if t < self.steps[k] {
+                    let d = squared_distance(x1, xh);
+                    row[k] = d;
+                    self.offset_sums[k] += d;
+                }
+                if t >= 1 && t < self.state_count[k] {
+                    self.aligned_sums[k] += squared_distance(x, xh);
+                }
+            }
+        }
+        // x̂_{T_k} of the longest trajectories (the pass above stops at t = max T − 1).
+        let t = self.max_steps;
+        if t >= 1 {
+            for k in 0..b {
+                if t < self.len[k] && t < self.state_count[k] {
+                    let i = (t * b + k) * n;
+                    let d = squared_distance(&self.truth[i..i + n], &self.states[i..i + n]);
+                    self.aligned_sums[k] += d;
+                }
+            }
+        }
+    }
+
+    /// ‖x_{t+1} − x̂_t‖² of trajectory k's last roll-out (t < min(len_k, T_k)).
+    pub(super) fn offset(&self, k: usize, t: usize) -> f64 {
+        self.offsets[t * self.count + k]
     }
 
     /// States x̂_0..x̂_{len−1} filled for trajectory k by the last run.
@@ -262,10 +338,7 @@ impl Rollouts {
         if self.len[k] < self.state_count[k] || !self.alive[k] {
             return f64::INFINITY;
         }
-        let s: f64 = (1..self.state_count[k])
-            .map(|t| squared_distance(self.truth(k, t), self.state(k, t)))
-            .sum();
-        let e = (s / steps as f64).sqrt();
+        let e = (self.aligned_sums[k] / steps as f64).sqrt();
         if e.is_finite() {
             e
         } else {
@@ -282,10 +355,7 @@ impl Rollouts {
         if self.len[k] < steps {
             return f64::INFINITY;
         }
-        let s: f64 = (0..steps)
-            .map(|t| squared_distance(self.truth(k, t + 1), self.state(k, t)))
-            .sum();
-        let e = (s / steps as f64).sqrt();
+        let e = (self.offset_sums[k] / steps as f64).sqrt();
         if e.is_finite() {
             e
         } else {
@@ -408,5 +478,48 @@ mod tests {
         r.run(&Halving, &trs, &no_projection);
         assert!(r.aligned_error(4).is_infinite());
         assert_eq!(r.aligned_error(2), 0.0);
+    }
+
+    #[test]
+    fn offset_terms_and_errors_match_single_rollouts() {
+        // The one-pass sums against each trajectory's own roll-out, term by term, including
+        // a trajectory that diverges part-way (its terms stop; its error is infinite).
+        let trs = vec![
+            trajectory(7, 0.1),
+            trajectory(3, -0.4),
+            trajectory(0, 0.2),
+            trajectory(9, 9.0),
+        ];
+        let mut r = Rollouts::default();
+        r.run(&Halving, &trs, &no_projection);
+        for (k, tr) in trs.iter().enumerate() {
+            let xs = rollout(&Halving, &tr.states[0], &tr.controls, &no_projection);
+            let usable = xs.len().min(tr.len());
+            let mut sum = 0.0;
+            for (t, xh) in xs.iter().enumerate().take(usable) {
+                let d = squared_distance(values(&tr.states[t + 1]), values(xh));
+                assert_eq!(
+                    r.offset(k, t).to_bits(),
+                    d.to_bits(),
+                    "trajectory {k}, t {t}"
+                );
+                sum += d;
+            }
+            let want = match (tr.len(), usable == tr.len()) {
+                (0, _) => 0.0,
+                (_, false) => f64::INFINITY,
+                (steps, true) if (sum / steps as f64).sqrt().is_finite() => {
+                    (sum / steps as f64).sqrt()
+                }
+                _ => f64::INFINITY,
+            };
+            assert_eq!(
+                r.offset_error(k).to_bits(),
+                want.to_bits(),
+                "trajectory {k}"
+            );
+        }
+        assert!(r.offset_error(3).is_infinite());
+        assert!(r.offset_error(0).is_finite() && r.offset_error(0) > 0.0);
     }
 }
