@@ -15,6 +15,14 @@ pub fn value_error(msg: impl Into<String>) -> pyo3::PyErr {
 
 /// The first non-finite entry of `a` as `name[r, c] = v is not finite`, if any.
 pub fn check_finite(name: &str, a: &ArrayView2<'_, f64>) -> PyResult<()> {
+    // A C-ordered array in one pass over its memory; any other layout entry by entry.
+    let clean = match a.as_slice() {
+        Some(s) => s.iter().fold(true, |ok, v| ok & v.is_finite()),
+        None => false,
+    };
+    if clean {
+        return Ok(());
+    }
     for ((r, c), v) in a.indexed_iter() {
         if !v.is_finite() {
             return Err(value_error(format!("{name}[{r}, {c}] = {v} is not finite")));
@@ -91,11 +99,22 @@ pub fn trajectories(
         check_finite(&format!("{sn}[{k}]"), &xv)?;
         check_finite(&format!("{cn}[{k}]"), &uv)?;
         out.push(Trajectory {
-            states: xv.rows().into_iter().map(|r| row(&r)).collect(),
-            controls: uv.rows().into_iter().map(|r| row(&r)).collect(),
+            states: rows(&xv),
+            controls: rows(&uv),
         });
     }
     Ok(out)
+}
+
+/// Every row of `a` as a column vector (straight from memory when `a` is C-ordered).
+fn rows(a: &ArrayView2<'_, f64>) -> Vec<Col<f64>> {
+    match a.as_slice() {
+        Some(s) if a.ncols() > 0 => s
+            .chunks_exact(a.ncols())
+            .map(|r| Col::from_fn(r.len(), |i| r[i]))
+            .collect(),
+        _ => a.rows().into_iter().map(|r| row(&r)).collect(),
+    }
 }
 
 /// One array row as a column vector.

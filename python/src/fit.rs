@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use dad::commands::fit::{fit as fit_file, FitCommandError, FitConfig, StateProjection};
+use dad::commands::fit::{fit_owned, FitCommandError, FitConfig, StateProjection};
 use dad::data::Trajectory;
 use dad::trajio::{default_names, Logged, Split, TrajectoryFile};
 use numpy::ndarray::Array1;
@@ -54,11 +54,17 @@ pub fn fit<'py>(
         }
     }
     let file = file_of(sets);
-    let outcome = released(py, || fit_file(&file, &cfg, DATA_LABEL))?.map_err(|e| match e {
+    // What is read of the file after the fit, which takes its trajectories over.
+    let (state_columns, control_columns) =
+        (file.state_columns.clone(), file.control_columns.clone());
+    let count = |s: Split| file.trajectories.iter().filter(|l| l.split == s).count();
+    let (n_train, n_val) = (count(Split::Train), count(Split::Validation));
+    let n_x = file.state_dim();
+    let outcome = released(py, || fit_owned(file, &cfg, DATA_LABEL))?.map_err(|e| match e {
         FitCommandError::Fit(_) => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     })?;
-    let projection = StateProjection::of_saved(&resolved, file.state_dim())
+    let projection = StateProjection::of_saved(&resolved, n_x)
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let wrap = |model: &Arc<dyn dad::learn::Model>, method: &str, it: usize, err: f64| {
         PyModel::new(
@@ -68,8 +74,8 @@ pub fn fit<'py>(
                 method: method.into(),
                 dad_iteration: it,
                 validation_error: err,
-                state_columns: file.state_columns.clone(),
-                control_columns: file.control_columns.clone(),
+                state_columns: state_columns.clone(),
+                control_columns: control_columns.clone(),
                 data: DATA_LABEL.into(),
                 config: resolved.clone(),
             },
@@ -133,16 +139,6 @@ pub fn fit<'py>(
     out.set_item("selected_iteration", outcome.dad.best_iteration)?;
     out.set_item("validation_source", outcome.validation_source)?;
     // Indices within each argument (train first in the file, then validation, then test).
-    let n_train = file
-        .trajectories
-        .iter()
-        .filter(|l| l.split == Split::Train)
-        .count();
-    let n_val = file
-        .trajectories
-        .iter()
-        .filter(|l| l.split == Split::Validation)
-        .count();
     let local = |idx: &[usize], base: usize| idx.iter().map(|i| i - base).collect::<Vec<_>>();
     out.set_item("train_index", local(&outcome.train, 0))?;
     if validation.is_some() {

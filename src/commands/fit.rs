@@ -250,8 +250,71 @@ pub fn fit(
     cfg: &FitConfig,
     label: &str,
 ) -> Result<FitOutcome, FitCommandError> {
-    let learner = cfg.learner.build();
+    let sel = select(file, cfg);
+    let pick = |idx: &[usize]| -> Vec<Trajectory> {
+        idx.iter()
+            .map(|&i| file.trajectories[i].trajectory.clone())
+            .collect()
+    };
+    let sets = Sets {
+        train: pick(&sel.train),
+        validation: (sel.validation != sel.train).then(|| pick(&sel.validation)),
+        test: pick(&sel.test),
+    };
+    fit_sets(sets, sel, file.state_dim(), cfg, label)
+}
+
+/// [`fit`] that takes the file's trajectories over instead of copying them (`dad.fit`
+/// from Python, whose file is built for the one call).
+///
+/// # Errors
+/// As [`fit`].
+pub fn fit_owned(
+    file: TrajectoryFile,
+    cfg: &FitConfig,
+    label: &str,
+) -> Result<FitOutcome, FitCommandError> {
+    let sel = select(&file, cfg);
     let n_x = file.state_dim();
+    let mut slots: Vec<Option<Trajectory>> = file
+        .trajectories
+        .into_iter()
+        .map(|l| Some(l.trajectory))
+        .collect();
+    // Each trajectory has one role (the validation set is either disjoint from the
+    // training one or is it), so each is taken once.
+    let mut take = |idx: &[usize]| -> Vec<Trajectory> {
+        idx.iter()
+            .filter_map(|&i| slots.get_mut(i).and_then(Option::take))
+            .collect()
+    };
+    let train = take(&sel.train);
+    let validation = (sel.validation != sel.train).then(|| take(&sel.validation));
+    let test = take(&sel.test);
+    let sets = Sets {
+        train,
+        validation,
+        test,
+    };
+    fit_sets(sets, sel, n_x, cfg, label)
+}
+
+/// The trajectories of each role; no `validation` when it is the training set itself.
+struct Sets {
+    train: Vec<Trajectory>,
+    validation: Option<Vec<Trajectory>>,
+    test: Vec<Trajectory>,
+}
+
+/// [`fit`] on the chosen sets (`n_x` state entries).
+fn fit_sets(
+    sets: Sets,
+    sel: Selection,
+    n_x: usize,
+    cfg: &FitConfig,
+    label: &str,
+) -> Result<FitOutcome, FitCommandError> {
+    let learner = cfg.learner.build();
     let projection = StateProjection::of(&cfg.fit)
         .map_err(|e| FitCommandError::Projection(e.within("fit").to_string()))?;
     projection
@@ -269,31 +332,27 @@ pub fn fit(
         test,
         source: validation_source,
         mut rng,
-    } = select(file, cfg);
+    } = sel;
     if train.is_empty() {
         return Err(FitCommandError::NoTraining(label.to_string()));
     }
-    let pick = |idx: &[usize]| -> Vec<Trajectory> {
-        idx.iter()
-            .map(|&i| file.trajectories[i].trajectory.clone())
-            .collect()
-    };
-    let (tr, va, te) = (pick(&train), pick(&validation), pick(&test));
+    let (tr, te) = (&sets.train, &sets.test);
+    let va = sets.validation.as_ref().unwrap_or(&sets.train);
     let seed = cfg.fit.seed;
     // The initial model is the learner on DaD's training share, the DaD model Alg. 1 on it.
     // DaD's own first fit is that plain fit, bit for bit, unless it sub-sampled; the plain
     // fit draws nothing from `rng`, so it is made only then (or to report its error first,
     // as when it ran first).
-    let dad = match fitter.fit_split(FitKind::Dad, &tr, &va, seed, &mut rng) {
+    let dad = match fitter.fit_split(FitKind::Dad, tr, va, seed, &mut rng) {
         Ok(f) => f.dad.ok_or(FitCommandError::Fit(FitError::Empty))?,
         Err(e) => {
-            fitter.plain(&tr, seed)?;
+            fitter.plain(tr, seed)?;
             return Err(e.into());
         }
     };
     let initial = match &dad.plain_initial {
         Some(m) => m.clone(),
-        None => fitter.plain(&tr, seed)?,
+        None => fitter.plain(tr, seed)?,
     };
     // DaD measured its models on the validation set already (the same roll-outs).
     let validated = |it: Option<usize>| {
@@ -306,7 +365,7 @@ pub fn fit(
         ("initial", &initial, initial_it),
         ("dad", &dad.model, Some(dad.best_iteration)),
     ] {
-        for (set, trajs) in [("train", &tr), ("validation", &va), ("test", &te)] {
+        for (set, trajs) in [("train", tr), ("validation", va), ("test", te)] {
             let known = if set == "validation" {
                 validated(it)
             } else {
