@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dad::commands::fit::{fit, fit_csv, summary_csv, FitConfig};
-use dad::dad::no_projection;
+use dad::dad::{multistep_offset_error, no_projection};
 use dad::data::PairSet;
 use dad::learn::ridge::Ridge;
 use dad::learn::Learner;
@@ -44,6 +44,31 @@ fn demo(c: &mut Criterion) {
     let pairs = PairSet::from_trajectories(4, 1, train);
     g.bench_function("initial_fit/ridge/pairs=1250", |b| {
         b.iter(|| black_box(ridge.fit(black_box(&pairs), 0).expect("fit").state_dim()))
+    });
+    // The two kernels every DaD iteration of the job runs, alone: the Gram update of one
+    // iteration's kept pairs (26 945 over 25 iterations, ≈ 1 078 each; faer's products over
+    // blocks of 128 rows, whose bits every ridge result carries) and one lockstep roll-out of
+    // the 25 training trajectories with its errors (each iteration makes two: training and
+    // validation; this one also copies the set in).
+    let model = ridge.fit(&pairs, 0).expect("fit");
+    let rows: Vec<usize> = (0..1078).collect();
+    let kept = pairs.select(&rows);
+    let start = ridge.start(&pairs, 0).expect("start");
+    g.bench_function("gram_update/ridge/pairs=1078", |b| {
+        b.iter_batched_ref(
+            || start.boxed_clone(),
+            |f| f.add(black_box(&kept)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("rollout/ridge/trajs=25/steps=50", |b| {
+        b.iter(|| {
+            black_box(multistep_offset_error(
+                model.as_ref(),
+                black_box(train),
+                &no_projection,
+            ))
+        })
     });
     // `dad fit` without process start and file I/O: parse the CSV, both fits, the outputs.
     let (cfg, _) = FitConfig::load(None, &[]).expect("defaults");
