@@ -15,18 +15,19 @@
 //! [`Fitter`] is the one place that turns a data set into a plain or a DaD model, with the
 //! one train/validation split rule; `dad run`, `dad fit` and the diagnosis all call it.
 
+mod aggregate;
 mod fitter;
 mod rollouts;
 
 use std::sync::Arc;
 
-use rand::seq::index::sample;
 use serde::{Deserialize, Serialize};
 
 use crate::check::Invalid;
 use crate::data::{PairSet, Trajectory};
 use crate::learn::{FitError, Learner, Model};
 use crate::rng::TrialRng;
+use aggregate::Aggregate;
 pub use fitter::{holdout_split, learner_seed, FitKind, Fitted, Fitter};
 use rollouts::Rollouts;
 pub use rollouts::{
@@ -358,36 +359,6 @@ impl Dad {
         );
         let (filter_metric, selection_metric) = (self.filter_error(), self.selection_error());
         let synthetic_from = self.synthetic_from();
-        let mut data = PairSet::from_trajectories(n_x, n_u, train);
-        let subsampled = |d: &PairSet, cap: usize, rng: &mut TrialRng| -> Option<PairSet> {
-            (d.len() > cap).then(|| {
-                let mut rows = sample(rng, d.len(), cap).into_vec();
-                rows.sort_unstable();
-                d.select(&rows)
-            })
-        };
-        let mut fit = match subsampled(&data, self.max_train_pairs, rng) {
-            Some(sub) => learner.start(&sub, seed)?,
-            None => learner.start(&data, seed)?,
-        };
-        let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
-        let plain_initial = (data.len() <= self.max_train_pairs).then(|| model.clone());
-        let mut val_buf = Rollouts::default();
-        val_buf.prepare(n_x, n_u, validation);
-        let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), project);
-        let chosen = |(aligned, offset): (f64, f64)| match selection_metric {
-            ErrorMetric::Aligned => aligned,
-            ErrorMetric::Offset => offset,
-        };
-        let err0_sel = chosen((aligned0, offset0));
-        let mut iterations = vec![DadIteration {
-            iteration: 0,
-            generated: 0,
-            kept: 0,
-            dataset_size: data.len(),
-            validation_error: err0_sel,
-            validation_aligned_error: aligned0,
-        }];
         let chosen_sources: Vec<Trajectory>;
         let sources: &[Trajectory] = match synthetic {
             None => train,
@@ -411,18 +382,43 @@ impl Dad {
                 .collect();
             &split
         };
+        // At most one synthetic pair per training step and iteration.
+        let per_iteration: usize = segments.iter().map(Trajectory::len).sum();
+        let mut data = Aggregate::new(
+            PairSet::from_trajectories(n_x, n_u, train),
+            per_iteration.saturating_mul(self.iterations),
+            self.max_pairs.min(self.max_train_pairs),
+        );
+        let mut fit = match data.subsampled(self.max_train_pairs, rng) {
+            Some(sub) => learner.start(&sub, seed)?,
+            None => learner.start(data.first(), seed)?,
+        };
+        let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
+        let plain_initial = (data.len() <= self.max_train_pairs).then(|| model.clone());
+        let mut val_buf = Rollouts::default();
+        val_buf.prepare(n_x, n_u, validation);
+        let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), project);
+        let chosen = |(aligned, offset): (f64, f64)| match selection_metric {
+            ErrorMetric::Aligned => aligned,
+            ErrorMetric::Offset => offset,
+        };
+        let err0_sel = chosen((aligned0, offset0));
+        let mut iterations = vec![DadIteration {
+            iteration: 0,
+            generated: 0,
+            kept: 0,
+            dataset_size: data.len(),
+            validation_error: err0_sel,
+            validation_aligned_error: aligned0,
+        }];
         let power =
             sources.iter().map(Trajectory::rms_power).sum::<f64>() / sources.len().max(1) as f64;
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0_sel);
         let mut fit_is_full = data.len() <= self.max_train_pairs;
         let mut rollouts = Rollouts::default();
         rollouts.prepare(n_x, n_u, segments);
-        // At most one synthetic pair per training step and iteration: reserve it once rather
-        // than growing (and copying) the aggregated set every iteration.
-        let per_iteration: usize = segments.iter().map(Trajectory::len).sum();
-        data.reserve(
-            (per_iteration * self.iterations).min(self.max_pairs.saturating_sub(data.len())),
-        );
+        let mut new = PairSet::new(n_x, n_u);
+        new.reserve(per_iteration);
         // With validation on the training trajectories themselves (whole ones, every one a
         // source) the validation roll-out of a model is the next iteration's training
         // roll-out of it: the same model, trajectories and projection. It is taken over
@@ -450,8 +446,8 @@ impl Dad {
             } else {
                 finite.iter().sum::<f64>() / finite.len() as f64
             };
-            let mut new = PairSet::new(n_x, n_u);
-            new.reserve(per_iteration);
+            new.inputs.clear();
+            new.targets.clear();
             let mut generated = 0;
             for (k, s) in segments.iter().enumerate() {
                 for t in synthetic_from..rollouts.len(k).min(s.len()) {
@@ -467,9 +463,9 @@ impl Dad {
                 }
             }
             let kept = new.len();
-            data.extend(&new);
-            if let Some(sub) = subsampled(&data, self.max_pairs, rng) {
-                data = sub;
+            data.add(&new);
+            if let Some(sub) = data.subsampled(self.max_pairs, rng) {
+                data.replace(sub);
                 fit_is_full = false;
             }
             if n == self.iterations && !self.evaluate_last() {
@@ -489,8 +485,9 @@ impl Dad {
                 fit.add(&new);
             } else {
                 fit_is_full = false;
-                let sub =
-                    subsampled(&data, self.max_train_pairs, rng).unwrap_or_else(|| data.clone());
+                let sub = data
+                    .subsampled(self.max_train_pairs, rng)
+                    .unwrap_or_else(|| data.whole());
                 fit = match learner.start(&sub, seed) {
                     Ok(f) => f,
                     Err(_) => break,
