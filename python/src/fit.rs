@@ -163,7 +163,8 @@ fn file_of(sets: Vec<(Split, Vec<Trajectory>)>) -> TrajectoryFile {
             trajectories.push(Logged {
                 id: trajectories.len().to_string(),
                 split,
-                extras: vec![Vec::new(); trajectory.states.len()],
+                // No extra columns (the file is fitted, never written).
+                extras: Vec::new(),
                 trajectory,
                 line: 0,
             });
