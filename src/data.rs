@@ -124,6 +124,11 @@ impl PairSet {
     pub fn target(&self, i: usize) -> &[f64] {
         &self.targets[i * self.n_x..(i + 1) * self.n_x]
     }
+    /// Removes every pair (keeping the allocation).
+    pub fn clear(&mut self) {
+        self.inputs.clear();
+        self.targets.clear();
+    }
     /// Appends all pairs of `other`.
     pub fn extend(&mut self, other: &PairSet) {
         self.inputs.extend_from_slice(&other.inputs);

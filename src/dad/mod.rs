@@ -446,8 +446,7 @@ impl Dad {
             } else {
                 finite.iter().sum::<f64>() / finite.len() as f64
             };
-            new.inputs.clear();
-            new.targets.clear();
+            new.clear();
             let mut generated = 0;
             for (k, s) in segments.iter().enumerate() {
                 for t in synthetic_from..rollouts.len(k).min(s.len()) {
