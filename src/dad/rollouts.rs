@@ -85,6 +85,16 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
+/// [`squared_distance`] of two slices of N entries (any length for N = 0): the same sum,
+/// unrolled when N is known.
+#[inline(always)]
+fn squared_distance_n<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
+    match (<&[f64; N]>::try_from(a), <&[f64; N]>::try_from(b)) {
+        (Ok(a), Ok(b)) if N > 0 => squared_distance(a, b),
+        _ => squared_distance(a, b),
+    }
+}
+
 /// ‖a − b‖², summed in coordinate order.
 fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum()
@@ -267,7 +277,36 @@ impl Rollouts {
         self.aligned_sums.resize(b, 0.0);
         self.offset_sums.clear();
         self.offset_sums.resize(b, 0.0);
-        let w = n.max(1);
+        match n {
+            1 => self.sum_steps::<1>(),
+            2 => self.sum_steps::<2>(),
+            3 => self.sum_steps::<3>(),
+            4 => self.sum_steps::<4>(),
+            5 => self.sum_steps::<5>(),
+            6 => self.sum_steps::<6>(),
+            7 => self.sum_steps::<7>(),
+            8 => self.sum_steps::<8>(),
+            _ => self.sum_steps::<0>(),
+        }
+        // x̂_{T_k} of the longest trajectories (the pass above stops at t = max T − 1).
+        let t = self.max_steps;
+        if t >= 1 {
+            for k in 0..b {
+                if t < self.len[k] && t < self.state_count[k] {
+                    let i = (t * b + k) * n;
+                    let d = squared_distance(&self.truth[i..i + n], &self.states[i..i + n]);
+                    self.aligned_sums[k] += d;
+                }
+            }
+        }
+    }
+
+    /// The time-major pass of [`Rollouts::sum_errors`] over t = 0..max T − 1 for n = N
+    /// (fixed-size states, so each distance is unrolled), or any n for N = 0.
+    #[inline(always)]
+    fn sum_steps<const N: usize>(&mut self) {
+        let (n, b) = (self.n, self.count);
+        let w = if N == 0 { n.max(1) } else { N };
         for t in 0..self.max_steps {
             let states = &self.states[t * b * n..(t + 1) * b * n];
             let truth = &self.truth[t * b * n..(t + 1) * b * n];
@@ -279,23 +318,12 @@ impl Rollouts {
                     continue;
                 }
                 if t < self.steps[k] {
-                    let d = squared_distance(x1, xh);
+                    let d = squared_distance_n::<N>(x1, xh);
                     row[k] = d;
                     self.offset_sums[k] += d;
                 }
                 if t >= 1 && t < self.state_count[k] {
-                    self.aligned_sums[k] += squared_distance(x, xh);
-                }
-            }
-        }
-        // x̂_{T_k} of the longest trajectories (the pass above stops at t = max T − 1).
-        let t = self.max_steps;
-        if t >= 1 {
-            for k in 0..b {
-                if t < self.len[k] && t < self.state_count[k] {
-                    let i = (t * b + k) * n;
-                    let d = squared_distance(&self.truth[i..i + n], &self.states[i..i + n]);
-                    self.aligned_sums[k] += d;
+                    self.aligned_sums[k] += squared_distance_n::<N>(x, xh);
                 }
             }
         }
@@ -521,5 +549,65 @@ mod tests {
         }
         assert!(r.offset_error(3).is_infinite());
         assert!(r.offset_error(0).is_finite() && r.offset_error(0) > 0.0);
+    }
+
+    /// x' = 0.5 x + u₀ in n dimensions.
+    struct Damped(usize);
+    impl Model for Damped {
+        fn state_dim(&self) -> usize {
+            self.0
+        }
+        fn control_dim(&self) -> usize {
+            1
+        }
+        fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+            Col::from_fn(self.0, |i| 0.5 * x[i] + u[0])
+        }
+        fn jacobians(
+            &self,
+            _: ColRef<'_, f64>,
+            _: ColRef<'_, f64>,
+        ) -> (faer::Mat<f64>, faer::Mat<f64>) {
+            unimplemented!("not used")
+        }
+    }
+
+    #[test]
+    fn both_errors_match_single_rollouts_at_every_state_size() {
+        // The fixed-size passes (n ≤ 8) and the general one (n = 9, 12).
+        for n in [1, 3, 4, 8, 9, 12] {
+            let trs: Vec<Trajectory> = (0..4)
+                .map(|k| Trajectory {
+                    states: (0..=5 + k)
+                        .map(|t| Col::from_fn(n, |i| ((t * n + i) as f64).sin()))
+                        .collect(),
+                    controls: (0..5 + k)
+                        .map(|t| Col::from_fn(1, |_| 0.1 * t as f64))
+                        .collect(),
+                })
+                .collect();
+            let model = Damped(n);
+            let mut r = Rollouts::default();
+            r.run(&model, &trs, &no_projection);
+            for (k, tr) in trs.iter().enumerate() {
+                let xs = rollout(&model, &tr.states[0], &tr.controls, &no_projection);
+                let steps = tr.len() as f64;
+                let sum = |lag: usize| -> f64 {
+                    (0..tr.len())
+                        .map(|t| {
+                            squared_distance(values(&tr.states[t + 1]), values(&xs[t + 1 - lag]))
+                        })
+                        .sum()
+                };
+                assert_eq!(
+                    r.aligned_error(k).to_bits(),
+                    (sum(0) / steps).sqrt().to_bits()
+                );
+                assert_eq!(
+                    r.offset_error(k).to_bits(),
+                    (sum(1) / steps).sqrt().to_bits()
+                );
+            }
+        }
     }
 }
