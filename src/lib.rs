@@ -9,7 +9,7 @@
 //!                                   the expert, one job per trial, the references
 //!   trial::TrialData                the data both methods of a trial share
 //!   dagger::run                     DAgger: collect → learn (dad/mod.rs: Alg. 1, roll-outs in
-//!                                   dad/rollouts.rs) → synthesize (control/) → evaluate
+//!                                   dad/rollouts/) → synthesize (control/) → evaluate
 //! output, store                     trials.csv, curves.csv, config.toml, summary; `done` last
 //! sweep                             `dad sweep`/`dad merge`: seeds × grid, shards, resume
 //! report                            `dad report`: result folders → REPORT.md, claims judged

@@ -1,0 +1,197 @@
+//! The lockstep roll-outs against single ones, bit for bit.
+
+use super::*;
+use crate::data::PairSet;
+use crate::learn::ridge::Ridge;
+use crate::learn::Learner;
+use faer::ColRef;
+
+/// A model that is not ridge: predict_batch is the trait's default.
+struct Halving;
+impl Model for Halving {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+        Col::from_fn(2, |i| {
+            0.5 * x[i] + u[0] + if x[0] > 10.0 { f64::NAN } else { 0.0 }
+        })
+    }
+    fn jacobians(
+        &self,
+        _: ColRef<'_, f64>,
+        _: ColRef<'_, f64>,
+    ) -> (faer::Mat<f64>, faer::Mat<f64>) {
+        unimplemented!("not used")
+    }
+}
+
+fn trajectory(len: usize, shift: f64) -> Trajectory {
+    Trajectory {
+        states: (0..=len)
+            .map(|t| Col::from_fn(2, |i| (t as f64 + shift) * (i as f64 + 1.0)))
+            .collect(),
+        controls: (0..len)
+            .map(|t| Col::from_fn(1, |_| 0.3 * t as f64 + shift))
+            .collect(),
+    }
+}
+
+fn one_by_one(model: &dyn Model, trs: &[Trajectory], project: Projection<'_>) -> Vec<f64> {
+    trs.iter()
+        .map(|tr| {
+            if tr.is_empty() {
+                return 0.0;
+            }
+            let xs = rollout(model, &tr.states[0], &tr.controls, project);
+            if xs.len() < tr.states.len()
+                || !values(&xs[xs.len() - 1]).iter().all(|v| v.is_finite())
+            {
+                return f64::INFINITY;
+            }
+            let s: f64 = (1..tr.states.len())
+                .map(|t| squared_distance(values(&tr.states[t]), values(&xs[t])))
+                .sum();
+            (s / tr.len() as f64).sqrt()
+        })
+        .collect()
+}
+
+#[test]
+fn lockstep_batches_give_the_bits_of_single_rollouts() {
+    // Unequal lengths, an empty trajectory and one that diverges (x0 > 10 → NaN), so the
+    // gathered path runs, with a ridge model (its own predict_batch) and the default.
+    let trs = vec![
+        trajectory(7, 0.1),
+        trajectory(3, -0.4),
+        trajectory(0, 0.2),
+        trajectory(9, 4.0),
+        trajectory(5, 11.0),
+    ];
+    let pairs = PairSet::from_trajectories(2, 1, &trs[..2]);
+    let ridge = Ridge::default().fit(&pairs, 0).expect("fit");
+    let scale = |x: &mut [f64]| x.iter_mut().for_each(|v| *v *= 0.999);
+    for model in [ridge.as_ref(), &Halving as &dyn Model] {
+        for project in [&no_projection as Projection<'_>, &scale] {
+            let mut r = Rollouts::default();
+            r.run(model, &trs, project);
+            let want = one_by_one(model, &trs, project);
+            for (k, tr) in trs.iter().enumerate() {
+                let got = r.aligned_error(k);
+                assert_eq!(got.to_bits(), want[k].to_bits(), "trajectory {k}");
+                assert_eq!(
+                    got.to_bits(),
+                    trajectory_error(model, tr, project).to_bits()
+                );
+            }
+        }
+    }
+    // The diverging trajectory really diverged under the default-batch model, and the
+    // empty one costs nothing.
+    let mut r = Rollouts::default();
+    r.run(&Halving, &trs, &no_projection);
+    assert!(r.aligned_error(4).is_infinite());
+    assert_eq!(r.aligned_error(2), 0.0);
+}
+
+#[test]
+fn offset_terms_and_errors_match_single_rollouts() {
+    // The one-pass sums against each trajectory's own roll-out, term by term, including
+    // a trajectory that diverges part-way (its terms stop; its error is infinite).
+    let trs = vec![
+        trajectory(7, 0.1),
+        trajectory(3, -0.4),
+        trajectory(0, 0.2),
+        trajectory(9, 9.0),
+    ];
+    let mut r = Rollouts::default();
+    r.run(&Halving, &trs, &no_projection);
+    for (k, tr) in trs.iter().enumerate() {
+        let xs = rollout(&Halving, &tr.states[0], &tr.controls, &no_projection);
+        let usable = xs.len().min(tr.len());
+        let mut sum = 0.0;
+        for (t, xh) in xs.iter().enumerate().take(usable) {
+            let d = squared_distance(values(&tr.states[t + 1]), values(xh));
+            assert_eq!(
+                r.offset(k, t).to_bits(),
+                d.to_bits(),
+                "trajectory {k}, t {t}"
+            );
+            sum += d;
+        }
+        let want = match (tr.len(), usable == tr.len()) {
+            (0, _) => 0.0,
+            (_, false) => f64::INFINITY,
+            (steps, true) if (sum / steps as f64).sqrt().is_finite() => (sum / steps as f64).sqrt(),
+            _ => f64::INFINITY,
+        };
+        assert_eq!(
+            r.offset_error(k).to_bits(),
+            want.to_bits(),
+            "trajectory {k}"
+        );
+    }
+    assert!(r.offset_error(3).is_infinite());
+    assert!(r.offset_error(0).is_finite() && r.offset_error(0) > 0.0);
+}
+
+/// x' = 0.5 x + u₀ in n dimensions.
+struct Damped(usize);
+impl Model for Damped {
+    fn state_dim(&self) -> usize {
+        self.0
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+        Col::from_fn(self.0, |i| 0.5 * x[i] + u[0])
+    }
+    fn jacobians(
+        &self,
+        _: ColRef<'_, f64>,
+        _: ColRef<'_, f64>,
+    ) -> (faer::Mat<f64>, faer::Mat<f64>) {
+        unimplemented!("not used")
+    }
+}
+
+#[test]
+fn both_errors_match_single_rollouts_at_every_state_size() {
+    // The fixed-size passes (n ≤ 8) and the general one (n = 9, 12).
+    for n in [1, 3, 4, 8, 9, 12] {
+        let trs: Vec<Trajectory> = (0..4)
+            .map(|k| Trajectory {
+                states: (0..=5 + k)
+                    .map(|t| Col::from_fn(n, |i| ((t * n + i) as f64).sin()))
+                    .collect(),
+                controls: (0..5 + k)
+                    .map(|t| Col::from_fn(1, |_| 0.1 * t as f64))
+                    .collect(),
+            })
+            .collect();
+        let model = Damped(n);
+        let mut r = Rollouts::default();
+        r.run(&model, &trs, &no_projection);
+        for (k, tr) in trs.iter().enumerate() {
+            let xs = rollout(&model, &tr.states[0], &tr.controls, &no_projection);
+            let steps = tr.len() as f64;
+            let sum = |lag: usize| -> f64 {
+                (0..tr.len())
+                    .map(|t| squared_distance(values(&tr.states[t + 1]), values(&xs[t + 1 - lag])))
+                    .sum()
+            };
+            assert_eq!(
+                r.aligned_error(k).to_bits(),
+                (sum(0) / steps).sqrt().to_bits()
+            );
+            assert_eq!(
+                r.offset_error(k).to_bits(),
+                (sum(1) / steps).sqrt().to_bits()
+            );
+        }
+    }
+}
