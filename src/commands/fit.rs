@@ -251,16 +251,11 @@ pub fn fit(
     label: &str,
 ) -> Result<FitOutcome, FitCommandError> {
     let sel = select(file, cfg);
-    let pick = |idx: &[usize]| -> Vec<Trajectory> {
+    let sets = Sets::of(&sel, |idx| {
         idx.iter()
             .map(|&i| file.trajectories[i].trajectory.clone())
             .collect()
-    };
-    let sets = Sets {
-        train: pick(&sel.train),
-        validation: (sel.validation != sel.train).then(|| pick(&sel.validation)),
-        test: pick(&sel.test),
-    };
+    });
     fit_sets(sets, sel, file.state_dim(), cfg, label)
 }
 
@@ -283,19 +278,11 @@ pub fn fit_owned(
         .collect();
     // Each trajectory has one role (the validation set is either disjoint from the
     // training one or is it), so each is taken once.
-    let mut take = |idx: &[usize]| -> Vec<Trajectory> {
+    let sets = Sets::of(&sel, |idx| {
         idx.iter()
             .filter_map(|&i| slots.get_mut(i).and_then(Option::take))
             .collect()
-    };
-    let train = take(&sel.train);
-    let validation = (sel.validation != sel.train).then(|| take(&sel.validation));
-    let test = take(&sel.test);
-    let sets = Sets {
-        train,
-        validation,
-        test,
-    };
+    });
     fit_sets(sets, sel, n_x, cfg, label)
 }
 
@@ -304,6 +291,17 @@ struct Sets {
     train: Vec<Trajectory>,
     validation: Option<Vec<Trajectory>>,
     test: Vec<Trajectory>,
+}
+
+impl Sets {
+    /// The sets of `sel`, each made by `take` from its file indices.
+    fn of(sel: &Selection, mut take: impl FnMut(&[usize]) -> Vec<Trajectory>) -> Self {
+        Sets {
+            train: take(&sel.train),
+            validation: (sel.validation != sel.train).then(|| take(&sel.validation)),
+            test: take(&sel.test),
+        }
+    }
 }
 
 /// [`fit`] on the chosen sets (`n_x` state entries).

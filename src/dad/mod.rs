@@ -428,6 +428,8 @@ impl Dad {
             // Alg. 1 lines 4–8: roll f̂ out along every training segment.
             if same_set {
                 std::mem::swap(&mut rollouts, &mut val_buf);
+            } else if filter_metric == ErrorMetric::Offset {
+                rollouts.run_offsets(model.as_ref(), project);
             } else {
                 rollouts.run_prepared(model.as_ref(), project);
             }

@@ -64,9 +64,7 @@ pub fn multistep_offset_error(
     trajectories: &[Trajectory],
     project: Projection<'_>,
 ) -> f64 {
-    let mut r = Rollouts::default();
-    r.prepare(model.state_dim(), model.control_dim(), trajectories);
-    r.mean_errors(model, project).0
+    mean_errors(model, trajectories, project).0
 }
 
 /// Mean of [`trajectory_error`] over `trajectories` (NaN when there are none).
@@ -75,9 +73,18 @@ pub fn multistep_error(
     trajectories: &[Trajectory],
     project: Projection<'_>,
 ) -> f64 {
+    mean_errors(model, trajectories, project).1
+}
+
+/// [`Rollouts::mean_errors`] of `trajectories`: (offset, aligned).
+fn mean_errors(
+    model: &dyn Model,
+    trajectories: &[Trajectory],
+    project: Projection<'_>,
+) -> (f64, f64) {
     let mut r = Rollouts::default();
     r.prepare(model.state_dim(), model.control_dim(), trajectories);
-    r.mean_errors(model, project).1
+    r.mean_errors(model, project)
 }
 
 /// Whether every entry of `v` is finite (no early exit, so it vectorises).
@@ -148,6 +155,8 @@ pub(super) struct Rollouts {
     /// when a term is missing; see the errors).
     aligned_sums: Vec<f64>,
     offset_sums: Vec<f64>,
+    /// Whether the last run summed the aligned terms.
+    aligned: bool,
 }
 
 impl Rollouts {
@@ -195,8 +204,19 @@ impl Rollouts {
         }
     }
 
-    /// Rolls `model` out along every trajectory of the prepared set.
+    /// Rolls `model` out along every trajectory of the prepared set, with both errors.
     pub(super) fn run_prepared(&mut self, model: &dyn Model, project: Projection<'_>) {
+        self.roll(model, project, true);
+    }
+
+    /// [`Rollouts::run_prepared`] with the offset terms only ([`Rollouts::aligned_error`]
+    /// is then NaN): DaD's training roll-outs when its filter uses the offset error.
+    pub(super) fn run_offsets(&mut self, model: &dyn Model, project: Projection<'_>) {
+        self.roll(model, project, false);
+    }
+
+    /// The roll-out, and its error terms (the aligned ones when `aligned`).
+    fn roll(&mut self, model: &dyn Model, project: Projection<'_>, aligned: bool) {
         let (n, m, b) = (self.n, self.m, self.count);
         self.states.resize((self.max_steps + 1) * b * n, 0.0);
         self.len.clear();
@@ -263,13 +283,14 @@ impl Rollouts {
                 all_alive &= self.alive[k];
             }
         }
-        self.sum_errors();
+        self.sum_errors(aligned);
     }
 
-    /// Fills [`Rollouts::offsets`] and the per-trajectory sums of both errors' terms from
-    /// the last run, in one time-major pass: each trajectory's sums add its terms in time
-    /// order, as a sum over its own states would.
-    fn sum_errors(&mut self) {
+    /// Fills [`Rollouts::offsets`] and the per-trajectory sums of both errors' terms (the
+    /// aligned ones when `aligned`) from the last run, in one time-major pass: each
+    /// trajectory's sums add its terms in time order, as a sum over its own states would.
+    fn sum_errors(&mut self, aligned: bool) {
+        self.aligned = aligned;
         let (n, b) = (self.n, self.count);
         self.offsets.clear();
         self.offsets.resize(self.max_steps * b, f64::NAN);
@@ -278,19 +299,19 @@ impl Rollouts {
         self.offset_sums.clear();
         self.offset_sums.resize(b, 0.0);
         match n {
-            1 => self.sum_steps::<1>(),
-            2 => self.sum_steps::<2>(),
-            3 => self.sum_steps::<3>(),
-            4 => self.sum_steps::<4>(),
-            5 => self.sum_steps::<5>(),
-            6 => self.sum_steps::<6>(),
-            7 => self.sum_steps::<7>(),
-            8 => self.sum_steps::<8>(),
-            _ => self.sum_steps::<0>(),
+            1 => self.sum_steps::<1>(aligned),
+            2 => self.sum_steps::<2>(aligned),
+            3 => self.sum_steps::<3>(aligned),
+            4 => self.sum_steps::<4>(aligned),
+            5 => self.sum_steps::<5>(aligned),
+            6 => self.sum_steps::<6>(aligned),
+            7 => self.sum_steps::<7>(aligned),
+            8 => self.sum_steps::<8>(aligned),
+            _ => self.sum_steps::<0>(aligned),
         }
         // x̂_{T_k} of the longest trajectories (the pass above stops at t = max T − 1).
         let t = self.max_steps;
-        if t >= 1 {
+        if aligned && t >= 1 {
             for k in 0..b {
                 if t < self.len[k] && t < self.state_count[k] {
                     let i = (t * b + k) * n;
@@ -304,7 +325,7 @@ impl Rollouts {
     /// The time-major pass of [`Rollouts::sum_errors`] over t = 0..max T − 1 for n = N
     /// (fixed-size states, so each distance is unrolled), or any n for N = 0.
     #[inline(always)]
-    fn sum_steps<const N: usize>(&mut self) {
+    fn sum_steps<const N: usize>(&mut self, aligned: bool) {
         let (n, b) = (self.n, self.count);
         let w = if N == 0 { n.max(1) } else { N };
         for t in 0..self.max_steps {
@@ -322,7 +343,7 @@ impl Rollouts {
                     row[k] = d;
                     self.offset_sums[k] += d;
                 }
-                if t >= 1 && t < self.state_count[k] {
+                if aligned && t >= 1 && t < self.state_count[k] {
                     self.aligned_sums[k] += squared_distance_n::<N>(x, xh);
                 }
             }
@@ -357,8 +378,12 @@ impl Rollouts {
         &self.controls[i..i + self.m]
     }
 
-    /// The aligned error of trajectory k's last roll-out (see [`trajectory_error`]).
+    /// The aligned error of trajectory k's last roll-out (see [`trajectory_error`]); NaN after
+    /// [`Rollouts::run_offsets`].
     pub(super) fn aligned_error(&self, k: usize) -> f64 {
+        if !self.aligned {
+            return f64::NAN;
+        }
         let steps = self.steps[k];
         if steps == 0 {
             return 0.0;

@@ -6,17 +6,18 @@ use crate::learn::ridge::Ridge;
 use crate::learn::Learner;
 use faer::ColRef;
 
-/// A model that is not ridge: predict_batch is the trait's default.
-struct Halving;
+/// x' = 0.5 x + u₀ in n dimensions, NaN once x₀ > 10: a model that is not ridge
+/// (predict_batch is the trait's default).
+struct Halving(usize);
 impl Model for Halving {
     fn state_dim(&self) -> usize {
-        2
+        self.0
     }
     fn control_dim(&self) -> usize {
         1
     }
     fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        Col::from_fn(2, |i| {
+        Col::from_fn(self.0, |i| {
             0.5 * x[i] + u[0] + if x[0] > 10.0 { f64::NAN } else { 0.0 }
         })
     }
@@ -74,7 +75,7 @@ fn lockstep_batches_give_the_bits_of_single_rollouts() {
     let pairs = PairSet::from_trajectories(2, 1, &trs[..2]);
     let ridge = Ridge::default().fit(&pairs, 0).expect("fit");
     let scale = |x: &mut [f64]| x.iter_mut().for_each(|v| *v *= 0.999);
-    for model in [ridge.as_ref(), &Halving as &dyn Model] {
+    for model in [ridge.as_ref(), &Halving(2) as &dyn Model] {
         for project in [&no_projection as Projection<'_>, &scale] {
             let mut r = Rollouts::default();
             r.run(model, &trs, project);
@@ -92,7 +93,7 @@ fn lockstep_batches_give_the_bits_of_single_rollouts() {
     // The diverging trajectory really diverged under the default-batch model, and the
     // empty one costs nothing.
     let mut r = Rollouts::default();
-    r.run(&Halving, &trs, &no_projection);
+    r.run(&Halving(2), &trs, &no_projection);
     assert!(r.aligned_error(4).is_infinite());
     assert_eq!(r.aligned_error(2), 0.0);
 }
@@ -108,9 +109,9 @@ fn offset_terms_and_errors_match_single_rollouts() {
         trajectory(9, 9.0),
     ];
     let mut r = Rollouts::default();
-    r.run(&Halving, &trs, &no_projection);
+    r.run(&Halving(2), &trs, &no_projection);
     for (k, tr) in trs.iter().enumerate() {
-        let xs = rollout(&Halving, &tr.states[0], &tr.controls, &no_projection);
+        let xs = rollout(&Halving(2), &tr.states[0], &tr.controls, &no_projection);
         let usable = xs.len().min(tr.len());
         let mut sum = 0.0;
         for (t, xh) in xs.iter().enumerate().take(usable) {
@@ -136,26 +137,16 @@ fn offset_terms_and_errors_match_single_rollouts() {
     }
     assert!(r.offset_error(3).is_infinite());
     assert!(r.offset_error(0).is_finite() && r.offset_error(0) > 0.0);
-}
-
-/// x' = 0.5 x + u₀ in n dimensions.
-struct Damped(usize);
-impl Model for Damped {
-    fn state_dim(&self) -> usize {
-        self.0
-    }
-    fn control_dim(&self) -> usize {
-        1
-    }
-    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
-        Col::from_fn(self.0, |i| 0.5 * x[i] + u[0])
-    }
-    fn jacobians(
-        &self,
-        _: ColRef<'_, f64>,
-        _: ColRef<'_, f64>,
-    ) -> (faer::Mat<f64>, faer::Mat<f64>) {
-        unimplemented!("not used")
+    // Offsets only: the same offset terms and errors, no aligned error.
+    let mut o = Rollouts::default();
+    o.prepare(2, 1, &trs);
+    o.run_offsets(&Halving(2), &no_projection);
+    for (k, tr) in trs.iter().enumerate() {
+        assert_eq!(o.offset_error(k).to_bits(), r.offset_error(k).to_bits());
+        for t in 0..o.len(k).min(tr.len()) {
+            assert_eq!(o.offset(k, t).to_bits(), r.offset(k, t).to_bits());
+        }
+        assert!(o.aligned_error(k).is_nan());
     }
 }
 
@@ -173,7 +164,7 @@ fn both_errors_match_single_rollouts_at_every_state_size() {
                     .collect(),
             })
             .collect();
-        let model = Damped(n);
+        let model = Halving(n);
         let mut r = Rollouts::default();
         r.run(&model, &trs, &no_projection);
         for (k, tr) in trs.iter().enumerate() {
