@@ -394,7 +394,9 @@ impl Dad {
             None => learner.start(data.first(), seed)?,
         };
         let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
-        let plain_initial = (data.len() <= self.max_train_pairs).then(|| model.clone());
+        // Whether the fit holds every pair of D (no sub-sample drawn), so far.
+        let mut fit_is_full = data.len() <= self.max_train_pairs;
+        let plain_initial = fit_is_full.then(|| model.clone());
         let mut val_buf = Rollouts::default();
         val_buf.prepare(n_x, n_u, validation);
         let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), project);
@@ -414,7 +416,6 @@ impl Dad {
         let power =
             sources.iter().map(Trajectory::rms_power).sum::<f64>() / sources.len().max(1) as f64;
         let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0_sel);
-        let mut fit_is_full = data.len() <= self.max_train_pairs;
         let mut rollouts = Rollouts::default();
         rollouts.prepare(n_x, n_u, segments);
         let mut new = PairSet::new(n_x, n_u);

@@ -151,8 +151,8 @@ pub(super) struct Rollouts {
     /// ‖x_{t+1} − x̂_t‖² of the last run, time-major at `t · B + k`, for t < min(len_k, T_k)
     /// (NaN past that): the offset error's terms and DaD's deviations, computed once.
     offsets: Vec<f64>,
-    /// Σ_t ‖x_t − x̂_t‖² (t = 1..T_k) and Σ_t offsets of the last run, per trajectory (NaN
-    /// when a term is missing; see the errors).
+    /// Σ_t ‖x_t − x̂_t‖² (t = 1..T_k) and Σ_t offsets of the last run, per trajectory, over
+    /// the states it reached (the errors are infinite when it stopped short).
     aligned_sums: Vec<f64>,
     offset_sums: Vec<f64>,
     /// Whether the last run summed the aligned terms.
