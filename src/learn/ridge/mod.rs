@@ -24,6 +24,8 @@ use super::{check_pairs, Fit, FitError, Learned, Learner, Standardizer};
 use crate::check::Invalid;
 use crate::data::PairSet;
 
+mod gram;
+
 /// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the product fast).
 pub const BLOCK_ROWS: usize = 128;
 
@@ -129,6 +131,19 @@ impl Fit for RidgeFit {
         crate::profile::FIT_ROWS.add(pairs.len());
         let d = pairs.input_dim();
         let p = d + 1;
+        let n = self.n_x;
+        if gram::supports(p, n) {
+            let set = gram::Pairs {
+                inputs: &pairs.inputs,
+                targets: &pairs.targets,
+                mean: &self.scaler.mean,
+                std: &self.scaler.std,
+            };
+            let isa = crate::simd::isa();
+            gram::add_pairs(isa, &mut self.stats.gram, &mut self.stats.cross, &set);
+            self.stats.rows += pairs.len();
+            return;
+        }
         let mut phi = Mat::<f64>::zeros(BLOCK_ROWS, p);
         phi.col_as_slice_mut(d).fill(1.0);
         let mut y = Mat::<f64>::zeros(BLOCK_ROWS, self.n_x);
