@@ -26,12 +26,16 @@ ArrayLike = Any
 Trajectories = Union[np.ndarray, Sequence[ArrayLike]]
 
 
-def _as_list(value: Trajectories, name: str, ndim: int) -> list:
-    """A (K, T + 1, n) array or a sequence of (T_k + 1, n) arrays as a list of C-contiguous
-    float64 arrays of `ndim` (= 2) dimensions; TypeError/ValueError naming `name`."""
+def _as_list(value: Trajectories, name: str, ndim: int) -> Union[list, np.ndarray]:
+    """A (K, T + 1, n) array as one C-contiguous float64 array (the engine takes it whole),
+    or a sequence of (T_k + 1, n) arrays as a list of C-contiguous float64 arrays of `ndim`
+    (= 2) dimensions; TypeError/ValueError naming `name`."""
     if isinstance(value, np.ndarray) and value.dtype != object:
         if value.ndim == ndim + 1:
-            items = list(value)
+            try:
+                return np.ascontiguousarray(value, dtype=np.float64)
+            except (TypeError, ValueError) as e:
+                raise TypeError(f"{name}: not a numeric array ({e})") from None
         elif value.ndim == ndim:
             raise ValueError(
                 f"{name}: one array of shape {value.shape}; pass a sequence of trajectories "

@@ -8,7 +8,8 @@ import numpy.typing as npt
 
 __version__: str
 
-_Arrays = List[npt.NDArray[np.float64]]
+# One (K, T + 1, n) array, or one 2-D array per trajectory.
+_Arrays = Union[npt.NDArray[np.float64], List[npt.NDArray[np.float64]]]
 
 class Model:
     """A learned transition model x̂_{t+1} = x_t + f̂(x_t, u_t) (Eq. 5 of the paper)."""

@@ -4,9 +4,27 @@
 use dad::data::Trajectory;
 use faer::Col;
 use numpy::ndarray::ArrayView2;
-use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
-use pyo3::PyResult;
+use pyo3::{FromPyObject, PyResult};
+
+/// One set's states or controls as given: all K trajectories stacked in one (K, T + 1, n)
+/// array (taken whole: one borrow, one buffer), or one 2-D array per trajectory.
+#[derive(FromPyObject)]
+pub enum Arrays<'py> {
+    Stacked(PyReadonlyArray3<'py, f64>),
+    List(Vec<PyReadonlyArray2<'py, f64>>),
+}
+
+impl Arrays<'_> {
+    /// Each trajectory's 2-D view.
+    pub fn views(&self) -> Vec<ArrayView2<'_, f64>> {
+        match self {
+            Arrays::Stacked(a) => a.as_array().into_outer_iter().collect(),
+            Arrays::List(v) => v.iter().map(|a| a.as_array()).collect(),
+        }
+    }
+}
 
 /// `ValueError(msg)`.
 pub fn value_error(msg: impl Into<String>) -> pyo3::PyErr {
@@ -31,9 +49,8 @@ pub fn check_finite(name: &str, a: &ArrayView2<'_, f64>) -> PyResult<()> {
     Ok(())
 }
 
-/// A 2-D array's shape as `(r, c)`.
-pub fn shape(a: &PyReadonlyArray2<'_, f64>) -> String {
-    let s = a.shape();
+/// A 2-D array's shape (`a.shape()`) as `(r, c)`.
+pub fn shape(s: &[usize]) -> String {
     format!("({}, {})", s[0], s[1])
 }
 
@@ -46,11 +63,12 @@ pub fn shape(a: &PyReadonlyArray2<'_, f64>) -> String {
 /// `ValueError` naming the argument, the trajectory index and what is wrong.
 pub fn trajectories(
     name: (&str, &str),
-    states: &[PyReadonlyArray2<'_, f64>],
-    controls: &[PyReadonlyArray2<'_, f64>],
+    states: &Arrays<'_>,
+    controls: &Arrays<'_>,
     dims: Option<(usize, usize)>,
 ) -> PyResult<Vec<Trajectory>> {
     let (sn, cn) = name;
+    let (states, controls) = (states.views(), controls.views());
     if states.len() != controls.len() {
         return Err(value_error(format!(
             "{sn} holds {} trajectories but {cn} holds {}",
@@ -63,18 +81,18 @@ pub fn trajectories(
     }
     let mut dims = dims;
     let mut out = Vec::with_capacity(states.len());
-    for (k, (x, u)) in states.iter().zip(controls).enumerate() {
+    for (k, (x, u)) in states.iter().zip(&controls).enumerate() {
         let (xs, us) = (x.shape(), u.shape());
         if xs[0] < 2 {
             return Err(value_error(format!(
                 "{sn}[{k}]: shape {}; a trajectory needs at least 2 states (T + 1 rows, T ≥ 1)",
-                shape(x)
+                shape(x.shape())
             )));
         }
         if us[0] + 1 != xs[0] {
             return Err(value_error(format!(
                 "{cn}[{k}]: shape {}, but {sn}[{k}] has {} rows: expected {} controls (one fewer than states)",
-                shape(u),
+                shape(u.shape()),
                 xs[0],
                 xs[0] - 1
             )));
@@ -82,8 +100,8 @@ pub fn trajectories(
         if xs[1] == 0 || us[1] == 0 {
             return Err(value_error(format!(
                 "{sn}[{k}] and {cn}[{k}] have shapes {} and {}: need at least one state and one control column",
-                shape(x),
-                shape(u)
+                shape(x.shape()),
+                shape(u.shape())
             )));
         }
         match dims {
@@ -95,12 +113,11 @@ pub fn trajectories(
             }
             _ => dims = Some((xs[1], us[1])),
         }
-        let (xv, uv) = (x.as_array(), u.as_array());
-        check_finite(&format!("{sn}[{k}]"), &xv)?;
-        check_finite(&format!("{cn}[{k}]"), &uv)?;
+        check_finite(&format!("{sn}[{k}]"), x)?;
+        check_finite(&format!("{cn}[{k}]"), u)?;
         out.push(Trajectory {
-            states: rows(&xv),
-            controls: rows(&uv),
+            states: rows(x),
+            controls: rows(u),
         });
     }
     Ok(out)

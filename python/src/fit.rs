@@ -7,12 +7,12 @@ use dad::commands::fit::{fit_owned, FitCommandError, FitConfig, StateProjection}
 use dad::data::Trajectory;
 use dad::trajio::{default_names, Logged, Split, TrajectoryFile};
 use numpy::ndarray::Array1;
-use numpy::{IntoPyArray, PyReadonlyArray2};
+use numpy::IntoPyArray;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::trajectories;
+use crate::arrays::{trajectories, Arrays};
 use crate::guard::released;
 use crate::model::{Provenance, PyModel};
 use crate::settings::{config_error, overrides};
@@ -20,10 +20,7 @@ use crate::settings::{config_error, overrides};
 /// The label the models record as their data (`ModelFile::data`).
 const DATA_LABEL: &str = "<numpy arrays>";
 
-type Pair<'py> = (
-    Vec<PyReadonlyArray2<'py, f64>>,
-    Vec<PyReadonlyArray2<'py, f64>>,
-);
+type Pair<'py> = (Arrays<'py>, Arrays<'py>);
 
 /// Fits the initial and the DaD model. `train`, `validation` and `test` are (states,
 /// controls) lists of arrays (see `dad.fit`); returns a dict that `dad.Fit` wraps.

@@ -16,7 +16,7 @@ use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 
-use crate::arrays::{check_finite, shape, trajectories, value_error};
+use crate::arrays::{check_finite, shape, trajectories, value_error, Arrays};
 use crate::guard::released;
 
 /// What a saved model file records besides the map.
@@ -80,13 +80,13 @@ impl PyModel {
         if xs[1] != n {
             return Err(value_error(format!(
                 "x: shape {}, expected (N, {n}) for a model of {n} states",
-                shape(x)
+                shape(x.shape())
             )));
         }
         if us[1] != m {
             return Err(value_error(format!(
                 "u: shape {}, expected (N, {m}) for a model of {m} controls",
-                shape(u)
+                shape(u.shape())
             )));
         }
         if xs[0] != us[0] {
@@ -196,7 +196,7 @@ impl PyModel {
         if controls.shape()[1] != m {
             return Err(value_error(format!(
                 "controls: shape {}, expected (T, {m})",
-                shape(&controls)
+                shape(controls.shape())
             )));
         }
         check_finite("controls", &controls.as_array())?;
@@ -262,8 +262,8 @@ impl PyModel {
     fn multistep_error(
         &self,
         py: Python<'_>,
-        states: Vec<PyReadonlyArray2<'_, f64>>,
-        controls: Vec<PyReadonlyArray2<'_, f64>>,
+        states: Arrays<'_>,
+        controls: Arrays<'_>,
     ) -> PyResult<f64> {
         let trajs = trajectories(
             ("states", "controls"),

@@ -83,6 +83,27 @@ def test_ragged_trajectories_are_accepted(data):
     assert np.isfinite(fit.error("initial", "train"))
 
 
+def test_one_stacked_array_fits_as_the_list_of_its_trajectories(data, tmp_path):
+    xs, us = data
+    stacked = dad.fit(xs, us)
+    listed = dad.fit(list(xs), list(us))
+    # Other layouts (Fortran order, a strided view) are copied first: the same numbers again.
+    converted = dad.fit(np.asfortranarray(xs), np.repeat(us, 2, axis=2)[:, :, ::2])
+    for fit in (listed, converted):
+        # Exactly equal (NaN where a set is empty).
+        np.testing.assert_array_equal(fit.summary["error"], stacked.summary["error"])
+        np.testing.assert_array_equal(
+            fit.iterations["validation_error"], stacked.iterations["validation_error"]
+        )
+    stacked.dad.save(tmp_path / "a.json")
+    listed.dad.save(tmp_path / "b.json")
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    m = stacked.dad
+    assert m.multistep_error(xs, us) == m.multistep_error(list(xs), list(us))
+    with pytest.raises(ValueError, match=r"^controls\[0\]: shape \(49, 1\), but states\[0\] has 51 rows"):
+        dad.fit(xs, us[:, 1:])
+
+
 def test_dad_improves_on_the_initial_model_where_the_cli_says_so(data):
     # The selected model is the validation minimum over the evaluated iterations.
     xs, us = data
