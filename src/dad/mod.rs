@@ -449,21 +449,10 @@ impl Dad {
             } else {
                 finite.iter().sum::<f64>() / finite.len() as f64
             };
+            // Alg. 1 lines 5–7: the synthetic pairs whose deviation passes both filters.
             new.clear();
-            let mut generated = 0;
-            for (k, s) in segments.iter().enumerate() {
-                for t in synthetic_from..rollouts.len(k).min(s.len()) {
-                    generated += 1;
-                    let dev = rollouts.offset(k, t).sqrt();
-                    if dev.is_finite()
-                        && dev < self.power_filter * power
-                        && dev < self.error_filter * rollout_err
-                    {
-                        let (xh, next) = (rollouts.state(k, t), rollouts.truth(k, t + 1));
-                        new.push_values(xh, rollouts.control(k, t), next);
-                    }
-                }
-            }
+            let bounds = (self.power_filter * power, self.error_filter * rollout_err);
+            let generated = rollouts.push_pairs(synthetic_from, bounds, &mut new);
             let kept = new.len();
             data.add(&new);
             if let Some(sub) = data.subsampled(self.max_pairs, rng) {

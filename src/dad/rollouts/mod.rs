@@ -5,7 +5,7 @@
 
 use faer::Col;
 
-use crate::data::{values, values_mut, Trajectory};
+use crate::data::{values, values_mut, PairSet, Trajectory};
 use crate::learn::Model;
 
 /// Maps a predicted state (its n entries) back onto the state manifold (e.g. quaternion
@@ -105,6 +105,42 @@ fn squared_distance_n<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
 /// ‖a − b‖², summed in coordinate order.
 fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum()
+}
+
+/// The bound on squared distances that matches `c` on distances: for every o ≥ 0 (NaN
+/// excepted), `o.sqrt() < c` exactly when `o < below_root(c)`. The square root is correctly
+/// rounded and non-decreasing, so the o it maps below c form an interval [0, T); T is found
+/// from c² by stepping to neighbouring doubles. NaN when c is NaN (no o is below it).
+fn below_root(c: f64) -> f64 {
+    if c.is_nan() {
+        return f64::NAN;
+    }
+    if c <= 0.0 {
+        return 0.0;
+    }
+    let mut t = c * c;
+    while t.sqrt() < c {
+        t = t.next_up();
+    }
+    while t > 0.0 && t.next_down().sqrt() >= c {
+        t = t.next_down();
+    }
+    t
+}
+
+/// The entries [`PairSet::push_values`] appends, written into one pair's input (n + m) and
+/// target (n) rows; inlined, so fixed-size states are copied without a call.
+#[inline(always)]
+fn write_pair(input: &mut [f64], target: &mut [f64], x: &[f64], u: &[f64], x_next: &[f64]) {
+    let (xs, us) = input.split_at_mut(x.len());
+    xs.copy_from_slice(x);
+    match (us, u) {
+        ([to], [from]) => *to = *from,
+        (to, from) => to.copy_from_slice(from),
+    }
+    for ((t, a), b) in target.iter_mut().zip(x_next).zip(x) {
+        *t = a - b;
+    }
 }
 
 /// Roll-outs of a set of B trajectories advanced in lockstep: step t of every trajectory is
@@ -350,32 +386,84 @@ impl Rollouts {
         }
     }
 
+    /// DaD's synthetic pairs from the last run (Alg. 1 lines 5–7), appended to `out` by
+    /// trajectory, then time: ([x̂_t, u_t], x_{t+1} − x̂_t) for t = `from`..min(len_k, T_k)
+    /// when the deviation √offset is finite and below both `bounds`. Returns how many steps
+    /// were considered (the pairs generated).
+    pub(super) fn push_pairs(
+        &mut self,
+        from: usize,
+        bounds: (f64, f64),
+        out: &mut PairSet,
+    ) -> usize {
+        match self.n {
+            1 => self.push_pairs_n::<1>(from, bounds, out),
+            2 => self.push_pairs_n::<2>(from, bounds, out),
+            3 => self.push_pairs_n::<3>(from, bounds, out),
+            4 => self.push_pairs_n::<4>(from, bounds, out),
+            5 => self.push_pairs_n::<5>(from, bounds, out),
+            6 => self.push_pairs_n::<6>(from, bounds, out),
+            7 => self.push_pairs_n::<7>(from, bounds, out),
+            8 => self.push_pairs_n::<8>(from, bounds, out),
+            _ => self.push_pairs_n::<0>(from, bounds, out),
+        }
+    }
+
+    /// [`Rollouts::push_pairs`] for n = N (fixed-size copies), or any n for N = 0.
+    #[inline(always)]
+    fn push_pairs_n<const N: usize>(
+        &mut self,
+        from: usize,
+        bounds: (f64, f64),
+        out: &mut PairSet,
+    ) -> usize {
+        let (n, m, b) = (self.n, self.m, self.count);
+        let d = n + m;
+        // √offset < c exactly when offset < below_root(c): no square root per pair.
+        let (c0, c1) = (below_root(bounds.0), below_root(bounds.1));
+        let generated: usize = (0..b)
+            .map(|k| self.len[k].min(self.steps[k]).saturating_sub(from))
+            .sum();
+        // Room for every candidate, written in place, then cut to the pairs kept.
+        let start = out.len();
+        out.inputs.resize((start + generated) * d, 0.0);
+        out.targets.resize((start + generated) * n, 0.0);
+        let (inputs, targets) = (&mut out.inputs[start * d..], &mut out.targets[start * n..]);
+        let (states, truth, controls) = (&self.states[..], &self.truth[..], &self.controls[..]);
+        let mut w = 0;
+        for k in 0..b {
+            for t in from..self.len[k].min(self.steps[k]) {
+                let at = t * b + k;
+                let o = self.offsets[at];
+                if !(o.is_finite() && o < c0 && o < c1) {
+                    continue;
+                }
+                let (xh, x1) = (&states[at * n..][..n], &truth[(at + b) * n..][..n]);
+                let u = &controls[at * m..][..m];
+                let (input, target) = (&mut inputs[w * d..][..d], &mut targets[w * n..][..n]);
+                match (<&[f64; N]>::try_from(xh), <&[f64; N]>::try_from(x1)) {
+                    (Ok(xh), Ok(x1)) if N > 0 => write_pair(input, target, xh, u, x1),
+                    _ => write_pair(input, target, xh, u, x1),
+                }
+                w += 1;
+            }
+        }
+        let w = start + w;
+        out.inputs.truncate(w * d);
+        out.targets.truncate(w * n);
+        generated
+    }
+
     /// ‖x_{t+1} − x̂_t‖² of trajectory k's last roll-out (t < min(len_k, T_k)).
+    #[cfg(test)]
     pub(super) fn offset(&self, k: usize, t: usize) -> f64 {
         self.offsets[t * self.count + k]
     }
 
     /// States x̂_0..x̂_{len−1} filled for trajectory k by the last run.
+    #[cfg(test)]
     pub(super) fn len(&self, k: usize) -> usize {
         self.len[k]
-    }
-
-    /// x̂_t of trajectory k (t < [`Rollouts::len`]).
-    pub(super) fn state(&self, k: usize, t: usize) -> &[f64] {
-        let i = (t * self.count + k) * self.n;
-        &self.states[i..i + self.n]
-    }
-
-    /// The true x_t of trajectory k of the prepared set (t ≤ T_k).
-    pub(super) fn truth(&self, k: usize, t: usize) -> &[f64] {
-        let i = (t * self.count + k) * self.n;
-        &self.truth[i..i + self.n]
-    }
-
-    /// The recorded u_t of trajectory k of the prepared set (t < T_k).
-    pub(super) fn control(&self, k: usize, t: usize) -> &[f64] {
-        let i = (t * self.count + k) * self.m;
-        &self.controls[i..i + self.m]
     }
 
     /// The aligned error of trajectory k's last roll-out (see [`trajectory_error`]); NaN after

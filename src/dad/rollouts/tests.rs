@@ -186,3 +186,56 @@ fn both_errors_match_single_rollouts_at_every_state_size() {
         }
     }
 }
+
+/// `below_root` turns DaD's deviation test √o < c into o < T without changing one outcome:
+/// checked on random and adversarial o around T (its neighbours), and on edge bounds.
+#[test]
+fn the_squared_bound_keeps_exactly_the_pairs_the_root_test_keeps() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let mut bounds: Vec<f64> = (0..20_000)
+        .map(|_| 10f64.powf(rng.random_range(-160.0..160.0)) * rng.random::<f64>())
+        .collect();
+    bounds.extend([
+        0.0,
+        -0.0,
+        -1.0,
+        f64::MIN_POSITIVE,
+        5e-324,
+        1.0,
+        2.0,
+        1e154,
+        1.4e154,
+        1e300,
+    ]);
+    bounds.extend([f64::MAX, f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+    let mut checked = 0;
+    for &c in &bounds {
+        let t = below_root(c);
+        let mut probes = vec![
+            0.0,
+            -0.0,
+            5e-324,
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+            c * c,
+        ];
+        if t.is_finite() {
+            let (mut lo, mut hi) = (t, t);
+            for _ in 0..4 {
+                probes.extend([lo, hi]);
+                (lo, hi) = (lo.next_down(), hi.next_up());
+            }
+        }
+        for o in probes.into_iter().filter(|o| *o >= 0.0 || o.is_nan()) {
+            let root = o.sqrt();
+            let by_root = root.is_finite() && root < c;
+            let by_square = o.is_finite() && o < t;
+            assert_eq!(by_root, by_square, "c = {c:e}, o = {o:e}, T = {t:e}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 300_000, "{checked}");
+}
