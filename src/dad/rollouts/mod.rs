@@ -88,6 +88,7 @@ fn mean_errors(
 }
 
 /// Whether every entry of `v` is finite (no early exit, so it vectorises).
+#[inline(always)]
 fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
@@ -103,6 +104,7 @@ fn squared_distance_n<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// ‖a − b‖², summed in coordinate order.
+#[inline(always)]
 fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum()
 }
@@ -251,8 +253,31 @@ impl Rollouts {
         self.roll(model, project, false);
     }
 
-    /// The roll-out, and its error terms (the aligned ones when `aligned`).
+    /// The roll-out, and its error terms (the aligned ones when `aligned`), compiled for
+    /// AVX2 when the processor has it: its finiteness tests and distances are elementwise
+    /// IEEE operations (Rust fuses none), so the bits are those of the portable build.
     fn roll(&mut self, model: &dyn Model, project: Projection<'_>, aligned: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::isa() >= crate::simd::Isa::Avx2 {
+            // SAFETY: `isa()` only returns instruction sets the processor supports.
+            return unsafe { self.roll_avx2(model, project, aligned) };
+        }
+        self.roll_portable(model, project, aligned);
+    }
+
+    /// [`Rollouts::roll`] with AVX2 enabled.
+    ///
+    /// # Safety
+    /// The processor must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn roll_avx2(&mut self, model: &dyn Model, project: Projection<'_>, aligned: bool) {
+        self.roll_portable(model, project, aligned);
+    }
+
+    /// [`Rollouts::roll`] for any instruction set.
+    #[inline(always)]
+    fn roll_portable(&mut self, model: &dyn Model, project: Projection<'_>, aligned: bool) {
         let (n, m, b) = (self.n, self.m, self.count);
         self.states.resize((self.max_steps + 1) * b * n, 0.0);
         self.len.clear();
@@ -325,6 +350,7 @@ impl Rollouts {
     /// Fills [`Rollouts::offsets`] and the per-trajectory sums of both errors' terms (the
     /// aligned ones when `aligned`) from the last run, in one time-major pass: each
     /// trajectory's sums add its terms in time order, as a sum over its own states would.
+    #[inline(always)]
     fn sum_errors(&mut self, aligned: bool) {
         self.aligned = aligned;
         let (n, b) = (self.n, self.count);
