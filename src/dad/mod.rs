@@ -18,6 +18,7 @@
 mod aggregate;
 mod fitter;
 mod rollouts;
+mod step;
 
 use std::sync::Arc;
 
@@ -357,8 +358,7 @@ impl Dad {
             first.states.first().map_or(0, |x| x.nrows()),
             first.controls.first().map_or(0, |u| u.nrows()),
         );
-        let (filter_metric, selection_metric) = (self.filter_error(), self.selection_error());
-        let synthetic_from = self.synthetic_from();
+        let selection_metric = self.selection_error();
         let chosen_sources: Vec<Trajectory>;
         let sources: &[Trajectory] = match synthetic {
             None => train,
@@ -384,124 +384,86 @@ impl Dad {
         };
         // At most one synthetic pair per training step and iteration.
         let per_iteration: usize = segments.iter().map(Trajectory::len).sum();
-        let mut data = Aggregate::new(
+        let data = Aggregate::new(
             PairSet::from_trajectories(n_x, n_u, train),
             per_iteration.saturating_mul(self.iterations),
             self.max_pairs.min(self.max_train_pairs),
         );
-        let mut fit = match data.subsampled(self.max_train_pairs, rng) {
+        let fit = match data.subsampled(self.max_train_pairs, rng) {
             Some(sub) => learner.start(&sub, seed)?,
             None => learner.start(data.first(), seed)?,
         };
-        let mut model: Arc<dyn Model> = Arc::new(fit.solve()?);
-        // Whether the fit holds every pair of D (no sub-sample drawn), so far.
-        let mut fit_is_full = data.len() <= self.max_train_pairs;
+        let model: Arc<dyn Model> = Arc::new(fit.solve()?);
+        let fit_is_full = data.len() <= self.max_train_pairs;
         let plain_initial = fit_is_full.then(|| model.clone());
         let mut val_buf = Rollouts::default();
         val_buf.prepare(n_x, n_u, validation);
-        let (offset0, aligned0) = val_buf.mean_errors(model.as_ref(), project);
-        let chosen = |(aligned, offset): (f64, f64)| match selection_metric {
+        let chosen = |(offset, aligned): (f64, f64)| match selection_metric {
             ErrorMetric::Aligned => aligned,
             ErrorMetric::Offset => offset,
         };
-        let err0_sel = chosen((aligned0, offset0));
-        let mut iterations = vec![DadIteration {
-            iteration: 0,
-            generated: 0,
-            kept: 0,
-            dataset_size: data.len(),
-            validation_error: err0_sel,
-            validation_aligned_error: aligned0,
-        }];
-        let power =
-            sources.iter().map(Trajectory::rms_power).sum::<f64>() / sources.len().max(1) as f64;
-        let mut best: (Arc<dyn Model>, usize, f64) = (model.clone(), 0, err0_sel);
         let mut rollouts = Rollouts::default();
         rollouts.prepare(n_x, n_u, segments);
         let mut new = PairSet::new(n_x, n_u);
         new.reserve(per_iteration);
+        let mut current = (
+            model,
+            DadIteration {
+                iteration: 0,
+                generated: 0,
+                kept: 0,
+                dataset_size: data.len(),
+                validation_error: f64::NAN,
+                validation_aligned_error: f64::NAN,
+            },
+        );
+        let mut it = step::Iterate {
+            dad: self,
+            learner,
+            project,
+            seed,
+            rng,
+            power: sources.iter().map(Trajectory::rms_power).sum::<f64>()
+                / sources.len().max(1) as f64,
+            rollouts,
+            data,
+            fit,
+            fit_is_full,
+            new,
+        };
         // With validation on the training trajectories themselves (whole ones, every one a
         // source) the validation roll-out of a model is the next iteration's training
         // roll-out of it: the same model, trajectories and projection. It is taken over
         // rather than recomputed.
         let same_set = std::ptr::eq(validation, segments) && !validation.is_empty();
-        for n in 1..=self.iterations {
-            // Alg. 1 lines 4–8: roll f̂ out along every training segment.
-            if same_set {
-                std::mem::swap(&mut rollouts, &mut val_buf);
-            } else if filter_metric == ErrorMetric::Offset {
-                rollouts.run_offsets(model.as_ref(), project);
-            } else {
-                rollouts.run_prepared(model.as_ref(), project);
-            }
-            let errors: Vec<f64> = (0..segments.len())
-                .map(|k| match filter_metric {
-                    ErrorMetric::Aligned => rollouts.aligned_error(k),
-                    ErrorMetric::Offset => rollouts.offset_error(k),
-                })
-                .collect();
-            let finite: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
-            if finite.len() < errors.len() {
-                crate::profile::DIVERGED.add(errors.len() - finite.len());
-            }
-            let rollout_err = if finite.is_empty() {
-                0.0
-            } else {
-                finite.iter().sum::<f64>() / finite.len() as f64
+        let mut iterations = Vec::new();
+        let mut best: Option<(Arc<dyn Model>, usize, f64)> = None;
+        for n in 1.. {
+            // Refit n − 1's validation errors, then iteration n (which takes the validation
+            // roll-out over when it runs on the training trajectories).
+            let m = current.0.as_ref();
+            let errors = val_buf.mean_errors(m, project);
+            let step = match n > self.iterations {
+                true => step::Step::End,
+                false => it.step(n, m, same_set.then_some(&mut val_buf)),
             };
-            // Alg. 1 lines 5–7: the synthetic pairs whose deviation passes both filters.
-            new.clear();
-            let bounds = (self.power_filter * power, self.error_filter * rollout_err);
-            let generated = rollouts.push_pairs(synthetic_from, bounds, &mut new);
-            let kept = new.len();
-            data.add(&new);
-            if let Some(sub) = data.subsampled(self.max_pairs, rng) {
-                data.replace(sub);
-                fit_is_full = false;
+            // Line 11: the first strict minimum of the selection error.
+            let (record, err) = (&mut current.1, chosen(errors));
+            (record.validation_error, record.validation_aligned_error) = (err, errors.1);
+            iterations.push(record.clone());
+            if best.as_ref().is_none_or(|b| err < b.2) {
+                best = Some((current.0.clone(), record.iteration, err));
             }
-            if n == self.iterations && !self.evaluate_last() {
-                // The authors' last refit is never evaluated, so it is not made.
-                iterations.push(DadIteration {
-                    iteration: n,
-                    generated,
-                    kept,
-                    dataset_size: data.len(),
-                    validation_error: f64::NAN,
-                    validation_aligned_error: f64::NAN,
-                });
-                break;
-            }
-            // Refit: incremental while everything fits under the cap, else from a subsample.
-            if fit_is_full && data.len() <= self.max_train_pairs {
-                fit.add(&new);
-            } else {
-                fit_is_full = false;
-                let sub = data
-                    .subsampled(self.max_train_pairs, rng)
-                    .unwrap_or_else(|| data.whole());
-                fit = match learner.start(&sub, seed) {
-                    Ok(f) => f,
-                    Err(_) => break,
-                };
-            }
-            model = match fit.solve() {
-                Ok(m) => Arc::new(m),
-                Err(_) => break,
-            };
-            let (offset, aligned) = val_buf.mean_errors(model.as_ref(), project);
-            let err = chosen((aligned, offset));
-            iterations.push(DadIteration {
-                iteration: n,
-                generated,
-                kept,
-                dataset_size: data.len(),
-                validation_error: err,
-                validation_aligned_error: aligned,
-            });
-            if err < best.2 {
-                best = (model.clone(), n, err);
+            match step {
+                step::Step::Refit(model, record) => current = (model, record),
+                step::Step::Unevaluated(record) => {
+                    iterations.push(record);
+                    break;
+                }
+                step::Step::End => break,
             }
         }
+        let best = best.unwrap_or((current.0, 0, f64::NAN));
         Ok(DadResult {
             model: best.0,
             best_iteration: best.1,

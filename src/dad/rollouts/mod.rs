@@ -480,6 +480,11 @@ impl Rollouts {
         generated
     }
 
+    /// Trajectories B of the prepared set.
+    pub(super) fn count(&self) -> usize {
+        self.count
+    }
+
     /// ‖x_{t+1} − x̂_t‖² of trajectory k's last roll-out (t < min(len_k, T_k)).
     #[cfg(test)]
     pub(super) fn offset(&self, k: usize, t: usize) -> f64 {
