@@ -61,7 +61,12 @@ pub fn fit<'py>(
         FitCommandError::Fit(_) => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     })?;
-    let projection = StateProjection::of_saved(&resolved, n_x)
+    // The resolved settings' projection (what `of_saved` of the saved text gives, without
+    // parsing it again).
+    let projection = StateProjection::of(&cfg.fit)
+        .map_err(|e| PyValueError::new_err(e.within("fit").to_string()))?;
+    projection
+        .check(n_x)
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let wrap = |model: &Arc<dyn dad::learn::Model>, method: &str, it: usize, err: f64| {
         PyModel::new(
