@@ -72,14 +72,13 @@ impl Iterate<'_> {
             finite.iter().sum::<f64>() / finite.len() as f64
         };
         // Alg. 1 lines 5–7: the synthetic pairs whose deviation passes both filters.
-        self.new.clear();
         let bounds = (
             dad.power_filter * self.power,
             dad.error_filter * rollout_err,
         );
         let generated = self
             .rollouts
-            .push_pairs(dad.synthetic_from(), bounds, &mut self.new);
+            .set_pairs(dad.synthetic_from(), bounds, &mut self.new);
         let kept = self.new.len();
         self.data.add(&self.new);
         if let Some(sub) = self.data.subsampled(dad.max_pairs, self.rng) {

@@ -412,32 +412,32 @@ impl Rollouts {
         }
     }
 
-    /// DaD's synthetic pairs from the last run (Alg. 1 lines 5–7), appended to `out` by
-    /// trajectory, then time: ([x̂_t, u_t], x_{t+1} − x̂_t) for t = `from`..min(len_k, T_k)
+    /// DaD's synthetic pairs from the last run (Alg. 1 lines 5–7), in place of `out`'s
+    /// (whose memory is reused) by trajectory, then time: ([x̂_t, u_t], x_{t+1} − x̂_t) for t = `from`..min(len_k, T_k)
     /// when the deviation √offset is finite and below both `bounds`. Returns how many steps
     /// were considered (the pairs generated).
-    pub(super) fn push_pairs(
+    pub(super) fn set_pairs(
         &mut self,
         from: usize,
         bounds: (f64, f64),
         out: &mut PairSet,
     ) -> usize {
         match self.n {
-            1 => self.push_pairs_n::<1>(from, bounds, out),
-            2 => self.push_pairs_n::<2>(from, bounds, out),
-            3 => self.push_pairs_n::<3>(from, bounds, out),
-            4 => self.push_pairs_n::<4>(from, bounds, out),
-            5 => self.push_pairs_n::<5>(from, bounds, out),
-            6 => self.push_pairs_n::<6>(from, bounds, out),
-            7 => self.push_pairs_n::<7>(from, bounds, out),
-            8 => self.push_pairs_n::<8>(from, bounds, out),
-            _ => self.push_pairs_n::<0>(from, bounds, out),
+            1 => self.set_pairs_n::<1>(from, bounds, out),
+            2 => self.set_pairs_n::<2>(from, bounds, out),
+            3 => self.set_pairs_n::<3>(from, bounds, out),
+            4 => self.set_pairs_n::<4>(from, bounds, out),
+            5 => self.set_pairs_n::<5>(from, bounds, out),
+            6 => self.set_pairs_n::<6>(from, bounds, out),
+            7 => self.set_pairs_n::<7>(from, bounds, out),
+            8 => self.set_pairs_n::<8>(from, bounds, out),
+            _ => self.set_pairs_n::<0>(from, bounds, out),
         }
     }
 
-    /// [`Rollouts::push_pairs`] for n = N (fixed-size copies), or any n for N = 0.
+    /// [`Rollouts::set_pairs`] for n = N (fixed-size copies), or any n for N = 0.
     #[inline(always)]
-    fn push_pairs_n<const N: usize>(
+    fn set_pairs_n<const N: usize>(
         &mut self,
         from: usize,
         bounds: (f64, f64),
@@ -450,11 +450,11 @@ impl Rollouts {
         let generated: usize = (0..b)
             .map(|k| self.len[k].min(self.steps[k]).saturating_sub(from))
             .sum();
-        // Room for every candidate, written in place, then cut to the pairs kept.
-        let start = out.len();
-        out.inputs.resize((start + generated) * d, 0.0);
-        out.targets.resize((start + generated) * n, 0.0);
-        let (inputs, targets) = (&mut out.inputs[start * d..], &mut out.targets[start * n..]);
+        // Room for every candidate, written in place, then cut to the pairs kept (only rows
+        // past the last call's are zeroed first).
+        out.inputs.resize(generated * d, 0.0);
+        out.targets.resize(generated * n, 0.0);
+        let (inputs, targets) = (&mut out.inputs[..], &mut out.targets[..]);
         let (states, truth, controls) = (&self.states[..], &self.truth[..], &self.controls[..]);
         let mut w = 0;
         for k in 0..b {
@@ -474,7 +474,6 @@ impl Rollouts {
                 w += 1;
             }
         }
-        let w = start + w;
         out.inputs.truncate(w * d);
         out.targets.truncate(w * n);
         generated
