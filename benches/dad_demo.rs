@@ -61,9 +61,9 @@ fn demo(c: &mut Criterion) {
             criterion::BatchSize::SmallInput,
         )
     });
-    // faer's two products of one full 128-row block (ΦᵀΦ and ΦᵀΔ, p = 6, n = 4), the part
-    // of the Gram update whose bits the ridge results carry; an iteration's ≈ 1 078 pairs
-    // make 8 full blocks and a partial one.
+    // faer's two products of one full 128-row block (ΦᵀΦ and ΦᵀΔ, p = 6, n = 4), whose bits
+    // the ridge Gram update (`learn/ridge/gram.rs`) reproduces in its own kernel; an
+    // iteration's ≈ 1 078 pairs make 8 full blocks and a partial one.
     let phi = faer::Mat::<f64>::from_fn(128, 6, |i, j| ((i * 7 + j) % 13) as f64 * 0.1);
     let delta = faer::Mat::<f64>::from_fn(128, 4, |i, j| ((i + 3 * j) % 7) as f64 * 0.2);
     let (mut gram, mut cross) = (faer::Mat::<f64>::zeros(6, 6), faer::Mat::<f64>::zeros(6, 4));

@@ -1,14 +1,16 @@
-//! One block's G += ΦᵀΦ and C += ΦᵀΔ (Φ = [z, 1], z the standardised inputs), summed in
-//! the order faer's `matmul` sums them on this project's builds, so the bits are faer's,
-//! without its per-call set-up (a block of 128 rows and 6 columns took 1.24 µs in faer,
-//! most of a ridge refit's time in DaD).
+//! The ridge fit's sufficient statistics, G += ΦᵀΦ and C += ΦᵀΔ (Φ = [z, 1], z the
+//! standardised inputs), block by block of [`super::BLOCK_ROWS`] rows, summed in the order
+//! faer's `matmul` sums each block, so the bits are faer's, without its set-up per block
+//! (faer's two products of a 128-row block with p = 6, n = 4 take ≈ 1.25 µs, most of a DaD
+//! refit's time before this kernel).
 //!
 //! faer 0.24 (`linalg::matmul::matmul_imp`) sends a product of m·n·k ≤ 4096 to nano-gemm,
 //! which sums k in runs of 64, a fused multiply-add chain per run added to the destination;
 //! a larger one goes to private-gemm, whose chain covers the whole block (k ≤ 128 here). A
 //! product with one output column (n = 1, a matrix-vector product) or one row takes other
 //! paths, so sets with one state entry, or with a [Φ | Δ] row wider than [`WIDTH`], keep
-//! faer ([`supports`]). `gram::tests` checks the bits against faer for every supported shape.
+//! faer ([`supports`]). `gram::tests` compares the bits with faer's, as dispatched on the
+//! machine running it, for every supported shape (on this project's AVX-512 machine).
 
 use faer::Mat;
 
