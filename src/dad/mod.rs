@@ -443,9 +443,10 @@ impl Dad {
             // roll-out over when it runs on the training trajectories).
             let m = current.0.as_ref();
             let errors = val_buf.mean_errors(m, project);
-            let step = match n > self.iterations {
-                true => step::Step::End,
-                false => it.step(n, m, same_set.then_some(&mut val_buf)),
+            let step = if n > self.iterations {
+                step::Step::End
+            } else {
+                it.step(n, m, same_set.then_some(&mut val_buf))
             };
             // Line 11: the first strict minimum of the selection error.
             let (record, err) = (&mut current.1, chosen(errors));

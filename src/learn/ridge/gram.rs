@@ -145,25 +145,30 @@ fn kernel<const P: usize>(
         }
     }
     let runs = (p * p * rows <= NANO_GEMM_MAX, p * n * rows <= NANO_GEMM_MAX);
-    let (first, rest) = psi.split_at(rows.min(NANO_RUN));
-    let split = !rest.is_empty() && (runs.0 || runs.1);
     if P == 0 {
-        let acc = &mut vec![[0.0; WIDTH]; p];
-        sum_rows(acc, first);
-        if split {
-            flush(gram, cross, acc, runs);
-        }
-        sum_rows(acc, rest);
-        flush(gram, cross, acc, (true, true));
+        sum_block(gram, cross, psi, runs, &mut vec![[0.0; WIDTH]; p]);
     } else {
-        let acc = &mut [[0.0; WIDTH]; P];
-        sum_rows(acc, first);
-        if split {
-            flush(gram, cross, acc, runs);
-        }
-        sum_rows(acc, rest);
-        flush(gram, cross, acc, (true, true));
+        sum_block(gram, cross, psi, runs, &mut [[0.0; WIDTH]; P]);
     }
+}
+
+/// The block's sums in `acc` (p rows, zero), moved to the destinations at row 64 for the
+/// products `runs` marks as nano-gemm's, and at the end for all.
+#[inline(always)]
+fn sum_block(
+    gram: &mut Mat<f64>,
+    cross: &mut Mat<f64>,
+    psi: &[[f64; WIDTH]],
+    runs: (bool, bool),
+    acc: &mut [[f64; WIDTH]],
+) {
+    let (first, rest) = psi.split_at(psi.len().min(NANO_RUN));
+    sum_rows(acc, first);
+    if !rest.is_empty() && (runs.0 || runs.1) {
+        flush(gram, cross, acc, runs);
+    }
+    sum_rows(acc, rest);
+    flush(gram, cross, acc, (true, true));
 }
 
 /// acc_i += ψ_i ψ for every row ψ, in row order (see [`kernel`]).
