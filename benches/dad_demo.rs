@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dad::commands::fit::{fit, fit_csv, summary_csv, FitConfig};
-use dad::dad::{multistep_offset_error, no_projection};
+use dad::dad::multistep_offset_error;
 use dad::data::PairSet;
 use dad::learn::ridge::Ridge;
 use dad::learn::Learner;
@@ -29,14 +29,7 @@ fn demo(c: &mut Criterion) {
         b.iter(|| {
             let mut rng = job.rng.clone();
             let r = alg
-                .run(
-                    &ridge,
-                    black_box(train),
-                    validation,
-                    &no_projection,
-                    0,
-                    &mut rng,
-                )
+                .run(&ridge, black_box(train), validation, None, 0, &mut rng)
                 .expect("fit");
             black_box(r.validation_error)
         })
@@ -94,7 +87,7 @@ fn demo(c: &mut Criterion) {
             black_box(multistep_offset_error(
                 model.as_ref(),
                 black_box(train),
-                &no_projection,
+                None,
             ))
         })
     });

@@ -6,7 +6,6 @@
 
 use std::time::Instant;
 
-use dad::dad::no_projection;
 use dad::learn::ridge::Ridge;
 
 fn main() -> anyhow::Result<()> {
@@ -21,14 +20,9 @@ fn main() -> anyhow::Result<()> {
     for _ in 0..runs.max(1) {
         let mut rng = job.rng.clone();
         let start = Instant::now();
-        let r = job.dad.run(
-            &ridge,
-            &job.train,
-            &job.validation,
-            &no_projection,
-            0,
-            &mut rng,
-        )?;
+        let r = job
+            .dad
+            .run(&ridge, &job.train, &job.validation, None, 0, &mut rng)?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
         last = Some((r.best_iteration, r.validation_error));
     }

@@ -175,7 +175,7 @@ pub fn diagnose(
                 let fitter = Fitter {
                     learner: spec.learner.as_ref(),
                     dad: &dad,
-                    project: &project,
+                    project: Some(&project),
                 };
                 // Fitted as `dad run` fits at that iteration: the same split and seeds.
                 let mut rng = stream(seed, trial, Purpose::Dad, iteration as u32);
@@ -216,10 +216,10 @@ fn one(
 ) -> Diagnosis {
     let (sys, task) = (spec.system.as_ref(), &spec.task);
     let project = |x: &mut [f64]| sys.project(x);
-    let multi_step = multistep_error(model, &data.test, &project);
+    let multi_step = multistep_error(model, &data.test, Some(&project));
     let one_step = {
         let steps: Vec<Trajectory> = data.test.iter().flat_map(|t| t.segments(1)).collect();
-        multistep_error(model, &steps, &project)
+        multistep_error(model, &steps, Some(&project))
     };
     let (a_model, _) = model.jacobians(star.x_ref.as_ref(), u_star.as_ref());
     let nan_row = |entries| Diagnosis {

@@ -11,7 +11,7 @@
 //! `selection_error`, `filter_error`, the ridge `penalty`) then gets a test showing it
 //! changes exactly what it says.
 
-use dad::dad::{no_projection, Dad, DadResult, ErrorMetric, Preset};
+use dad::dad::{Dad, DadResult, ErrorMetric, Preset};
 use dad::data::{PairSet, Trajectory};
 use dad::learn::ridge::{Penalty, Ridge};
 use dad::learn::Learner;
@@ -410,7 +410,7 @@ fn raw_ridge() -> Ridge {
 
 fn crate_dad(dad: &Dad, train: &[Trajectory], val: &[Trajectory]) -> DadResult {
     let mut rng = stream(0, 0, Purpose::Dad, 0);
-    dad.run(&raw_ridge(), train, val, &no_projection, 0, &mut rng)
+    dad.run(&raw_ridge(), train, val, None, 0, &mut rng)
         .expect("dad runs")
 }
 

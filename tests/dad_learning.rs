@@ -3,7 +3,7 @@
 //! multi-step error on held-out trajectories compared with the same learner on the same
 //! data, and the authors' algorithm lowers its own offset error while raising that one.
 
-use dad::dad::{multistep_error, no_projection, Dad, Preset};
+use dad::dad::{multistep_error, Dad, Preset};
 use dad::data::{PairSet, Trajectory};
 use dad::learn::ridge::Ridge;
 use dad::learn::Learner;
@@ -48,9 +48,7 @@ fn dad_on_a_noise_free_linear_system_recovers_it() {
         standardize: true,
         penalty: None,
     };
-    let res = dad
-        .run(&ridge, &train, &train, &no_projection, 0, &mut rng)
-        .unwrap();
+    let res = dad.run(&ridge, &train, &train, None, 0, &mut rng).unwrap();
     let (ah, bh) = res
         .model
         .jacobians(Col::zeros(3).as_ref(), Col::zeros(1).as_ref());
@@ -127,11 +125,9 @@ fn plain_and_dad(dad: &Dad) -> (f64, f64, dad::dad::DadResult) {
         .fit(&PairSet::from_trajectories(4, 1, &train), 0)
         .unwrap();
     let mut rng = stream(0, 0, Purpose::Dad, 0);
-    let res = dad
-        .run(&ridge, &train, &val, &no_projection, 0, &mut rng)
-        .unwrap();
-    let e_plain = multistep_error(plain.as_ref(), &test, &no_projection);
-    let e_dad = multistep_error(res.model.as_ref(), &test, &no_projection);
+    let res = dad.run(&ridge, &train, &val, None, 0, &mut rng).unwrap();
+    let e_plain = multistep_error(plain.as_ref(), &test, None);
+    let e_dad = multistep_error(res.model.as_ref(), &test, None);
     eprintln!(
         "{:?}: test error plain {e_plain}, dad {e_dad} (iteration {})",
         dad.preset, res.best_iteration

@@ -15,7 +15,7 @@ use dad::commands::eval::{self, horizon_curve, EvalArgs};
 use dad::commands::fit::{fit, FitConfig};
 use dad::commands::predict::{self, PredictArgs};
 use dad::commands::DataArgs;
-use dad::dad::{multistep_error, no_projection};
+use dad::dad::multistep_error;
 use dad::data::Trajectory;
 use dad::model_file::{ModelFile, SavedModel, FORMAT, VERSION};
 use dad::trajio::{Columns, TrajectoryFile};
@@ -315,8 +315,8 @@ fn csv_case(text: &str, cfg: &FitConfig, resolved: &str) -> Result<Outcome, Stri
         let back = ModelFile::parse("fit.model.json", &json)
             .map_err(|e| format!("a model dad fit made does not read back: {e}"))?;
         let m = back.build().map_err(|e| e.to_string())?;
-        let _ = multistep_error(m.as_ref(), &trajs, &no_projection);
-        let curve = horizon_curve(m.as_ref(), &trajs, &no_projection);
+        let _ = multistep_error(m.as_ref(), &trajs, None);
+        let curve = horizon_curve(m.as_ref(), &trajs, None);
         if curve.is_empty() {
             return Err("empty horizon curve".into());
         }
@@ -549,7 +549,8 @@ fn model_case(model: &Path, data: &Path, pred: Option<PathBuf>) -> Result<Outcom
                 let project = |x: &mut [f64]| projection.apply(x);
                 for l in &file.trajectories {
                     let tr = &l.trajectory;
-                    let _ = dad::dad::rollout(m.as_ref(), &tr.states[0], &tr.controls, &project);
+                    let _ =
+                        dad::dad::rollout(m.as_ref(), &tr.states[0], &tr.controls, Some(&project));
                 }
                 Outcome::Accepted
             }

@@ -635,7 +635,7 @@ fn the_initial_model_is_the_plain_fit_whether_or_not_dad_sub_samples() {
     // fits it plainly when DaD sub-sampled (`max_train_pairs`): either way its errors are
     // those of the learner on all training pairs, rolled out afresh.
     use dad::commands::fit::{fit, FitConfig};
-    use dad::dad::{multistep_error, no_projection, Fitter};
+    use dad::dad::{multistep_error, Fitter};
     let file = dad::demo::file_with_test(0, 10);
     for (cap, subsampled) in [("200000", false), ("300", true)] {
         let set = [
@@ -649,7 +649,7 @@ fn the_initial_model_is_the_plain_fit_whether_or_not_dad_sub_samples() {
         let fitter = Fitter {
             learner: learner.as_ref(),
             dad: &cfg.dad,
-            project: &no_projection,
+            project: None,
         };
         let pick = |idx: &[usize]| -> Vec<Trajectory> {
             idx.iter()
@@ -662,7 +662,7 @@ fn the_initial_model_is_the_plain_fit_whether_or_not_dad_sub_samples() {
             ("validation", &out.validation),
             ("test", &out.test),
         ] {
-            let want = multistep_error(plain.as_ref(), &pick(idx), &no_projection);
+            let want = multistep_error(plain.as_ref(), &pick(idx), None);
             let row = out
                 .summary
                 .iter()

@@ -210,8 +210,13 @@ impl PyModel {
         let t = us.len();
         let (model, projection) = (self.model.clone(), self.projection.clone());
         let states = released(py, move || {
-            let project = |x: &mut [f64]| projection.apply(x);
-            rollout(model.as_ref(), &start, &us, &project)
+            let apply = |x: &mut [f64]| projection.apply(x);
+            rollout(
+                model.as_ref(),
+                &start,
+                &us,
+                projection.projects().then_some(&apply),
+            )
         })?;
         let mut out = Array2::from_elem((t + 1, n), f64::NAN);
         for (k, s) in states.iter().enumerate() {
@@ -273,8 +278,12 @@ impl PyModel {
         )?;
         let (model, projection) = (self.model.clone(), self.projection.clone());
         released(py, move || {
-            let project = |x: &mut [f64]| projection.apply(x);
-            multistep_error(model.as_ref(), &trajs, &project)
+            let apply = |x: &mut [f64]| projection.apply(x);
+            multistep_error(
+                model.as_ref(),
+                &trajs,
+                projection.projects().then_some(&apply),
+            )
         })
     }
 

@@ -157,7 +157,8 @@ pub fn run(args: EvalArgs) -> Result<String, Error> {
     use std::fmt::Write as _;
     let (mf, model, file, projection) = load(&args.model, &args.data, args.split.as_deref())?;
     let m = model.as_ref();
-    let project = |x: &mut [f64]| projection.apply(x);
+    let apply = |x: &mut [f64]| projection.apply(x);
+    let project: Projection = projection.projects().then_some(&apply);
     let all: Vec<Trajectory> = file
         .trajectories
         .iter()
@@ -174,10 +175,10 @@ pub fn run(args: EvalArgs) -> Result<String, Error> {
         model: &mf.method,
         set: name,
         trajectories: trajs.len(),
-        error: Num(multistep_error(m, trajs, &project)),
+        error: Num(multistep_error(m, trajs, project)),
     }));
-    let per = per_trajectory_csv(m, &file.trajectories, &project);
-    let curve = horizon_curve(m, &all, &project);
+    let per = per_trajectory_csv(m, &file.trajectories, project);
+    let curve = horizon_curve(m, &all, project);
     if let Some(out) = &args.out {
         write_folder(
             out,
@@ -205,7 +206,7 @@ pub fn run(args: EvalArgs) -> Result<String, Error> {
             text,
             "  {name:<12} {:>5} trajectories  {}",
             trajs.len(),
-            num(multistep_error(m, trajs, &project))
+            num(multistep_error(m, trajs, project))
         );
     }
     let marks: Vec<String> = curve
@@ -245,7 +246,6 @@ fn per_trajectory_csv(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dad::no_projection;
     use crate::learn::ridge::RidgeModel;
     use crate::learn::Learned;
     use crate::learn::Standardizer;
@@ -278,7 +278,7 @@ mod tests {
             controls: vec![Col::zeros(1); 2],
         };
         let m = drift();
-        let curve = horizon_curve(&m, &[tr.clone(), short], &no_projection);
+        let curve = horizon_curve(&m, &[tr.clone(), short], None);
         assert_eq!(curve.len(), 4);
         for p in &curve {
             assert!((p.error - 0.1 * p.horizon as f64).abs() < 1e-12, "{p:?}");
@@ -288,7 +288,7 @@ mod tests {
             [2, 2, 1, 1]
         );
         let last = &curve[3];
-        let whole = trajectory_error(&m, &tr, &no_projection);
+        let whole = trajectory_error(&m, &tr, None);
         assert!((last.multistep_error - whole).abs() < 1e-15);
     }
 }

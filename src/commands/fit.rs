@@ -16,7 +16,7 @@ pub use super::projection::{FitSection, ProjectionError, StateProjection};
 use super::{num, write_folder, DataArgs, SummaryLine};
 use crate::check::Invalid;
 use crate::config::load::{load_str_as, ConfigError};
-use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter};
+use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter, Projection};
 use crate::data::Trajectory;
 use crate::error::Error;
 use crate::learn::{FitError, Model};
@@ -318,11 +318,12 @@ fn fit_sets(
     projection
         .check(n_x)
         .map_err(|e| FitCommandError::Projection(format!("{label}: {e}")))?;
-    let project = |x: &mut [f64]| projection.apply(x);
+    let apply = |x: &mut [f64]| projection.apply(x);
+    let project: Projection = projection.projects().then_some(&apply);
     let fitter = Fitter {
         learner: learner.as_ref(),
         dad: &cfg.dad,
-        project: &project,
+        project,
     };
     let Selection {
         train,
@@ -373,7 +374,7 @@ fn fit_sets(
                 model: name,
                 set,
                 trajectories: trajs.len(),
-                error: known.unwrap_or_else(|| multistep_error(model.as_ref(), trajs, &project)),
+                error: known.unwrap_or_else(|| multistep_error(model.as_ref(), trajs, project)),
             });
         }
     }

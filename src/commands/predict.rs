@@ -48,16 +48,17 @@ pub fn run(args: PredictArgs) -> Result<String, Error> {
             args.data.data.display()
         )));
     }
+    let apply = |x: &mut [f64]| projection.apply(x);
+    let project = projection.projects().then_some(&apply as _);
     let preds: Vec<_> = file
         .trajectories
         .iter()
         .map(|l| {
-            let tr = &l.trajectory;
             rollout(
                 model.as_ref(),
-                &tr.states[0],
-                &tr.controls,
-                &|x: &mut [f64]| projection.apply(x),
+                &l.trajectory.states[0],
+                &l.trajectory.controls,
+                project,
             )
         })
         .collect();

@@ -103,6 +103,12 @@ impl StateProjection {
         }
     }
 
+    /// Whether [`StateProjection::apply`] changes states (false for the identity, which
+    /// roll-outs then skip: [`crate::dad::Projection`]'s `None`).
+    pub fn projects(&self) -> bool {
+        self.system.is_some()
+    }
+
     /// Projects one predicted state (n entries) in place.
     pub fn apply(&self, x: &mut [f64]) {
         if let Some(s) = &self.system {

@@ -262,7 +262,7 @@ mod tests {
             let fitter = Fitter {
                 learner: &ridge,
                 dad,
-                project: &super::super::no_projection,
+                project: None,
             };
             let mut rng = stream(0, 0, Purpose::Dad, 0);
             fitter.fit(kind, &data, 0, &mut rng).unwrap()
@@ -315,7 +315,7 @@ mod tests {
             let fitter = Fitter {
                 learner: &ridge,
                 dad: &dad,
-                project: &super::super::no_projection,
+                project: None,
             };
             let mut rng = stream(0, 0, Purpose::Dad, 0);
             let f = fitter
@@ -370,7 +370,7 @@ mod tests {
             };
             let run = |validation: &[Trajectory]| {
                 let mut rng = stream(0, 0, Purpose::Dad, 0);
-                let p = &super::super::no_projection;
+                let p = None;
                 dad.run(&ridge, &data, validation, p, 0, &mut rng).unwrap()
             };
             // The same slice: the validation roll-outs are taken over; a copy: recomputed.

@@ -32,8 +32,8 @@ use aggregate::Aggregate;
 pub use fitter::{holdout_split, learner_seed, FitKind, Fitted, Fitter};
 use rollouts::Rollouts;
 pub use rollouts::{
-    multistep_error, multistep_offset_error, no_projection, rollout, trajectory_error,
-    trajectory_offset_error, Projection,
+    multistep_error, multistep_offset_error, rollout, trajectory_error, trajectory_offset_error,
+    Projection,
 };
 
 /// Which trajectories pick the returned model (Alg. 1, line 11).

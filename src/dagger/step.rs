@@ -96,7 +96,7 @@ impl Context<'_> {
         let fitter = Fitter {
             learner: spec.learner.as_ref(),
             dad: &spec.config.dad,
-            project: &project,
+            project: Some(&project),
         };
         let fitted = fitter.fit_labelled(
             method.fit_kind(),
@@ -150,9 +150,9 @@ impl Context<'_> {
             Fitted::Model(model, _) => {
                 if plain_error {
                     s.plain_validation_error =
-                        multistep_error(model.as_ref(), state.trajectories, &project);
+                        multistep_error(model.as_ref(), state.trajectories, Some(&project));
                 }
-                s.test_error = multistep_error(model.as_ref(), self.test, &project);
+                s.test_error = multistep_error(model.as_ref(), self.test, Some(&project));
                 match spec.controller.synthesize(model.as_ref(), sys, task) {
                     Err(ControlError::Diverged(_)) => s.status = Status::Diverged,
                     Err(other) => s.status = Status::SynthesisFailed(other.to_string()),

@@ -9,11 +9,8 @@ use crate::data::{values, values_mut, PairSet, Trajectory};
 use crate::learn::Model;
 
 /// Maps a predicted state (its n entries) back onto the state manifold (e.g. quaternion
-/// renormalisation).
-pub type Projection<'a> = &'a (dyn Fn(&mut [f64]) + Sync);
-
-/// The identity projection.
-pub fn no_projection(_x: &mut [f64]) {}
+/// renormalisation); `None` when states need no projection, and roll-outs skip the call.
+pub type Projection<'a> = Option<&'a (dyn Fn(&mut [f64]) + Sync)>;
 
 /// Eq. 3 with projection: x̂_0 = x_0, x̂_{t+1} = project(f̂(x̂_t, u_t)). Stops after the
 /// first non-finite prediction (which it returns).
@@ -30,7 +27,9 @@ pub fn rollout(
         if let Some(x) = states.last() {
             model.predict_to(x.as_ref(), u.as_ref(), next.as_mut());
         }
-        project(values_mut(&mut next));
+        if let Some(project) = project {
+            project(values_mut(&mut next));
+        }
         let finite = values(&next).iter().all(|v| v.is_finite());
         states.push(next);
         if !finite {
@@ -326,7 +325,9 @@ impl Rollouts {
             if self.active.len() == b {
                 // Every trajectory stepped: one finiteness test over the whole step, and the
                 // per-trajectory one only when it fails.
-                next.chunks_exact_mut(n.max(1)).for_each(project);
+                if let Some(project) = project {
+                    next.chunks_exact_mut(n.max(1)).for_each(project);
+                }
                 self.len.iter_mut().for_each(|l| *l += 1);
                 if !all_finite(next) {
                     for (k, xk) in next.chunks_exact(n.max(1)).enumerate() {
@@ -338,7 +339,9 @@ impl Rollouts {
             }
             for &k in &self.active {
                 let xk = &mut next[k * n..(k + 1) * n];
-                project(xk);
+                if let Some(project) = project {
+                    project(xk);
+                }
                 self.len[k] += 1;
                 self.alive[k] = all_finite(xk);
                 all_alive &= self.alive[k];

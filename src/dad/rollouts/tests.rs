@@ -76,7 +76,7 @@ fn lockstep_batches_give_the_bits_of_single_rollouts() {
     let ridge = Ridge::default().fit(&pairs, 0).expect("fit");
     let scale = |x: &mut [f64]| x.iter_mut().for_each(|v| *v *= 0.999);
     for model in [ridge.as_ref(), &Halving(2) as &dyn Model] {
-        for project in [&no_projection as Projection<'_>, &scale] {
+        for project in [None, Some(&scale as &(dyn Fn(&mut [f64]) + Sync))] {
             let mut r = Rollouts::default();
             r.run(model, &trs, project);
             let want = one_by_one(model, &trs, project);
@@ -93,7 +93,7 @@ fn lockstep_batches_give_the_bits_of_single_rollouts() {
     // The diverging trajectory really diverged under the default-batch model, and the
     // empty one costs nothing.
     let mut r = Rollouts::default();
-    r.run(&Halving(2), &trs, &no_projection);
+    r.run(&Halving(2), &trs, None);
     assert!(r.aligned_error(4).is_infinite());
     assert_eq!(r.aligned_error(2), 0.0);
 }
@@ -109,9 +109,9 @@ fn offset_terms_and_errors_match_single_rollouts() {
         trajectory(9, 9.0),
     ];
     let mut r = Rollouts::default();
-    r.run(&Halving(2), &trs, &no_projection);
+    r.run(&Halving(2), &trs, None);
     for (k, tr) in trs.iter().enumerate() {
-        let xs = rollout(&Halving(2), &tr.states[0], &tr.controls, &no_projection);
+        let xs = rollout(&Halving(2), &tr.states[0], &tr.controls, None);
         let usable = xs.len().min(tr.len());
         let mut sum = 0.0;
         for (t, xh) in xs.iter().enumerate().take(usable) {
@@ -140,7 +140,7 @@ fn offset_terms_and_errors_match_single_rollouts() {
     // Offsets only: the same offset terms and errors, no aligned error.
     let mut o = Rollouts::default();
     o.prepare(2, 1, &trs);
-    o.run_offsets(&Halving(2), &no_projection);
+    o.run_offsets(&Halving(2), None);
     for (k, tr) in trs.iter().enumerate() {
         assert_eq!(o.offset_error(k).to_bits(), r.offset_error(k).to_bits());
         for t in 0..o.len(k).min(tr.len()) {
@@ -166,9 +166,9 @@ fn both_errors_match_single_rollouts_at_every_state_size() {
             .collect();
         let model = Halving(n);
         let mut r = Rollouts::default();
-        r.run(&model, &trs, &no_projection);
+        r.run(&model, &trs, None);
         for (k, tr) in trs.iter().enumerate() {
-            let xs = rollout(&model, &tr.states[0], &tr.controls, &no_projection);
+            let xs = rollout(&model, &tr.states[0], &tr.controls, None);
             let steps = tr.len() as f64;
             let sum = |lag: usize| -> f64 {
                 (0..tr.len())
