@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use dad::commands::fit::{fit_owned, FitCommandError, FitConfig, StateProjection};
+use dad::commands::fit::{fit_owned, FitCommandError, FitConfig};
 use dad::data::Trajectory;
 use dad::trajio::{default_names, Logged, Split, TrajectoryFile};
 use numpy::ndarray::Array1;
@@ -56,18 +56,11 @@ pub fn fit<'py>(
         (file.state_columns.clone(), file.control_columns.clone());
     let count = |s: Split| file.trajectories.iter().filter(|l| l.split == s).count();
     let (n_train, n_val) = (count(Split::Train), count(Split::Validation));
-    let n_x = file.state_dim();
     let outcome = released(py, || fit_owned(file, &cfg, DATA_LABEL))?.map_err(|e| match e {
         FitCommandError::Fit(_) => PyRuntimeError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     })?;
-    // The resolved settings' projection (what `of_saved` of the saved text gives, without
-    // parsing it again).
-    let projection = StateProjection::of(&cfg.fit)
-        .map_err(|e| PyValueError::new_err(e.within("fit").to_string()))?;
-    projection
-        .check(n_x)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let projection = &outcome.projection;
     let wrap = |model: &Arc<dyn dad::learn::Model>, method: &str, it: usize, err: f64| {
         PyModel::new(
             model.clone(),

@@ -190,6 +190,8 @@ pub struct FitOutcome {
     pub dad: DadResult,
     /// Initial and DaD model on train, validation and test.
     pub summary: Vec<SummaryRow>,
+    /// The state projection both models were fitted and evaluated with (`fit.projection`).
+    pub projection: StateProjection,
 }
 
 /// Which trajectories a fit trains on, selects with and reports on (indices into the
@@ -386,6 +388,7 @@ fn fit_sets(
         initial,
         dad,
         summary,
+        projection,
     })
 }
 

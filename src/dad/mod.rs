@@ -404,8 +404,6 @@ impl Dad {
         };
         let mut rollouts = Rollouts::default();
         rollouts.prepare(n_x, n_u, segments);
-        let mut new = PairSet::new(n_x, n_u);
-        new.reserve(per_iteration);
         let mut current = (
             model,
             DadIteration {
@@ -429,7 +427,7 @@ impl Dad {
             data,
             fit,
             fit_is_full,
-            new,
+            new: PairSet::new(n_x, n_u),
         };
         // With validation on the training trajectories themselves (whole ones, every one a
         // source) the validation roll-out of a model is the next iteration's training
