@@ -64,6 +64,22 @@ impl Model for Learned {
     fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
         each!(self, m => m.predict_batch(x, u, out))
     }
+    fn predict_lanes(
+        &self,
+        b: usize,
+        x: &[f64],
+        u: &[f64],
+        out: &mut [f64],
+        scratch: &mut Vec<f64>,
+    ) {
+        let done = match self {
+            Learned::Ridge(m) => m.predict_lanes(b, x, u, out),
+            Learned::Rff(_) => false,
+        };
+        if !done {
+            super::predict_lanes_by_batch(self, b, x, u, out, scratch);
+        }
+    }
     fn fitted(&self) -> Option<Fitted<'_>> {
         Some(self.view())
     }

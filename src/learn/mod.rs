@@ -108,6 +108,21 @@ pub trait Model: Send + Sync {
             );
         }
     }
+    /// [`Model::predict_batch`] on B pairs stored component-major ("in lanes"): entry i of
+    /// pair k at `i · B + k` in `x` and `out` (n · B each), control entry j at `j · B + k`
+    /// in `u` (m · B). The same bits as `predict_batch`. The default transposes the pairs
+    /// through `scratch` and calls `predict_batch`; models override it to predict B pairs
+    /// at once across vector lanes (DaD's roll-outs keep their states this way).
+    fn predict_lanes(
+        &self,
+        b: usize,
+        x: &[f64],
+        u: &[f64],
+        out: &mut [f64],
+        scratch: &mut Vec<f64>,
+    ) {
+        predict_lanes_by_batch(self, b, x, u, out, scratch);
+    }
     /// How many pairs [`Model::predict_batch`] predicts for about the cost of one (1, the
     /// default: a batch costs its size). Planners may roll that many candidates out
     /// together; results never depend on it.
@@ -142,6 +157,38 @@ pub trait Model: Send + Sync {
             }
         }
         out
+    }
+}
+
+/// [`Model::predict_lanes`] through [`Model::predict_batch`]: the B pairs transposed into
+/// `scratch` (B · (2n + m) entries), predicted back to back, and the predictions transposed
+/// into `out`.
+pub fn predict_lanes_by_batch<M: Model + ?Sized>(
+    model: &M,
+    b: usize,
+    x: &[f64],
+    u: &[f64],
+    out: &mut [f64],
+    scratch: &mut Vec<f64>,
+) {
+    let (n, m) = (model.state_dim(), model.control_dim());
+    scratch.clear();
+    scratch.resize(b * (2 * n + m), 0.0);
+    let (xs, rest) = scratch.split_at_mut(b * n);
+    let (us, os) = rest.split_at_mut(b * m);
+    for k in 0..b {
+        for i in 0..n {
+            xs[k * n + i] = x[i * b + k];
+        }
+        for j in 0..m {
+            us[k * m + j] = u[j * b + k];
+        }
+    }
+    model.predict_batch(xs, us, os);
+    for k in 0..b {
+        for i in 0..n {
+            out[i * b + k] = os[k * n + i];
+        }
     }
 }
 

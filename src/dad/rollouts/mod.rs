@@ -5,7 +5,7 @@
 
 use faer::Col;
 
-use crate::data::{values, values_mut, PairSet, Trajectory};
+use crate::data::{values, values_mut, Trajectory};
 use crate::learn::Model;
 
 /// Maps a predicted state (its n entries) back onto the state manifold (e.g. quaternion
@@ -92,68 +92,65 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
-/// [`squared_distance`] of two slices of N entries (any length for N = 0): the same sum,
-/// unrolled when N is known.
+/// ‖a_k − b_k‖² of every trajectory k of one step (`a`, `b`: n rows of B entries, `out`:
+/// B), each summed in coordinate order as [`squared_distance`] sums it, the B sums side by
+/// side across lanes; n = N, or any n for N = 0.
 #[inline(always)]
-fn squared_distance_n<const N: usize>(a: &[f64], b: &[f64]) -> f64 {
-    match (<&[f64; N]>::try_from(a), <&[f64; N]>::try_from(b)) {
-        (Ok(a), Ok(b)) if N > 0 => squared_distance(a, b),
-        _ => squared_distance(a, b),
+fn lane_distances<const N: usize>(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
+    let n = if N == 0 { n } else { N };
+    let count = out.len();
+    out.fill(0.0);
+    for i in 0..n {
+        let (ai, bi) = (&a[i * count..][..count], &b[i * count..][..count]);
+        for ((o, p), q) in out.iter_mut().zip(ai).zip(bi) {
+            *o += (p - q) * (p - q);
+        }
     }
 }
 
-/// ‖a − b‖², summed in coordinate order.
+/// sums_k += terms_k for every k, across lanes.
+#[inline(always)]
+fn add_lanes(sums: &mut [f64], terms: &[f64]) {
+    for (s, t) in sums.iter_mut().zip(terms) {
+        *s += t;
+    }
+}
+
+/// Projects the state of trajectory k of one step (`step`: n rows of B entries) through
+/// `point` (its n entries gathered, projected, scattered back).
+fn project_lane(
+    step: &mut [f64],
+    b: usize,
+    k: usize,
+    point: &mut Vec<f64>,
+    project: &(dyn Fn(&mut [f64]) + Sync),
+) {
+    let n = step.len() / b.max(1);
+    point.clear();
+    point.extend((0..n).map(|i| step[i * b + k]));
+    project(point);
+    for (i, v) in point.iter().enumerate() {
+        step[i * b + k] = *v;
+    }
+}
+
+/// ‖a − b‖², summed in coordinate order (what each lane of [`lane_distances`] sums).
+#[cfg(test)]
 #[inline(always)]
 fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum()
 }
 
-/// The bound on squared distances that matches `c` on distances: for every o ≥ 0 (NaN
-/// excepted), `o.sqrt() < c` exactly when `o < below_root(c)`. The square root is correctly
-/// rounded and non-decreasing, so the o it maps below c form an interval [0, T); T is found
-/// from c² by stepping to neighbouring doubles. NaN when c is NaN (no o is below it).
-fn below_root(c: f64) -> f64 {
-    if c.is_nan() {
-        return f64::NAN;
-    }
-    if c <= 0.0 {
-        return 0.0;
-    }
-    let mut t = c * c;
-    while t.sqrt() < c {
-        t = t.next_up();
-    }
-    while t > 0.0 && t.next_down().sqrt() >= c {
-        t = t.next_down();
-    }
-    t
-}
-
-/// The entries [`PairSet::push_values`] appends, written into one pair's input (n + m) and
-/// target (n) rows; inlined, so fixed-size states are copied without a call.
-#[inline(always)]
-fn write_pair(input: &mut [f64], target: &mut [f64], x: &[f64], u: &[f64], x_next: &[f64]) {
-    let (xs, us) = input.split_at_mut(x.len());
-    xs.copy_from_slice(x);
-    match (us, u) {
-        ([to], [from]) => *to = *from,
-        (to, from) => to.copy_from_slice(from),
-    }
-    for ((t, a), b) in target.iter_mut().zip(x_next).zip(x) {
-        *t = a - b;
-    }
-}
-
 /// Roll-outs of a set of B trajectories advanced in lockstep: step t of every trajectory is
-/// one [`Model::predict_batch`], then step t + 1. A roll-out is a chain of dependent
+/// one [`Model::predict_lanes`], then step t + 1. A roll-out is a chain of dependent
 /// predictions; a batch of independent ones costs one call instead of B and lets the
-/// processor overlap them. Each roll-out gets the same bits as alone (`predict_batch` is
-/// `predict_to` pair by pair).
+/// processor predict them side by side, one trajectory per vector lane. Each roll-out gets
+/// the same bits as alone (`predict_lanes` is `predict_to` pair by pair).
 ///
 /// The set is prepared once ([`Rollouts::prepare`]: its true states and controls copied
-/// time-major, step t of every trajectory side by side) and rolled out by any number of
-/// models ([`Rollouts::run_prepared`]: DaD's iterations), so a roll-out reads contiguous
-/// memory and allocates nothing.
+/// time-major and component-major, entry i of step t of every trajectory side by side) and
+/// rolled out by any number of models ([`Rollouts::run_prepared`]: DaD's iterations), so a
+/// roll-out reads contiguous memory and allocates nothing.
 #[derive(Default)]
 pub(super) struct Rollouts {
     /// State and control dimensions n, m of the prepared set.
@@ -163,10 +160,10 @@ pub(super) struct Rollouts {
     count: usize,
     /// The longest T of the set.
     max_steps: usize,
-    /// Time-major true states: x_t of trajectory k at `((t · B) + k) · n`, t = 0..=max T
-    /// (zeros past a trajectory's end).
+    /// True states, time-major then component-major: entry i of x_t of trajectory k at
+    /// `(t · n + i) · B + k`, t = 0..=max T (zeros past a trajectory's end).
     truth: Vec<f64>,
-    /// Time-major controls: u_t of trajectory k at `((t · B) + k) · m`.
+    /// Controls, laid out alike: entry j of u_t of trajectory k at `(t · m + j) · B + k`.
     controls: Vec<f64>,
     /// T_k, and the number of states T_k + 1, of each trajectory.
     steps: Vec<usize>,
@@ -180,11 +177,19 @@ pub(super) struct Rollouts {
     /// False once a trajectory's prediction was not finite (its roll-out stops there).
     alive: Vec<bool>,
     /// Per step when some trajectory has stopped: those still rolling, and their states,
-    /// controls and predictions back to back.
+    /// controls and predictions in lanes (A of them).
     active: Vec<usize>,
     x: Vec<f64>,
     u: Vec<f64>,
     out: Vec<f64>,
+    /// [`Model::predict_lanes`]'s scratch, and one state (n) for the projection.
+    scratch: Vec<f64>,
+    point: Vec<f64>,
+    /// One step's squared distances, per trajectory: offset and aligned terms.
+    step_offsets: Vec<f64>,
+    step_aligned: Vec<f64>,
+    /// [`Rollouts::set_pairs`]'s write position per trajectory.
+    cursor: Vec<usize>,
     /// ‖x_{t+1} − x̂_t‖² of the last run, time-major at `t · B + k`, for t < min(len_k, T_k)
     /// (NaN past that): the offset error's terms and DaD's deviations, computed once.
     offsets: Vec<f64>,
@@ -223,16 +228,14 @@ impl Rollouts {
         self.starts.clear();
         for (k, tr) in trajectories.iter().enumerate() {
             for (t, x) in tr.states.iter().enumerate().take(max + 1) {
-                let x = values(x);
-                let at = (t * b + k) * n;
-                let c = x.len().min(n);
-                self.truth[at..at + c].copy_from_slice(&x[..c]);
+                for (i, v) in values(x).iter().take(n).enumerate() {
+                    self.truth[(t * n + i) * b + k] = *v;
+                }
             }
             for (t, u) in tr.controls.iter().enumerate() {
-                let u = values(u);
-                let at = (t * b + k) * m;
-                let c = u.len().min(m);
-                self.controls[at..at + c].copy_from_slice(&u[..c]);
+                for (j, v) in values(u).iter().take(m).enumerate() {
+                    self.controls[(t * m + j) * b + k] = *v;
+                }
             }
             self.steps.push(tr.len());
             self.state_count.push(tr.states.len());
@@ -283,7 +286,9 @@ impl Rollouts {
         self.alive.clear();
         for k in 0..b {
             if self.starts[k] {
-                self.states[k * n..(k + 1) * n].copy_from_slice(&self.truth[k * n..(k + 1) * n]);
+                for i in 0..n {
+                    self.states[i * b + k] = self.truth[i * b + k];
+                }
             }
             self.len.push(usize::from(self.starts[k]));
             self.alive.push(self.starts[k]);
@@ -307,43 +312,47 @@ impl Rollouts {
             let (done, rest) = self.states.split_at_mut((t + 1) * b * n);
             let (x, next) = (&done[t * b * n..], &mut rest[..b * n]);
             let u = &self.controls[t * b * m..(t + 1) * b * m];
-            if self.active.len() == b {
-                model.predict_batch(x, u, next);
-            } else {
-                self.x.clear();
-                self.u.clear();
-                for &k in &self.active {
-                    self.x.extend_from_slice(&x[k * n..(k + 1) * n]);
-                    self.u.extend_from_slice(&u[k * m..(k + 1) * m]);
-                }
-                self.out.resize(self.x.len(), 0.0);
-                model.predict_batch(&self.x, &self.u, &mut self.out);
-                for (&k, pred) in self.active.iter().zip(self.out.chunks_exact(n.max(1))) {
-                    next[k * n..(k + 1) * n].copy_from_slice(pred);
-                }
-            }
-            if self.active.len() == b {
+            let a = self.active.len();
+            if a == b {
+                model.predict_lanes(b, x, u, next, &mut self.scratch);
                 // Every trajectory stepped: one finiteness test over the whole step, and the
                 // per-trajectory one only when it fails.
                 if let Some(project) = project {
-                    next.chunks_exact_mut(n.max(1)).for_each(project);
+                    for k in 0..b {
+                        project_lane(next, b, k, &mut self.point, project);
+                    }
                 }
                 self.len.iter_mut().for_each(|l| *l += 1);
                 if !all_finite(next) {
-                    for (k, xk) in next.chunks_exact(n.max(1)).enumerate() {
-                        self.alive[k] = all_finite(xk);
+                    for k in 0..b {
+                        self.alive[k] = (0..n).all(|i| next[i * b + k].is_finite());
                     }
                     all_alive = false;
                 }
                 continue;
             }
-            for &k in &self.active {
-                let xk = &mut next[k * n..(k + 1) * n];
+            // The trajectories still rolling, gathered into A lanes and scattered back.
+            self.x.resize(a * n, 0.0);
+            self.u.resize(a * m, 0.0);
+            self.out.resize(a * n, 0.0);
+            for (l, &k) in self.active.iter().enumerate() {
+                for i in 0..n {
+                    self.x[i * a + l] = x[i * b + k];
+                }
+                for j in 0..m {
+                    self.u[j * a + l] = u[j * b + k];
+                }
+            }
+            model.predict_lanes(a, &self.x, &self.u, &mut self.out, &mut self.scratch);
+            for (l, &k) in self.active.iter().enumerate() {
+                for i in 0..n {
+                    next[i * b + k] = self.out[i * a + l];
+                }
                 if let Some(project) = project {
-                    project(xk);
+                    project_lane(next, b, k, &mut self.point, project);
                 }
                 self.len[k] += 1;
-                self.alive[k] = all_finite(xk);
+                self.alive[k] = (0..n).all(|i| next[i * b + k].is_finite());
                 all_alive &= self.alive[k];
             }
         }
@@ -379,107 +388,66 @@ impl Rollouts {
         if aligned && t >= 1 {
             for k in 0..b {
                 if t < self.len[k] && t < self.state_count[k] {
-                    let i = (t * b + k) * n;
-                    let d = squared_distance(&self.truth[i..i + n], &self.states[i..i + n]);
-                    self.aligned_sums[k] += d;
+                    let at = t * b * n..(t + 1) * b * n;
+                    let (x, xh) = (&self.truth[at.clone()], &self.states[at]);
+                    self.aligned_sums[k] += (0..n).fold(0.0, |s, i| {
+                        let e = x[i * b + k] - xh[i * b + k];
+                        s + e * e
+                    });
                 }
             }
         }
     }
 
     /// The time-major pass of [`Rollouts::sum_errors`] over t = 0..max T − 1 for n = N
-    /// (fixed-size states, so each distance is unrolled), or any n for N = 0.
+    /// (each distance unrolled), or any n for N = 0: each step's distances for every
+    /// trajectory at once, across lanes, then kept where the trajectory has that term.
     #[inline(always)]
     fn sum_steps<const N: usize>(&mut self, aligned: bool) {
         let (n, b) = (self.n, self.count);
-        let w = if N == 0 { n.max(1) } else { N };
+        // Up to `whole`, every trajectory has both terms at every step: each row is summed
+        // across lanes with no test per trajectory.
+        let whole = (0..b)
+            .map(|k| self.len[k].min(self.steps[k]).min(self.state_count[k]))
+            .min()
+            .unwrap_or(0);
+        let (len, steps, state_count) = (&self.len[..], &self.steps[..], &self.state_count[..]);
+        let (offset_sums, aligned_sums) = (&mut self.offset_sums[..], &mut self.aligned_sums[..]);
+        self.step_offsets.resize(b, 0.0);
+        self.step_aligned.resize(b, 0.0);
+        let (step_offsets, step_aligned) = (&mut self.step_offsets[..], &mut self.step_aligned[..]);
         for t in 0..self.max_steps {
             let states = &self.states[t * b * n..(t + 1) * b * n];
             let truth = &self.truth[t * b * n..(t + 1) * b * n];
             let next = &self.truth[(t + 1) * b * n..(t + 2) * b * n];
             let row = &mut self.offsets[t * b..(t + 1) * b];
-            let it = states.chunks_exact(w).zip(truth.chunks_exact(w));
-            for (k, ((xh, x), x1)) in it.zip(next.chunks_exact(w)).enumerate() {
-                if t >= self.len[k] {
+            let aligned = aligned && t >= 1;
+            if aligned {
+                lane_distances::<N>(truth, states, n, step_aligned);
+            }
+            if t < whole {
+                lane_distances::<N>(next, states, n, row);
+                add_lanes(offset_sums, row);
+                if aligned {
+                    add_lanes(aligned_sums, step_aligned);
+                }
+                continue;
+            }
+            lane_distances::<N>(next, states, n, step_offsets);
+            for k in 0..b {
+                if t >= len[k] {
                     continue;
                 }
-                if t < self.steps[k] {
-                    let d = squared_distance_n::<N>(x1, xh);
+                if t < steps[k] {
+                    let d = step_offsets[k];
                     row[k] = d;
-                    self.offset_sums[k] += d;
+                    offset_sums[k] += d;
                 }
-                if aligned && t >= 1 && t < self.state_count[k] {
-                    self.aligned_sums[k] += squared_distance_n::<N>(x, xh);
+                if aligned && t < state_count[k] {
+                    aligned_sums[k] += step_aligned[k];
                 }
             }
         }
-    }
-
-    /// DaD's synthetic pairs from the last run (Alg. 1 lines 5–7), in place of `out`'s
-    /// (whose memory is reused) by trajectory, then time: ([x̂_t, u_t], x_{t+1} − x̂_t) for t = `from`..min(len_k, T_k)
-    /// when the deviation √offset is finite and below both `bounds`. Returns how many steps
-    /// were considered (the pairs generated).
-    pub(super) fn set_pairs(
-        &mut self,
-        from: usize,
-        bounds: (f64, f64),
-        out: &mut PairSet,
-    ) -> usize {
-        match self.n {
-            1 => self.set_pairs_n::<1>(from, bounds, out),
-            2 => self.set_pairs_n::<2>(from, bounds, out),
-            3 => self.set_pairs_n::<3>(from, bounds, out),
-            4 => self.set_pairs_n::<4>(from, bounds, out),
-            5 => self.set_pairs_n::<5>(from, bounds, out),
-            6 => self.set_pairs_n::<6>(from, bounds, out),
-            7 => self.set_pairs_n::<7>(from, bounds, out),
-            8 => self.set_pairs_n::<8>(from, bounds, out),
-            _ => self.set_pairs_n::<0>(from, bounds, out),
-        }
-    }
-
-    /// [`Rollouts::set_pairs`] for n = N (fixed-size copies), or any n for N = 0.
-    #[inline(always)]
-    fn set_pairs_n<const N: usize>(
-        &mut self,
-        from: usize,
-        bounds: (f64, f64),
-        out: &mut PairSet,
-    ) -> usize {
-        let (n, m, b) = (self.n, self.m, self.count);
-        let d = n + m;
-        // √offset < c exactly when offset < below_root(c): no square root per pair.
-        let (c0, c1) = (below_root(bounds.0), below_root(bounds.1));
-        let generated: usize = (0..b)
-            .map(|k| self.len[k].min(self.steps[k]).saturating_sub(from))
-            .sum();
-        // Room for every candidate, written in place, then cut to the pairs kept (only rows
-        // past the last call's are zeroed first).
-        out.inputs.resize(generated * d, 0.0);
-        out.targets.resize(generated * n, 0.0);
-        let (inputs, targets) = (&mut out.inputs[..], &mut out.targets[..]);
-        let (states, truth, controls) = (&self.states[..], &self.truth[..], &self.controls[..]);
-        let mut w = 0;
-        for k in 0..b {
-            for t in from..self.len[k].min(self.steps[k]) {
-                let at = t * b + k;
-                let o = self.offsets[at];
-                if !(o.is_finite() && o < c0 && o < c1) {
-                    continue;
-                }
-                let (xh, x1) = (&states[at * n..][..n], &truth[(at + b) * n..][..n]);
-                let u = &controls[at * m..][..m];
-                let (input, target) = (&mut inputs[w * d..][..d], &mut targets[w * n..][..n]);
-                match (<&[f64; N]>::try_from(xh), <&[f64; N]>::try_from(x1)) {
-                    (Ok(xh), Ok(x1)) if N > 0 => write_pair(input, target, xh, u, x1),
-                    _ => write_pair(input, target, xh, u, x1),
-                }
-                w += 1;
-            }
-        }
-        out.inputs.truncate(w * d);
-        out.targets.truncate(w * n);
-        generated
     }
 
     /// Trajectories B of the prepared set.
@@ -555,5 +523,8 @@ impl Rollouts {
     }
 }
 
+mod pairs;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+use pairs::below_root;

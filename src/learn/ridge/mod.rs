@@ -25,6 +25,7 @@ use crate::check::Invalid;
 use crate::data::PairSet;
 
 mod gram;
+mod lanes;
 
 /// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the product fast).
 pub const BLOCK_ROWS: usize = 128;

@@ -1,0 +1,186 @@
+//! Ridge predictions of many pairs at once, one pair per vector lane
+//! ([`crate::learn::Model::predict_lanes`]): the pairs stored component-major, so input j
+//! of a register's worth of pairs is one load and every multiply and add serves them all.
+//! Each lane does [`RidgeModel::predict_to`]'s operations in its order (the intercept, then
+//! input j = 0..d, then the state added; never fused), so each prediction has the bits of a
+//! single call on every instruction set.
+
+use super::RidgeModel;
+use crate::simd::lanes::Lanes;
+use crate::simd::Isa;
+
+impl RidgeModel {
+    /// [`crate::learn::Model::predict_lanes`] for states of 1 to 8 entries (`x`, `out`: n
+    /// rows of `b` pairs; `u`: m rows), on the widest instruction set the processor has
+    /// (and `DAD_SIMD` allows); false, nothing written, for other state sizes.
+    pub fn predict_lanes(&self, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) -> bool {
+        predict_lanes_on(crate::simd::isa(), self, b, x, u, out)
+    }
+}
+
+/// [`RidgeModel::predict_lanes`] on `isa`'s lanes (the same bits on every `isa`).
+pub(super) fn predict_lanes_on(
+    isa: Isa,
+    model: &RidgeModel,
+    b: usize,
+    x: &[f64],
+    u: &[f64],
+    out: &mut [f64],
+) -> bool {
+    if !(1..=8).contains(&model.n_x) {
+        return false;
+    }
+    lanes(isa, model, b, x, u, out);
+    true
+}
+
+crate::simd::lane_dispatch! {
+    /// [`lanes_kernel`] compiled for `isa`.
+    fn lanes(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) => lanes_kernel
+}
+
+/// [`block`] for n = 1..=8 on V's lanes, then on single lanes for the pairs past the last
+/// whole register.
+#[inline(always)]
+fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
+    fn sized<V: Lanes, const N: usize>(
+        r: &RidgeModel,
+        b: usize,
+        x: &[f64],
+        u: &[f64],
+        o: &mut [f64],
+    ) {
+        let done = block::<V, N>(r, 0, b, x, u, o);
+        block::<f64, N>(r, done, b, x, u, o);
+    }
+    match model.n_x {
+        1 => sized::<V, 1>(model, b, x, u, out),
+        2 => sized::<V, 2>(model, b, x, u, out),
+        3 => sized::<V, 3>(model, b, x, u, out),
+        4 => sized::<V, 4>(model, b, x, u, out),
+        5 => sized::<V, 5>(model, b, x, u, out),
+        6 => sized::<V, 6>(model, b, x, u, out),
+        7 => sized::<V, 7>(model, b, x, u, out),
+        _ => sized::<V, 8>(model, b, x, u, out),
+    }
+}
+
+/// out_i = x_i + (W_di + Σ_j (W_ji / σ_j)(v_j − μ_j)) for n = N on the pairs from `k0` on,
+/// `V::LANES` at a time (the N sums of a register of pairs held while the inputs pass once),
+/// as far as whole registers go; returns where it stopped.
+#[inline(always)]
+fn block<V: Lanes, const N: usize>(
+    r: &RidgeModel,
+    mut k0: usize,
+    b: usize,
+    x: &[f64],
+    u: &[f64],
+    out: &mut [f64],
+) -> usize {
+    let d = N + r.n_u;
+    let mean = &r.scaler.mean[..d];
+    let (body, intercept) = r.rows[..(d + 1) * N].split_at(d * N);
+    let (wx, wu) = body.split_at(N * N);
+    let (wx, _) = wx.as_chunks::<N>();
+    let (wu, _) = wu.as_chunks::<N>();
+    let (mx, mu) = mean.split_at(N);
+    while k0 + V::LANES <= b {
+        let mut acc: [V; N] = std::array::from_fn(|i| V::splat(intercept[i]));
+        let inputs = (wx.iter().zip(mx).enumerate().map(|(j, w)| (x, j, w)))
+            .chain(wu.iter().zip(mu).enumerate().map(|(j, w)| (u, j, w)));
+        for (rows, j, (w, mj)) in inputs {
+            let c = V::load(&rows[j * b + k0..]).sub(V::splat(*mj));
+            for (a, wi) in acc.iter_mut().zip(w) {
+                *a = a.add(V::splat(*wi).mul(c));
+            }
+        }
+        for (i, a) in acc.into_iter().enumerate() {
+            V::load(&x[i * b + k0..])
+                .add(a)
+                .store(&mut out[i * b + k0..]);
+        }
+        k0 += V::LANES;
+    }
+    k0
+}
+
+#[cfg(test)]
+mod tests {
+    use faer::{ColMut, ColRef};
+
+    use super::*;
+    use crate::data::PairSet;
+    use crate::learn::ridge::Ridge;
+    use crate::learn::{Learned, Learner};
+
+    /// A ridge model of n states and m controls fitted to a scrambled affine map.
+    fn model(n: usize, m: usize) -> RidgeModel {
+        let mut pairs = PairSet::new(n, m);
+        for r in 0..40 {
+            let v = |i: usize| ((r * 7 + i * 13) % 17) as f64 * 0.37 - 2.0 + 0.01 * i as f64;
+            let input: Vec<f64> = (0..n + m).map(v).collect();
+            let next: Vec<f64> = (0..n).map(|i| 0.9 * v(i) + 0.1 * v(i + 3)).collect();
+            pairs.push_values(&input[..n], &input[n..], &next);
+        }
+        match Ridge::default().start(&pairs, 0).and_then(|f| f.solve()) {
+            Ok(Learned::Ridge(r)) => r,
+            _ => panic!("ridge fit"),
+        }
+    }
+
+    #[test]
+    fn lanes_give_each_pair_the_bits_of_a_single_prediction_on_every_instruction_set() {
+        for (n, m) in [(1, 1), (2, 0), (4, 1), (5, 3), (8, 2)] {
+            let r = model(n, m);
+            for b in [0, 1, 3, 4, 7, 8, 9, 16, 25] {
+                let entry = |k: usize, i: usize| (k as f64 * 0.61 + i as f64 * 1.3).sin() * 3.0;
+                let x: Vec<f64> = (0..n * b)
+                    .map(|e| entry(e % b.max(1), e / b.max(1)))
+                    .collect();
+                let u: Vec<f64> = (0..m * b)
+                    .map(|e| entry(e % b.max(1), 9 + e / b.max(1)))
+                    .collect();
+                let mut want = vec![0.0; n * b];
+                for k in 0..b {
+                    let xk: Vec<f64> = (0..n).map(|i| x[i * b + k]).collect();
+                    let uk: Vec<f64> = (0..m).map(|j| u[j * b + k]).collect();
+                    let mut o = vec![0.0; n];
+                    r.predict_to(
+                        ColRef::from_slice(&xk),
+                        ColRef::from_slice(&uk),
+                        ColMut::from_slice_mut(&mut o),
+                    );
+                    for i in 0..n {
+                        want[i * b + k] = o[i];
+                    }
+                }
+                for isa in Isa::supported() {
+                    let mut got = vec![f64::NAN; n * b];
+                    assert!(predict_lanes_on(isa, &r, b, &x, &u, &mut got));
+                    let same = got
+                        .iter()
+                        .zip(&want)
+                        .all(|(g, w)| g.to_bits() == w.to_bits());
+                    assert!(
+                        same,
+                        "n = {n}, m = {m}, b = {b}, {isa:?}: {got:?} vs {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn states_beyond_eight_entries_are_left_to_the_batch_path() {
+        let r = model(9, 1);
+        let mut out = vec![0.0; 9];
+        assert!(!predict_lanes_on(
+            Isa::Portable,
+            &r,
+            1,
+            &[0.0; 9],
+            &[0.0],
+            &mut out
+        ));
+    }
+}
