@@ -33,12 +33,7 @@ pub fn value_error(msg: impl Into<String>) -> pyo3::PyErr {
 
 /// The first non-finite entry of `a` as `name[r, c] = v is not finite`, if any.
 pub fn check_finite(name: &str, a: &ArrayView2<'_, f64>) -> PyResult<()> {
-    // A C-ordered array in one pass over its memory; any other layout entry by entry.
-    let clean = match a.as_slice() {
-        Some(s) => s.iter().fold(true, |ok, v| ok & v.is_finite()),
-        None => false,
-    };
-    if clean {
+    if clean(a) {
         return Ok(());
     }
     for ((r, c), v) in a.indexed_iter() {
@@ -47,6 +42,13 @@ pub fn check_finite(name: &str, a: &ArrayView2<'_, f64>) -> PyResult<()> {
         }
     }
     Ok(())
+}
+
+/// Whether `a` is C-ordered with every entry finite (one pass over its memory); false for
+/// other layouts, which [`check_finite`] goes through entry by entry.
+fn clean(a: &ArrayView2<'_, f64>) -> bool {
+    a.as_slice()
+        .is_some_and(|s| s.iter().fold(true, |ok, v| ok & v.is_finite()))
 }
 
 /// A 2-D array's shape (`a.shape()`) as `(r, c)`.
@@ -113,8 +115,13 @@ pub fn trajectories(
             }
             _ => dims = Some((xs[1], us[1])),
         }
-        check_finite(&format!("{sn}[{k}]"), x)?;
-        check_finite(&format!("{cn}[{k}]"), u)?;
+        // The names are only written for a message.
+        if !clean(x) {
+            check_finite(&format!("{sn}[{k}]"), x)?;
+        }
+        if !clean(u) {
+            check_finite(&format!("{cn}[{k}]"), u)?;
+        }
         out.push(Trajectory {
             states: rows(x),
             controls: rows(u),

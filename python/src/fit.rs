@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use dad::commands::fit::{fit_owned, FitCommandError, FitConfig};
+use dad::commands::fit::{fit_owned, FitCommandError};
 use dad::data::Trajectory;
 use dad::trajio::{default_names, Logged, Split, TrajectoryFile};
 use numpy::ndarray::Array1;
@@ -15,7 +15,7 @@ use pyo3::types::PyDict;
 use crate::arrays::{trajectories, Arrays};
 use crate::guard::released;
 use crate::model::{Provenance, PyModel};
-use crate::settings::{config_error, overrides};
+use crate::settings::{config_error, load, overrides};
 
 /// The label the models record as their data (`ModelFile::data`).
 const DATA_LABEL: &str = "<numpy arrays>";
@@ -34,7 +34,7 @@ pub fn fit<'py>(
     learner: Option<&str>,
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (cfg, resolved) = FitConfig::load(learner, &overrides(settings)?).map_err(config_error)?;
+    let (cfg, resolved) = load(learner, &overrides(settings)?).map_err(config_error)?;
     let tr = trajectories(("states", "controls"), &train.0, &train.1, None)?;
     let dims = Some((tr[0].states[0].nrows(), tr[0].controls[0].nrows()));
     let mut sets = vec![(Split::Train, tr)];
@@ -72,7 +72,7 @@ pub fn fit<'py>(
                 state_columns: state_columns.clone(),
                 control_columns: control_columns.clone(),
                 data: DATA_LABEL.into(),
-                config: resolved.clone(),
+                config: resolved.to_string(),
             },
         )
     };
@@ -142,7 +142,7 @@ pub fn fit<'py>(
         out.set_item("validation_index", local(&outcome.validation, 0))?;
     }
     out.set_item("test_index", local(&outcome.test, n_train + n_val))?;
-    out.set_item("config", resolved)?;
+    out.set_item("config", &*resolved)?;
     Ok(out)
 }
 

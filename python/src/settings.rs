@@ -1,6 +1,8 @@
 //! `settings` dicts as the CLI's `--set key=value` overrides, so a setting means the same
 //! (same keys, defaults, presets, checks and messages) in Python and on the command line.
 
+use std::sync::{Arc, Mutex};
+
 use dad::commands::fit::FitConfig;
 use dad::config::load::ConfigError;
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -113,6 +115,38 @@ pub fn config_error(e: ConfigError) -> PyErr {
 #[pyfunction]
 #[pyo3(signature = (learner=None, settings=None))]
 pub fn defaults(learner: Option<&str>, settings: Option<&Bound<'_, PyDict>>) -> PyResult<String> {
-    let (_, resolved) = FitConfig::load(learner, &overrides(settings)?).map_err(config_error)?;
-    Ok(resolved)
+    let (_, resolved) = load(learner, &overrides(settings)?).map_err(config_error)?;
+    Ok(resolved.to_string())
+}
+
+/// A learner name and `--set` overrides, and what [`FitConfig::load`] made of them.
+type Loaded = ((Option<String>, Vec<String>), (Arc<FitConfig>, Arc<str>));
+
+/// [`FitConfig::load`] (the configuration and its resolved TOML), remembered for the last
+/// learner and overrides it succeeded on: a script fits with the same settings call after
+/// call, and resolving them (TOML written, parsed and checked) was a tenth of a demo fit.
+/// `load` is a pure function of its arguments, so the remembered result is the one it would
+/// return again; failures are not remembered (each call reports its own error).
+///
+/// # Errors
+/// [`FitConfig::load`]'s.
+pub fn load(
+    learner: Option<&str>,
+    overrides: &[String],
+) -> Result<(Arc<FitConfig>, Arc<str>), ConfigError> {
+    static LAST: Mutex<Option<Loaded>> = Mutex::new(None);
+    let key = (learner.map(str::to_string), overrides.to_vec());
+    if let Ok(last) = LAST.lock() {
+        if let Some((k, v)) = last.as_ref() {
+            if *k == key {
+                return Ok(v.clone());
+            }
+        }
+    }
+    let (cfg, resolved) = FitConfig::load(learner, overrides)?;
+    let loaded = (Arc::new(cfg), Arc::<str>::from(resolved));
+    if let Ok(mut last) = LAST.lock() {
+        *last = Some((key, loaded.clone()));
+    }
+    Ok(loaded)
 }

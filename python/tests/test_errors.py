@@ -72,6 +72,23 @@ def test_settings_resolve_like_the_cli(dad_bin):
     assert 'selection_error = "offset"' in dad.defaults()
 
 
+def test_remembered_settings_follow_each_call(data):
+    # dad.fit remembers the last settings it resolved: a repeat, a change, a bad setting
+    # and a repeat after it must each resolve as alone.
+    xs, us = data
+    aligned = {"dad": {"preset": "aligned", "iterations": 2}}
+    first = dad.fit(xs, us, settings=aligned)
+    again = dad.fit(xs, us, settings=aligned)
+    assert first.config == again.config and 'preset = "aligned"' in again.config
+    other = dad.fit(xs, us, settings={"dad": {"iterations": 2}})
+    assert 'preset = "authors"' in other.config and len(other.iterations["iteration"]) == 3
+    with pytest.raises(ValueError, match=r"^settings: dad.iterations"):
+        dad.fit(xs, us, settings={"dad": {"iterations": -1}})
+    with pytest.raises(ValueError, match=r"^settings: dad.iterations"):
+        dad.fit(xs, us, settings={"dad": {"iterations": -1}})
+    assert dad.fit(xs, us, settings=aligned).config == first.config
+
+
 def test_a_rust_panic_is_a_runtime_error_and_the_interpreter_carries_on(monkeypatch, data):
     # DAD_PYTHON_TEST_PANIC makes the engine panic inside every GIL-released section
     # (python/src/guard.rs): the panic must surface as RuntimeError, catchable by

@@ -97,14 +97,26 @@ fn all_finite(v: &[f64]) -> bool {
 /// side across lanes; n = N, or any n for N = 0.
 #[inline(always)]
 fn lane_distances<const N: usize>(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
+    const W: usize = 8;
     let n = if N == 0 { n } else { N };
     let count = out.len();
-    out.fill(0.0);
-    for i in 0..n {
-        let (ai, bi) = (&a[i * count..][..count], &b[i * count..][..count]);
-        for ((o, p), q) in out.iter_mut().zip(ai).zip(bi) {
-            *o += (p - q) * (p - q);
+    let whole = count - count % W;
+    // Eight trajectories at a time with their sums in registers, then the rest one by one.
+    for k in (0..whole).step_by(W) {
+        let mut s = [0.0; W];
+        for i in 0..n {
+            let (ai, bi) = (&a[i * count + k..][..W], &b[i * count + k..][..W]);
+            for l in 0..W {
+                s[l] += (ai[l] - bi[l]) * (ai[l] - bi[l]);
+            }
         }
+        out[k..k + W].copy_from_slice(&s);
+    }
+    for (k, o) in out.iter_mut().enumerate().skip(whole) {
+        *o = (0..n).fold(0.0, |s, i| {
+            let e = a[i * count + k] - b[i * count + k];
+            s + e * e
+        });
     }
 }
 

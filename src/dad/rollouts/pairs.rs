@@ -49,6 +49,7 @@ impl Rollouts {
         out.targets.resize(generated * n, 0.0);
         let (inputs, targets) = (&mut out.inputs[..], &mut out.targets[..]);
         let (states, truth, controls) = (&self.states[..], &self.truth[..], &self.controls[..]);
+        let (sn, sm) = (n * b, m * b);
         let keep = |o: f64| o.is_finite() && o < c0 && o < c1;
         // Offsets past min(len_k, T_k) are NaN, so `keep` alone bounds t. The pairs go out by
         // trajectory, then time, but are read step by step (the memory order): a first pass
@@ -67,8 +68,8 @@ impl Rollouts {
         }
         let w_n = if N == 0 { n } else { N };
         for (t, row) in rows.enumerate().map(|(i, r)| (i + from, r)) {
-            let (xh, x1) = (&states[t * n * b..], &truth[(t + 1) * n * b..]);
-            let u = &controls[t * m * b..];
+            let (xh, x1) = (&states[t * sn..][..sn], &truth[(t + 1) * sn..][..sn]);
+            let u = &controls[t * sm..][..sm];
             for (k, (o, c)) in row.iter().zip(&mut self.cursor).enumerate() {
                 if !keep(*o) {
                     continue;

@@ -39,8 +39,9 @@ crate::simd::lane_dispatch! {
     fn lanes(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) => lanes_kernel
 }
 
-/// [`block`] for n = 1..=8 on V's lanes, then on single lanes for the pairs past the last
-/// whole register.
+/// [`block`] for n = 1..=8 on V's lanes: the whole registers, then the last pairs in one
+/// zero-padded register (or one lane at a time when the controls have more than
+/// [`PAD_ROWS`] entries).
 #[inline(always)]
 fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
     fn sized<V: Lanes, const N: usize>(
@@ -50,8 +51,49 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
         u: &[f64],
         o: &mut [f64],
     ) {
-        let done = block::<V, N>(r, 0, b, x, u, o);
-        block::<f64, N>(r, done, b, x, u, o);
+        let k0 = b - b % V::LANES;
+        for k in (0..k0).step_by(V::LANES) {
+            let y = block::<V, N>(
+                r,
+                |j| V::load(&x[j * b + k..]),
+                |j| V::load(&u[j * b + k..]),
+            );
+            for (i, yi) in y.into_iter().enumerate() {
+                yi.store(&mut o[i * b + k..]);
+            }
+        }
+        let rest = b - k0;
+        if rest == 0 {
+            return;
+        }
+        if r.n_u > PAD_ROWS {
+            for k in k0..b {
+                let y = block::<f64, N>(r, |j| x[j * b + k], |j| u[j * b + k]);
+                for (i, yi) in y.into_iter().enumerate() {
+                    o[i * b + k] = yi;
+                }
+            }
+            return;
+        }
+        let pad = |src: &[f64], j: usize| {
+            let mut v = [0.0; PAD_LANES];
+            v[..rest].copy_from_slice(&src[j * b + k0..(j + 1) * b]);
+            v
+        };
+        let xs: [[f64; PAD_LANES]; N] = std::array::from_fn(|j| pad(x, j));
+        let us: [[f64; PAD_LANES]; PAD_ROWS] = std::array::from_fn(|j| {
+            if j < r.n_u {
+                pad(u, j)
+            } else {
+                [0.0; PAD_LANES]
+            }
+        });
+        let y = block::<V, N>(r, |j| V::load(&xs[j]), |j| V::load(&us[j]));
+        for (i, yi) in y.into_iter().enumerate() {
+            let mut v = [0.0; PAD_LANES];
+            yi.store(&mut v);
+            o[i * b + k0..(i + 1) * b].copy_from_slice(&v[..rest]);
+        }
     }
     match model.n_x {
         1 => sized::<V, 1>(model, b, x, u, out),
@@ -65,18 +107,20 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
     }
 }
 
-/// out_i = x_i + (W_di + Σ_j (W_ji / σ_j)(v_j − μ_j)) for n = N on the pairs from `k0` on,
-/// `V::LANES` at a time (the N sums of a register of pairs held while the inputs pass once),
-/// as far as whole registers go; returns where it stopped.
+/// Lanes of the padded last register (the widest: AVX-512's eight).
+const PAD_LANES: usize = 8;
+/// Control entries the padded register takes; more go lane by lane.
+const PAD_ROWS: usize = 8;
+
+/// x_i + (W_di + Σ_j (W_ji / σ_j)(v_j − μ_j)), i = 0..N, for one register of pairs whose
+/// state entry j `x(j)` and control entry j `u(j)` load (the N sums held while the inputs
+/// pass once).
 #[inline(always)]
 fn block<V: Lanes, const N: usize>(
     r: &RidgeModel,
-    mut k0: usize,
-    b: usize,
-    x: &[f64],
-    u: &[f64],
-    out: &mut [f64],
-) -> usize {
+    x: impl Fn(usize) -> V,
+    u: impl Fn(usize) -> V,
+) -> [V; N] {
     let d = N + r.n_u;
     let mean = &r.scaler.mean[..d];
     let (body, intercept) = r.rows[..(d + 1) * N].split_at(d * N);
@@ -84,24 +128,20 @@ fn block<V: Lanes, const N: usize>(
     let (wx, _) = wx.as_chunks::<N>();
     let (wu, _) = wu.as_chunks::<N>();
     let (mx, mu) = mean.split_at(N);
-    while k0 + V::LANES <= b {
-        let mut acc: [V; N] = std::array::from_fn(|i| V::splat(intercept[i]));
-        let inputs = (wx.iter().zip(mx).enumerate().map(|(j, w)| (x, j, w)))
-            .chain(wu.iter().zip(mu).enumerate().map(|(j, w)| (u, j, w)));
-        for (rows, j, (w, mj)) in inputs {
-            let c = V::load(&rows[j * b + k0..]).sub(V::splat(*mj));
-            for (a, wi) in acc.iter_mut().zip(w) {
-                *a = a.add(V::splat(*wi).mul(c));
-            }
+    let mut acc: [V; N] = std::array::from_fn(|i| V::splat(intercept[i]));
+    for (j, (w, mj)) in wx.iter().zip(mx).enumerate() {
+        let c = x(j).sub(V::splat(*mj));
+        for (a, wi) in acc.iter_mut().zip(w) {
+            *a = a.add(V::splat(*wi).mul(c));
         }
-        for (i, a) in acc.into_iter().enumerate() {
-            V::load(&x[i * b + k0..])
-                .add(a)
-                .store(&mut out[i * b + k0..]);
-        }
-        k0 += V::LANES;
     }
-    k0
+    for (j, (w, mj)) in wu.iter().zip(mu).enumerate() {
+        let c = u(j).sub(V::splat(*mj));
+        for (a, wi) in acc.iter_mut().zip(w) {
+            *a = a.add(V::splat(*wi).mul(c));
+        }
+    }
+    std::array::from_fn(|i| x(i).add(acc[i]))
 }
 
 #[cfg(test)]
@@ -130,7 +170,7 @@ mod tests {
 
     #[test]
     fn lanes_give_each_pair_the_bits_of_a_single_prediction_on_every_instruction_set() {
-        for (n, m) in [(1, 1), (2, 0), (4, 1), (5, 3), (8, 2)] {
+        for (n, m) in [(1, 1), (2, 0), (4, 1), (5, 3), (8, 2), (3, 9)] {
             let r = model(n, m);
             for b in [0, 1, 3, 4, 7, 8, 9, 16, 25] {
                 let entry = |k: usize, i: usize| (k as f64 * 0.61 + i as f64 * 1.3).sin() * 3.0;
