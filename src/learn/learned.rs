@@ -80,6 +80,19 @@ impl Model for Learned {
             super::predict_lanes_by_batch(self, b, x, u, out, scratch);
         }
     }
+    fn rollout_lanes(
+        &self,
+        b: usize,
+        steps: usize,
+        states: &mut [f64],
+        controls: &[f64],
+        scratch: &mut Vec<f64>,
+    ) -> bool {
+        match self {
+            Learned::Ridge(m) => m.rollout_lanes(b, steps, states, controls, scratch),
+            Learned::Rff(_) => false,
+        }
+    }
     fn fitted(&self) -> Option<Fitted<'_>> {
         Some(self.view())
     }

@@ -123,6 +123,22 @@ pub trait Model: Send + Sync {
     ) {
         predict_lanes_by_batch(self, b, x, u, out, scratch);
     }
+    /// Rolls B trajectories out over `steps` steps in lanes ([`Model::predict_lanes`]'s
+    /// layout): `states` holds steps + 1 steps of n rows of B (step 0 given), `controls`
+    /// `steps` steps of m rows; step t + 1 becomes the prediction from step t and control t.
+    /// The same bits as `steps` calls of `predict_lanes`, also past a non-finite prediction
+    /// (which the caller finds). False, nothing written, when the model has no such kernel
+    /// (the default): the caller then steps with `predict_lanes`.
+    fn rollout_lanes(
+        &self,
+        _b: usize,
+        _steps: usize,
+        _states: &mut [f64],
+        _controls: &[f64],
+        _scratch: &mut Vec<f64>,
+    ) -> bool {
+        false
+    }
     /// How many pairs [`Model::predict_batch`] predicts for about the cost of one (1, the
     /// default: a batch costs its size). Planners may roll that many candidates out
     /// together; results never depend on it.

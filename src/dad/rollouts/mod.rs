@@ -238,17 +238,28 @@ impl Rollouts {
         self.steps.clear();
         self.state_count.clear();
         self.starts.clear();
-        for (k, tr) in trajectories.iter().enumerate() {
-            for (t, x) in tr.states.iter().enumerate().take(max + 1) {
-                for (i, v) in values(x).iter().take(n).enumerate() {
-                    self.truth[(t * n + i) * b + k] = *v;
+        // Step by step, so the writes of each component row are sequential.
+        for t in 0..=max {
+            let row = &mut self.truth[t * n * b..(t + 1) * n * b];
+            for (k, tr) in trajectories.iter().enumerate() {
+                if let Some(x) = tr.states.get(t) {
+                    for (i, v) in values(x).iter().take(n).enumerate() {
+                        row[i * b + k] = *v;
+                    }
                 }
             }
-            for (t, u) in tr.controls.iter().enumerate() {
-                for (j, v) in values(u).iter().take(m).enumerate() {
-                    self.controls[(t * m + j) * b + k] = *v;
+        }
+        for t in 0..max {
+            let row = &mut self.controls[t * m * b..(t + 1) * m * b];
+            for (k, tr) in trajectories.iter().enumerate() {
+                if let Some(u) = tr.controls.get(t) {
+                    for (j, v) in values(u).iter().take(m).enumerate() {
+                        row[j * b + k] = *v;
+                    }
                 }
             }
+        }
+        for tr in trajectories {
             self.steps.push(tr.len());
             self.state_count.push(tr.states.len());
             self.starts
@@ -309,6 +320,23 @@ impl Rollouts {
         // per-trajectory test).
         let shortest = self.steps.iter().copied().min().unwrap_or(0);
         let mut all_alive = self.starts.iter().all(|&s| s);
+        // Every trajectory starts and has the same length: the model may roll them all out
+        // over the whole horizon at once (its states kept in registers), and the stops are
+        // found afterwards.
+        let whole = project.is_none() && all_alive && shortest == self.max_steps && b > 0;
+        if whole
+            && model.rollout_lanes(
+                b,
+                self.max_steps,
+                &mut self.states,
+                &self.controls,
+                &mut self.scratch,
+            )
+        {
+            self.mark_stops();
+            self.sum_errors(aligned);
+            return;
+        }
         for t in 0..self.max_steps {
             self.active.clear();
             if all_alive && t < shortest {
@@ -369,6 +397,38 @@ impl Rollouts {
             }
         }
         self.sum_errors(aligned);
+    }
+
+    /// After a whole-horizon roll-out ([`Model::rollout_lanes`]) of trajectories of equal
+    /// length: each one's filled states end at its first non-finite prediction (included),
+    /// where the step-by-step loop stops it. Inlined into the roll-out (its AVX2 build).
+    #[inline(always)]
+    fn mark_stops(&mut self) {
+        let (n, b, steps) = (self.n, self.count, self.max_steps);
+        self.len.iter_mut().for_each(|l| *l = steps + 1);
+        for t in 1..=steps {
+            let row = &self.states[t * n * b..(t + 1) * n * b];
+            if all_finite(row) {
+                continue;
+            }
+            for k in 0..b {
+                if self.alive[k] && !(0..n).all(|i| row[i * b + k].is_finite()) {
+                    self.alive[k] = false;
+                    self.len[k] = t + 1;
+                }
+            }
+        }
+        // The profile's count as the step-by-step loop keeps it: one batch per step, of the
+        // trajectories still rolling (k is predicted at steps 0..len_k − 1).
+        if crate::profile::enabled() {
+            for t in 0..steps {
+                let rolling = self.len.iter().filter(|&&l| l > t + 1).count();
+                if rolling == 0 {
+                    break;
+                }
+                crate::profile::PREDICTIONS.add(rolling);
+            }
+        }
     }
 
     /// Fills [`Rollouts::offsets`] and the per-trajectory sums of both errors' terms (the

@@ -239,3 +239,95 @@ fn the_squared_bound_keeps_exactly_the_pairs_the_root_test_keeps() {
     }
     assert!(checked > 300_000, "{checked}");
 }
+
+/// Everything of a model but its whole-horizon roll-out: `Rollouts` then steps.
+struct Stepwise<'a>(&'a dyn Model);
+impl Model for Stepwise<'_> {
+    fn state_dim(&self) -> usize {
+        self.0.state_dim()
+    }
+    fn control_dim(&self) -> usize {
+        self.0.control_dim()
+    }
+    fn predict(&self, x: ColRef<'_, f64>, u: ColRef<'_, f64>) -> Col<f64> {
+        self.0.predict(x, u)
+    }
+    fn jacobians(
+        &self,
+        x: ColRef<'_, f64>,
+        u: ColRef<'_, f64>,
+    ) -> (faer::Mat<f64>, faer::Mat<f64>) {
+        self.0.jacobians(x, u)
+    }
+    fn predict_batch(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        self.0.predict_batch(x, u, out)
+    }
+    fn predict_lanes(&self, b: usize, x: &[f64], u: &[f64], out: &mut [f64], s: &mut Vec<f64>) {
+        self.0.predict_lanes(b, x, u, out, s)
+    }
+}
+
+#[test]
+fn whole_horizon_rollouts_stop_and_sum_as_step_by_step_ones() {
+    // x' = x + 5e9 (x₀ + x₁): from x₀ of 1e200 down to 1e-70 the roll-outs overflow at
+    // different steps (∞, then NaN) or not at all; one starts at 0 and stays there.
+    use crate::learn::ridge::RidgeModel;
+    use crate::learn::{Learned, Standardizer};
+    let w = faer::Mat::from_fn(4, 2, |j, _| if j < 2 { 5e9 } else { 0.0 });
+    let scaler = Standardizer {
+        mean: vec![0.0; 3],
+        std: vec![1.0; 3],
+    };
+    let model = Learned::Ridge(RidgeModel::new(w, scaler, 2, 1));
+    let trs: Vec<Trajectory> = (0..12)
+        .map(|k| {
+            let scale = if k == 11 {
+                0.0
+            } else {
+                10f64.powi(200 - 27 * k)
+            };
+            Trajectory {
+                states: (0..=30)
+                    .map(|t| Col::from_fn(2, |i| scale * (1.0 + (t * 2 + i) as f64).sin()))
+                    .collect(),
+                controls: (0..30)
+                    .map(|t| Col::from_fn(1, |_| 0.1 * t as f64))
+                    .collect(),
+            }
+        })
+        .collect();
+    let (mut whole, mut steps) = (Rollouts::default(), Rollouts::default());
+    whole.run(&model, &trs, None);
+    steps.run(&Stepwise(&model), &trs, None);
+    let mut stopped = 0;
+    for k in 0..trs.len() {
+        assert_eq!(whole.len(k), steps.len(k), "trajectory {k}");
+        stopped += usize::from(whole.len(k) < 31);
+        for t in 0..whole.len(k).min(30) {
+            assert_eq!(whole.offset(k, t).to_bits(), steps.offset(k, t).to_bits());
+        }
+        assert_eq!(
+            whole.offset_error(k).to_bits(),
+            steps.offset_error(k).to_bits()
+        );
+        assert_eq!(
+            whole.aligned_error(k).to_bits(),
+            steps.aligned_error(k).to_bits()
+        );
+    }
+    assert!(
+        (3..11).contains(&stopped),
+        "{stopped} of 12 roll-outs overflowed"
+    );
+    assert!(whole.offset_error(11).is_finite() && whole.offset_error(0).is_infinite());
+    let (mut a, mut b) = (PairSet::new(2, 1), PairSet::new(2, 1));
+    let all = (f64::INFINITY, f64::INFINITY);
+    assert_eq!(
+        whole.set_pairs(0, all, &mut a),
+        steps.set_pairs(0, all, &mut b)
+    );
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.inputs), bits(&b.inputs));
+    assert_eq!(bits(&a.targets), bits(&b.targets));
+    assert!(a.len() > 100);
+}

@@ -16,6 +16,28 @@ impl RidgeModel {
     pub fn predict_lanes(&self, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) -> bool {
         predict_lanes_on(crate::simd::isa(), self, b, x, u, out)
     }
+
+    /// [`crate::learn::Model::rollout_lanes`] for states of 1 to 8 entries, on the widest
+    /// instruction set the processor has (and `DAD_SIMD` allows); false, nothing written,
+    /// for other state sizes.
+    pub fn rollout_lanes(
+        &self,
+        b: usize,
+        steps: usize,
+        states: &mut [f64],
+        controls: &[f64],
+        scratch: &mut Vec<f64>,
+    ) -> bool {
+        rollout_lanes_on(
+            crate::simd::isa(),
+            self,
+            b,
+            steps,
+            states,
+            controls,
+            scratch,
+        )
+    }
 }
 
 /// [`RidgeModel::predict_lanes`] on `isa`'s lanes (the same bits on every `isa`).
@@ -104,6 +126,134 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
         6 => sized::<V, 6>(model, b, x, u, out),
         7 => sized::<V, 7>(model, b, x, u, out),
         _ => sized::<V, 8>(model, b, x, u, out),
+    }
+}
+
+/// [`crate::learn::Model::rollout_lanes`] on `isa`'s lanes (the same bits on every `isa`);
+/// false for states of more than 8 entries.
+pub(super) fn rollout_lanes_on(
+    isa: Isa,
+    model: &RidgeModel,
+    b: usize,
+    steps: usize,
+    states: &mut [f64],
+    controls: &[f64],
+    scratch: &mut Vec<f64>,
+) -> bool {
+    if !(1..=8).contains(&model.n_x) {
+        return false;
+    }
+    horizon(isa, model, b, steps, states, controls, scratch);
+    true
+}
+
+crate::simd::lane_dispatch! {
+    /// [`horizon_kernel`] compiled for `isa`.
+    fn horizon(
+        model: &RidgeModel,
+        b: usize,
+        steps: usize,
+        states: &mut [f64],
+        controls: &[f64],
+        scratch: &mut Vec<f64>,
+    ) => horizon_kernel
+}
+
+/// The roll-outs of [`rollout_lanes_on`]: two registers of trajectories at a time (two
+/// independent chains, so one's latency hides behind the other's work), each state held in
+/// registers from step to step, then the last trajectories in one zero-padded register
+/// (copied through `scratch` as a set of `V::LANES`).
+#[inline(always)]
+fn horizon_kernel<V: Lanes>(
+    model: &RidgeModel,
+    b: usize,
+    steps: usize,
+    states: &mut [f64],
+    controls: &[f64],
+    scratch: &mut Vec<f64>,
+) {
+    fn sized<V: Lanes, const N: usize>(
+        r: &RidgeModel,
+        b: usize,
+        steps: usize,
+        states: &mut [f64],
+        controls: &[f64],
+        scratch: &mut Vec<f64>,
+    ) {
+        let l = V::LANES;
+        let whole = b - b % l;
+        let mut k = 0;
+        while k + 2 * l <= whole {
+            roll_blocks::<V, N, 2>(r, [k, k + l], b, steps, states, controls);
+            k += 2 * l;
+        }
+        if k < whole {
+            roll_blocks::<V, N, 1>(r, [k], b, steps, states, controls);
+        }
+        let rest = b - whole;
+        if rest == 0 {
+            return;
+        }
+        let m = r.n_u;
+        let (sn, sm) = (N * l, m * l);
+        scratch.clear();
+        scratch.resize((steps + 1) * sn + steps * sm, 0.0);
+        let (ps, pc) = scratch.split_at_mut((steps + 1) * sn);
+        for i in 0..N {
+            ps[i * l..i * l + rest].copy_from_slice(&states[i * b + whole..(i + 1) * b]);
+        }
+        for t in 0..steps {
+            for j in 0..m {
+                let from = &controls[(t * m + j) * b + whole..(t * m + j + 1) * b];
+                pc[t * sm + j * l..][..rest].copy_from_slice(from);
+            }
+        }
+        roll_blocks::<V, N, 1>(r, [0], l, steps, ps, pc);
+        for t in 1..=steps {
+            for i in 0..N {
+                let to = &mut states[(t * N + i) * b + whole..(t * N + i + 1) * b];
+                to.copy_from_slice(&ps[t * sn + i * l..][..rest]);
+            }
+        }
+    }
+    match model.n_x {
+        1 => sized::<V, 1>(model, b, steps, states, controls, scratch),
+        2 => sized::<V, 2>(model, b, steps, states, controls, scratch),
+        3 => sized::<V, 3>(model, b, steps, states, controls, scratch),
+        4 => sized::<V, 4>(model, b, steps, states, controls, scratch),
+        5 => sized::<V, 5>(model, b, steps, states, controls, scratch),
+        6 => sized::<V, 6>(model, b, steps, states, controls, scratch),
+        7 => sized::<V, 7>(model, b, steps, states, controls, scratch),
+        _ => sized::<V, 8>(model, b, steps, states, controls, scratch),
+    }
+}
+
+/// Steps 1..=`steps` of the G registers of trajectories starting at `ks` (of `b`, in the
+/// layout of [`rollout_lanes_on`]): each step is [`block`] on the previous one, kept in
+/// registers.
+#[inline(always)]
+fn roll_blocks<V: Lanes, const N: usize, const G: usize>(
+    r: &RidgeModel,
+    ks: [usize; G],
+    b: usize,
+    steps: usize,
+    states: &mut [f64],
+    controls: &[f64],
+) {
+    let (sn, sm) = (N * b, r.n_u * b);
+    let mut x: [[V; N]; G] =
+        std::array::from_fn(|g| std::array::from_fn(|i| V::load(&states[i * b + ks[g]..])));
+    for t in 0..steps {
+        let u = &controls[t * sm..(t + 1) * sm];
+        let next = &mut states[(t + 1) * sn..(t + 2) * sn];
+        for (xg, k) in x.iter_mut().zip(ks) {
+            let now = *xg;
+            let y = block::<V, N>(r, |j| now[j], |j| V::load(&u[j * b + k..]));
+            for (i, yi) in y.iter().enumerate() {
+                yi.store(&mut next[i * b + k..]);
+            }
+            *xg = y;
+        }
     }
 }
 
@@ -205,6 +355,85 @@ mod tests {
                         same,
                         "n = {n}, m = {m}, b = {b}, {isa:?}: {got:?} vs {want:?}"
                     );
+                }
+            }
+        }
+    }
+
+    /// A ridge model x' = x + Wᵀ[(v − μ)/σ; 1] with weights ±`gain`, positive on the
+    /// state inputs (a map that overflows within a few steps for gain ≥ 1e6).
+    fn growing(n: usize, m: usize, gain: f64) -> RidgeModel {
+        let d = n + m;
+        let w = faer::Mat::from_fn(d + 1, n, |j, i| {
+            let sign = if j < n || (i + j) % 2 == 0 { 1.0 } else { -1.0 };
+            if j < d {
+                sign * gain
+            } else {
+                0.01 * i as f64
+            }
+        });
+        let scaler = crate::learn::Standardizer {
+            mean: (0..d).map(|j| 0.1 * j as f64).collect(),
+            std: (0..d).map(|j| 1.0 + 0.5 * j as f64).collect(),
+        };
+        RidgeModel::new(w, scaler, n, m)
+    }
+
+    #[test]
+    fn whole_horizon_rollouts_have_the_bits_of_step_by_step_predictions() {
+        // Gains that stay bounded and ones that overflow part-way (∞, then NaN), set sizes
+        // with and without a padded last register, on every instruction set.
+        for (n, m, gain) in [
+            (4, 1, 0.05),
+            (4, 1, 1e9),
+            (2, 0, 1e7),
+            (5, 3, 0.01),
+            (8, 2, 1e6),
+            (3, 9, 1e8),
+        ] {
+            let r = growing(n, m, gain);
+            for b in [1, 4, 7, 8, 13, 16, 25] {
+                let steps = 60;
+                let entry = |e: usize| ((e * 37 % 101) as f64 * 0.173).sin() * 2.0;
+                let controls: Vec<f64> = (0..steps * m * b).map(entry).collect();
+                let mut want = vec![0.0; (steps + 1) * n * b];
+                for (e, v) in want[..n * b].iter_mut().enumerate() {
+                    *v = entry(e + 5) * (1.0 + (e % b) as f64);
+                }
+                let start = want.clone();
+                for t in 0..steps {
+                    let (done, rest) = want.split_at_mut((t + 1) * n * b);
+                    let u = &controls[t * m * b..(t + 1) * m * b];
+                    assert!(predict_lanes_on(
+                        Isa::Portable,
+                        &r,
+                        b,
+                        &done[t * n * b..],
+                        u,
+                        &mut rest[..n * b]
+                    ));
+                }
+                assert!(
+                    gain < 1.0 || want.iter().any(|v| !v.is_finite()),
+                    "gain {gain} overflows"
+                );
+                for isa in Isa::supported() {
+                    let mut got = start.clone();
+                    let mut scratch = Vec::new();
+                    assert!(rollout_lanes_on(
+                        isa,
+                        &r,
+                        b,
+                        steps,
+                        &mut got,
+                        &controls,
+                        &mut scratch
+                    ));
+                    let same = got
+                        .iter()
+                        .zip(&want)
+                        .all(|(g, w)| g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()));
+                    assert!(same, "n = {n}, m = {m}, gain {gain}, b = {b}, {isa:?}");
                 }
             }
         }
