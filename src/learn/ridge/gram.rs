@@ -128,20 +128,29 @@ fn kernel<const P: usize>(
     let p = if P == 0 { gram.nrows() } else { P };
     let (d, n) = (p - 1, cross.ncols());
     let rows = psi.len();
-    // Every ψ first, column by column (the divisions vectorise), each written long before
+    // Every ψ first, row by row (d contiguous entries in, d out), each written long before
     // the sums read it whole.
-    for c in 0..d {
-        let (m, sd) = (block.mean[c], block.std[c]);
-        for (row, v) in psi.iter_mut().zip(block.inputs.chunks_exact(d)) {
-            row[c] = (v[c] - m) / sd;
+    let (mean, std) = (&block.mean[..d], &block.std[..d]);
+    for (row, v) in psi.iter_mut().zip(block.inputs.chunks_exact(d)) {
+        for c in 0..d {
+            row[c] = (v[c] - mean[c]) / std[c];
         }
     }
     for row in psi.iter_mut() {
         row[d] = 1.0;
     }
-    for c in 0..n {
-        for (row, y) in psi.iter_mut().zip(block.targets.chunks_exact(n)) {
-            row[p + c] = y[c];
+    match n {
+        2 => copy_targets::<2>(psi, block.targets, p),
+        3 => copy_targets::<3>(psi, block.targets, p),
+        4 => copy_targets::<4>(psi, block.targets, p),
+        5 => copy_targets::<5>(psi, block.targets, p),
+        6 => copy_targets::<6>(psi, block.targets, p),
+        7 => copy_targets::<7>(psi, block.targets, p),
+        8 => copy_targets::<8>(psi, block.targets, p),
+        _ => {
+            for (row, y) in psi.iter_mut().zip(block.targets.chunks_exact(n)) {
+                row[p..p + n].copy_from_slice(y);
+            }
         }
     }
     let runs = (p * p * rows <= NANO_GEMM_MAX, p * n * rows <= NANO_GEMM_MAX);
@@ -149,6 +158,16 @@ fn kernel<const P: usize>(
         sum_block(gram, cross, psi, runs, &mut vec![[0.0; WIDTH]; p]);
     } else {
         sum_block(gram, cross, psi, runs, &mut [[0.0; WIDTH]; P]);
+    }
+}
+
+/// Each target row Δ (N entries) into its ψ row after the p entries of [z, 1], row by row
+/// (one move of N entries each).
+#[inline(always)]
+fn copy_targets<const N: usize>(psi: &mut [[f64; WIDTH]], targets: &[f64], p: usize) {
+    let (rows, _) = targets.as_chunks::<N>();
+    for (row, y) in psi.iter_mut().zip(rows) {
+        row[p..p + N].copy_from_slice(y);
     }
 }
 
