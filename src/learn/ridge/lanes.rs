@@ -73,10 +73,11 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
         u: &[f64],
         o: &mut [f64],
     ) {
+        let w = Weights::<N>::of(r);
         let k0 = b - b % V::LANES;
         for k in (0..k0).step_by(V::LANES) {
             let y = block::<V, N>(
-                r,
+                &w,
                 |j| V::load(&x[j * b + k..]),
                 |j| V::load(&u[j * b + k..]),
             );
@@ -90,7 +91,7 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
         }
         if r.n_u > PAD_ROWS {
             for k in k0..b {
-                let y = block::<f64, N>(r, |j| x[j * b + k], |j| u[j * b + k]);
+                let y = block::<f64, N>(&w, |j| x[j * b + k], |j| u[j * b + k]);
                 for (i, yi) in y.into_iter().enumerate() {
                     o[i * b + k] = yi;
                 }
@@ -110,7 +111,7 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
                 [0.0; PAD_LANES]
             }
         });
-        let y = block::<V, N>(r, |j| V::load(&xs[j]), |j| V::load(&us[j]));
+        let y = block::<V, N>(&w, |j| V::load(&xs[j]), |j| V::load(&us[j]));
         for (i, yi) in y.into_iter().enumerate() {
             let mut v = [0.0; PAD_LANES];
             yi.store(&mut v);
@@ -241,6 +242,7 @@ fn roll_blocks<V: Lanes, const N: usize, const G: usize>(
     controls: &[f64],
 ) {
     let (sn, sm) = (N * b, r.n_u * b);
+    let w = Weights::<N>::of(r);
     let mut x: [[V; N]; G] =
         std::array::from_fn(|g| std::array::from_fn(|i| V::load(&states[i * b + ks[g]..])));
     for t in 0..steps {
@@ -248,7 +250,7 @@ fn roll_blocks<V: Lanes, const N: usize, const G: usize>(
         let next = &mut states[(t + 1) * sn..(t + 2) * sn];
         for (xg, k) in x.iter_mut().zip(ks) {
             let now = *xg;
-            let y = block::<V, N>(r, |j| now[j], |j| V::load(&u[j * b + k..]));
+            let y = block::<V, N>(&w, |j| now[j], |j| V::load(&u[j * b + k..]));
             for (i, yi) in y.iter().enumerate() {
                 yi.store(&mut next[i * b + k..]);
             }
@@ -262,32 +264,52 @@ const PAD_LANES: usize = 8;
 /// Control entries the padded register takes; more go lane by lane.
 const PAD_ROWS: usize = 8;
 
+/// A ridge model's parameters as the lane kernels read them, for n = N (sliced once per
+/// call, not per register): the raw-unit weights of each state and control input (a row of
+/// N outputs each), the inputs' means and the intercept.
+struct Weights<'a, const N: usize> {
+    state: &'a [[f64; N]],
+    control: &'a [[f64; N]],
+    state_mean: &'a [f64],
+    control_mean: &'a [f64],
+    intercept: &'a [f64],
+}
+
+impl<'a, const N: usize> Weights<'a, N> {
+    fn of(r: &'a RidgeModel) -> Self {
+        let d = N + r.n_u;
+        let (body, intercept) = r.rows[..(d + 1) * N].split_at(d * N);
+        let (wx, wu) = body.split_at(N * N);
+        let (state_mean, control_mean) = r.scaler.mean[..d].split_at(N);
+        Weights {
+            state: wx.as_chunks::<N>().0,
+            control: wu.as_chunks::<N>().0,
+            state_mean,
+            control_mean,
+            intercept,
+        }
+    }
+}
+
 /// x_i + (W_di + Σ_j (W_ji / σ_j)(v_j − μ_j)), i = 0..N, for one register of pairs whose
 /// state entry j `x(j)` and control entry j `u(j)` load (the N sums held while the inputs
 /// pass once).
 #[inline(always)]
 fn block<V: Lanes, const N: usize>(
-    r: &RidgeModel,
+    w: &Weights<'_, N>,
     x: impl Fn(usize) -> V,
     u: impl Fn(usize) -> V,
 ) -> [V; N] {
-    let d = N + r.n_u;
-    let mean = &r.scaler.mean[..d];
-    let (body, intercept) = r.rows[..(d + 1) * N].split_at(d * N);
-    let (wx, wu) = body.split_at(N * N);
-    let (wx, _) = wx.as_chunks::<N>();
-    let (wu, _) = wu.as_chunks::<N>();
-    let (mx, mu) = mean.split_at(N);
-    let mut acc: [V; N] = std::array::from_fn(|i| V::splat(intercept[i]));
-    for (j, (w, mj)) in wx.iter().zip(mx).enumerate() {
+    let mut acc: [V; N] = std::array::from_fn(|i| V::splat(w.intercept[i]));
+    for (j, (wj, mj)) in w.state.iter().zip(w.state_mean).enumerate() {
         let c = x(j).sub(V::splat(*mj));
-        for (a, wi) in acc.iter_mut().zip(w) {
+        for (a, wi) in acc.iter_mut().zip(wj) {
             *a = a.add(V::splat(*wi).mul(c));
         }
     }
-    for (j, (w, mj)) in wu.iter().zip(mu).enumerate() {
+    for (j, (wj, mj)) in w.control.iter().zip(w.control_mean).enumerate() {
         let c = u(j).sub(V::splat(*mj));
-        for (a, wi) in acc.iter_mut().zip(w) {
+        for (a, wi) in acc.iter_mut().zip(wj) {
             *a = a.add(V::splat(*wi).mul(c));
         }
     }
