@@ -92,6 +92,12 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
+/// Whether trajectory k's state in one step (`step`: n rows of B entries) is finite.
+#[inline(always)]
+fn lane_finite(step: &[f64], b: usize, k: usize) -> bool {
+    step.iter().skip(k).step_by(b.max(1)).all(|v| v.is_finite())
+}
+
 /// Projects the state of trajectory k of one step (`step`: n rows of B entries) through
 /// `point` (its n entries gathered, projected, scattered back).
 fn project_lane(
@@ -329,7 +335,7 @@ impl Rollouts {
                 self.len.iter_mut().for_each(|l| *l += 1);
                 if !all_finite(next) {
                     for k in 0..b {
-                        self.alive[k] = (0..n).all(|i| next[i * b + k].is_finite());
+                        self.alive[k] = lane_finite(next, b, k);
                     }
                     all_alive = false;
                 }
@@ -356,7 +362,7 @@ impl Rollouts {
                     project_lane(next, b, k, &mut self.point, project);
                 }
                 self.len[k] += 1;
-                self.alive[k] = (0..n).all(|i| next[i * b + k].is_finite());
+                self.alive[k] = lane_finite(next, b, k);
                 all_alive &= self.alive[k];
             }
         }
@@ -376,7 +382,7 @@ impl Rollouts {
                 continue;
             }
             for k in 0..b {
-                if self.alive[k] && !(0..n).all(|i| row[i * b + k].is_finite()) {
+                if self.alive[k] && !lane_finite(row, b, k) {
                     self.alive[k] = false;
                     self.len[k] = t + 1;
                 }

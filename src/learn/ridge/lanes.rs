@@ -62,8 +62,7 @@ crate::simd::lane_dispatch! {
 }
 
 /// [`block`] for n = 1..=8 on V's lanes: the whole registers, then the last pairs in one
-/// zero-padded register (or one lane at a time when the controls have more than
-/// [`PAD_ROWS`] entries).
+/// zero-padded register.
 #[inline(always)]
 fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
     fn sized<V: Lanes, const N: usize>(
@@ -89,29 +88,15 @@ fn lanes_kernel<V: Lanes>(model: &RidgeModel, b: usize, x: &[f64], u: &[f64], ou
         if rest == 0 {
             return;
         }
-        if r.n_u > PAD_ROWS {
-            for k in k0..b {
-                let y = block::<f64, N>(&w, |j| x[j * b + k], |j| u[j * b + k]);
-                for (i, yi) in y.into_iter().enumerate() {
-                    o[i * b + k] = yi;
-                }
-            }
-            return;
-        }
         let pad = |src: &[f64], j: usize| {
             let mut v = [0.0; PAD_LANES];
             v[..rest].copy_from_slice(&src[j * b + k0..(j + 1) * b]);
             v
         };
+        // The states are read twice per entry, so padded once; each control once, so
+        // padded as it is read.
         let xs: [[f64; PAD_LANES]; N] = std::array::from_fn(|j| pad(x, j));
-        let us: [[f64; PAD_LANES]; PAD_ROWS] = std::array::from_fn(|j| {
-            if j < r.n_u {
-                pad(u, j)
-            } else {
-                [0.0; PAD_LANES]
-            }
-        });
-        let y = block::<V, N>(&w, |j| V::load(&xs[j]), |j| V::load(&us[j]));
+        let y = block::<V, N>(&w, |j| V::load(&xs[j]), |j| V::load(&pad(u, j)));
         for (i, yi) in y.into_iter().enumerate() {
             let mut v = [0.0; PAD_LANES];
             yi.store(&mut v);
@@ -261,8 +246,6 @@ fn roll_blocks<V: Lanes, const N: usize, const G: usize>(
 
 /// Lanes of the padded last register (the widest: AVX-512's eight).
 const PAD_LANES: usize = 8;
-/// Control entries the padded register takes; more go lane by lane.
-const PAD_ROWS: usize = 8;
 
 /// A ridge model's parameters as the lane kernels read them, for n = N (sliced once per
 /// call, not per register): the raw-unit weights of each state and control input (a row of
