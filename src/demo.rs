@@ -16,7 +16,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::commands::fit::{select, FitConfig};
 use crate::config::load::ConfigError;
 use crate::dad::Dad;
-use crate::data::Trajectory;
+use crate::data::{Series, Trajectory};
 use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::cartpole::Cartpole;
 use crate::system::System;
@@ -53,8 +53,9 @@ pub fn trajectories(
         .map(|i| {
             let mut rng = stream(seed, 0, purpose, i);
             let mut x = sys.sample_initial_state(&mut rng);
-            let mut states = vec![x.clone()];
-            let mut controls = Vec::with_capacity(steps);
+            let mut states = Series::with_capacity(x.nrows(), steps + 1);
+            states.push_col(x.as_ref());
+            let mut controls = Series::with_capacity(1, steps);
             for _ in 0..steps {
                 let z: f64 = StandardNormal.sample(&mut rng);
                 let lin: f64 = (0..4)
@@ -63,8 +64,8 @@ pub fn trajectories(
                 let f = (lin + POLICY_STD * z).clamp(-sys.force_limit, sys.force_limit);
                 let u = Col::from_fn(1, |_| f);
                 x = sys.step(x.as_ref(), u.as_ref(), None);
-                states.push(x.clone());
-                controls.push(u);
+                states.push_col(x.as_ref());
+                controls.push_col(u.as_ref());
             }
             Trajectory { states, controls }
         })

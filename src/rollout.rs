@@ -5,7 +5,7 @@
 use faer::{Col, ColRef};
 
 use crate::control::Policy;
-use crate::data::Trajectory;
+use crate::data::{Series, Trajectory};
 use crate::rng::{stream, Purpose, TrialRng};
 use crate::system::System;
 use crate::task::Task;
@@ -32,31 +32,33 @@ pub fn rollout(
     s0: Col<f64>,
     rng: &mut TrialRng,
 ) -> Rollout {
-    let mut states = vec![system.observe(s0.as_ref())];
+    let x0 = system.observe(s0.as_ref());
+    let mut states = Series::with_capacity(x0.nrows(), task.horizon + 1);
+    states.push_col(x0.as_ref());
     let mut s = s0;
-    let mut controls = Vec::with_capacity(task.horizon);
+    let mut controls = Series::with_capacity(system.control_dim(), task.horizon);
     let mut cost = 0.0;
     let mut failed = false;
     for t in 0..task.horizon {
-        let x = &states[t];
-        let u = policy.act(t, x.as_ref(), rng);
-        cost += task.stage_cost(system, t, x.as_ref(), u.as_ref());
+        let x = states.col(t);
+        let u = policy.act(t, x, rng);
+        cost += task.stage_cost(system, t, x, u.as_ref());
         let next = system.step(s.as_ref(), u.as_ref(), Some(rng));
         let finite = next.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite());
         if !finite || system.is_failed(next.as_ref()) || !cost.is_finite() {
             failed = true;
             if finite {
-                controls.push(u);
-                states.push(system.observe(next.as_ref()));
+                controls.push_col(u.as_ref());
+                states.push_col(system.observe(next.as_ref()).as_ref());
             }
             break;
         }
-        controls.push(u);
-        states.push(system.observe(next.as_ref()));
+        controls.push_col(u.as_ref());
+        states.push_col(system.observe(next.as_ref()).as_ref());
         s = next;
     }
     if !failed {
-        cost += task.terminal_cost(system, states[task.horizon].as_ref());
+        cost += task.terminal_cost(system, states.col(task.horizon));
     }
     let cost = if failed || !cost.is_finite() {
         task.cost_cap
@@ -88,12 +90,13 @@ pub fn rollouts(
     let mut out: Vec<Rollout> = Vec::with_capacity(b);
     for s in s0.iter().take(b) {
         sims.extend(s.iter().copied());
-        let mut states = Vec::with_capacity(task.horizon + 1);
-        states.push(system.observe(s.as_ref()));
+        let x0 = system.observe(s.as_ref());
+        let mut states = Series::with_capacity(x0.nrows(), task.horizon + 1);
+        states.push_col(x0.as_ref());
         out.push(Rollout {
             trajectory: Trajectory {
                 states,
-                controls: Vec::with_capacity(task.horizon),
+                controls: Series::with_capacity(m, task.horizon),
             },
             cost: 0.0,
             failed: false,
@@ -114,9 +117,9 @@ pub fn rollouts(
         commands.clear();
         for &k in &active {
             let ro = &mut out[k];
-            let xt = &ro.trajectory.states[t];
-            let uk = policies[k].act(t, xt.as_ref(), &mut rngs[k]);
-            ro.cost += task.stage_cost(system, t, xt.as_ref(), uk.as_ref());
+            let xt = ro.trajectory.states.col(t);
+            let uk = policies[k].act(t, xt, &mut rngs[k]);
+            ro.cost += task.stage_cost(system, t, xt, uk.as_ref());
             x.extend_from_slice(&sims[k * ns..(k + 1) * ns]);
             u.extend(uk.iter().copied());
             commands.push(uk);
@@ -144,13 +147,17 @@ pub fn rollouts(
             if !finite || system.is_failed(next_col) || !ro.cost.is_finite() {
                 ro.failed = true;
                 if finite {
-                    ro.trajectory.controls.push(uk);
-                    ro.trajectory.states.push(system.observe(next_col));
+                    ro.trajectory.controls.push_col(uk.as_ref());
+                    ro.trajectory
+                        .states
+                        .push_col(system.observe(next_col).as_ref());
                 }
                 continue;
             }
-            ro.trajectory.controls.push(uk);
-            ro.trajectory.states.push(system.observe(next_col));
+            ro.trajectory.controls.push_col(uk.as_ref());
+            ro.trajectory
+                .states
+                .push_col(system.observe(next_col).as_ref());
             sims[k * ns..(k + 1) * ns].copy_from_slice(next);
             still.push(k);
         }
@@ -158,7 +165,7 @@ pub fn rollouts(
     }
     for ro in &mut out {
         if !ro.failed {
-            ro.cost += task.terminal_cost(system, ro.trajectory.states[task.horizon].as_ref());
+            ro.cost += task.terminal_cost(system, ro.trajectory.states.col(task.horizon));
         }
         ro.cost = if ro.failed || !ro.cost.is_finite() {
             task.cost_cap
@@ -313,12 +320,12 @@ mod tests {
         assert!(!ro.failed);
         let tr = &ro.trajectory;
         assert_eq!((tr.states.len(), tr.len()), (21, 20));
-        assert!(tr.states.iter().all(|x| x.nrows() == 3));
-        assert_eq!(tr.states[0], sys.observe(s0.as_ref()));
+        assert!(tr.states.iter().all(|x| x.len() == 3));
+        assert_eq!(tr.states.to_col(0), sys.observe(s0.as_ref()));
         // The cost is Eq. 6 on the recorded observations.
-        let mut cost = task.terminal_cost(&sys, tr.states[20].as_ref());
+        let mut cost = task.terminal_cost(&sys, tr.states.col(20));
         for t in 0..20 {
-            cost += task.stage_cost(&sys, t, tr.states[t].as_ref(), tr.controls[t].as_ref());
+            cost += task.stage_cost(&sys, t, tr.states.col(t), tr.controls.col(t));
         }
         assert!((cost - ro.cost).abs() <= 1e-12 * cost);
         // The hidden velocities carried on: with the lag the pose moved less than the commanded

@@ -322,7 +322,7 @@ mod tests {
         let data = TrialData::build(&spec, &shared, 0);
         assert_eq!((data.initial.len(), data.test.len()), (2, TEST_ROLLOUTS));
         for tr in data.initial.iter().chain(&data.test) {
-            assert!(tr.states.iter().all(|x| x.nrows() == 3));
+            assert!(tr.states.iter().all(|x| x.len() == 3));
         }
         let pairs = PairSet::from_trajectories(3, 2, &data.initial);
         assert_eq!((pairs.input_dim(), pairs.len()), (5, 200));

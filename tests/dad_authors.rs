@@ -42,16 +42,8 @@ fn plain(trajs: &[Trajectory]) -> Vec<Plain> {
     trajs
         .iter()
         .map(|tr| Plain {
-            states: tr
-                .states
-                .iter()
-                .map(|x| x.iter().copied().collect())
-                .collect(),
-            controls: tr
-                .controls
-                .iter()
-                .map(|u| u.iter().copied().collect())
-                .collect(),
+            states: tr.states.iter().map(<[f64]>::to_vec).collect(),
+            controls: tr.controls.iter().map(<[f64]>::to_vec).collect(),
         })
         .collect()
 }
@@ -72,7 +64,10 @@ fn cartpole_trajectories(count: usize, steps: usize, force: f64, seed: u64) -> V
                 states.push(x.clone());
                 controls.push(u);
             }
-            Trajectory { states, controls }
+            Trajectory {
+                states: states.into(),
+                controls: controls.into(),
+            }
         })
         .collect()
 }
@@ -113,7 +108,10 @@ fn collinear_trajectories() -> Vec<Trajectory> {
                 states.push(Col::from_fn(3, |j| x[j]));
                 controls.push(Col::from_fn(1, |_| u));
             }
-            Trajectory { states, controls }
+            Trajectory {
+                states: states.into(),
+                controls: controls.into(),
+            }
         })
         .collect()
 }

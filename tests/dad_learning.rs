@@ -29,7 +29,10 @@ fn linear_trajectories(n: usize, t: usize, seed: u32) -> (Vec<Trajectory>, Mat<f
                 states.push(x.clone());
                 controls.push(u);
             }
-            Trajectory { states, controls }
+            Trajectory {
+                states: states.into(),
+                controls: controls.into(),
+            }
         })
         .collect();
     (trajs, a, b)
@@ -91,7 +94,10 @@ fn cartpole_trajectories(
                 states.push(x.clone());
                 controls.push(u);
             }
-            Trajectory { states, controls }
+            Trajectory {
+                states: states.into(),
+                controls: controls.into(),
+            }
         })
         .collect()
 }

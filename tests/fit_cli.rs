@@ -198,7 +198,10 @@ fn roll_out(
                 states.push(next);
                 controls.push(u);
             }
-            Trajectory { states, controls }
+            Trajectory {
+                states: states.into(),
+                controls: controls.into(),
+            }
         })
         .collect()
 }

@@ -1,8 +1,7 @@
 //! NumPy arrays in and out: trajectories from (T + 1, n) state and (T, m) control arrays,
 //! checked with messages that name the argument, the trajectory and the entry.
 
-use dad::data::Trajectory;
-use faer::Col;
+use dad::data::{Series, Trajectory};
 use numpy::ndarray::ArrayView2;
 use numpy::{PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
@@ -123,25 +122,24 @@ pub fn trajectories(
             check_finite(&format!("{cn}[{k}]"), u)?;
         }
         out.push(Trajectory {
-            states: rows(x),
-            controls: rows(u),
+            states: series(x),
+            controls: series(u),
         });
     }
     Ok(out)
 }
 
-/// Every row of `a` as a column vector (straight from memory when `a` is C-ordered).
-fn rows(a: &ArrayView2<'_, f64>) -> Vec<Col<f64>> {
+/// The rows of `a` (at least one column) as one series (straight from memory when `a` is
+/// C-ordered).
+pub fn series(a: &ArrayView2<'_, f64>) -> Series {
     match a.as_slice() {
-        Some(s) if a.ncols() > 0 => s
-            .chunks_exact(a.ncols())
-            .map(|r| Col::from_fn(r.len(), |i| r[i]))
-            .collect(),
-        _ => a.rows().into_iter().map(|r| row(&r)).collect(),
+        Some(s) if a.ncols() > 0 => Series::from_rows(a.ncols(), s),
+        _ => {
+            let mut out = Series::with_capacity(a.ncols(), a.nrows());
+            for r in a.rows() {
+                out.push(&r.to_vec());
+            }
+            out
+        }
     }
-}
-
-/// One array row as a column vector.
-pub fn row(r: &numpy::ndarray::ArrayView1<'_, f64>) -> Col<f64> {
-    Col::from_fn(r.len(), |i| r[i])
 }

@@ -36,7 +36,7 @@ pub fn fit<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let (cfg, resolved) = load(learner, &overrides(settings)?).map_err(config_error)?;
     let tr = trajectories(("states", "controls"), &train.0, &train.1, None)?;
-    let dims = Some((tr[0].states[0].nrows(), tr[0].controls[0].nrows()));
+    let dims = Some((tr[0].states.dim(), tr[0].controls.dim()));
     let mut sets = vec![(Split::Train, tr)];
     for (split, name, given) in [
         (
@@ -151,7 +151,7 @@ fn file_of(sets: Vec<(Split, Vec<Trajectory>)>) -> TrajectoryFile {
     let (n, m) = sets
         .first()
         .and_then(|(_, t)| t.first())
-        .map_or((0, 0), |t| (t.states[0].nrows(), t.controls[0].nrows()));
+        .map_or((0, 0), |t| (t.states.dim(), t.controls.dim()));
     let mut trajectories = Vec::new();
     for (split, trajs) in sets {
         for trajectory in trajs {

@@ -6,10 +6,9 @@ use std::sync::Arc;
 
 use dad::commands::fit::StateProjection;
 use dad::dad::{multistep_error, rollout};
-use dad::data::values;
 use dad::learn::Model;
 use dad::model_file::{ModelFile, SavedModel};
-use faer::{Col, ColRef};
+use faer::ColRef;
 use numpy::ndarray::{Array2, Array3};
 use numpy::PyUntypedArrayMethods;
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
@@ -200,13 +199,8 @@ impl PyModel {
             )));
         }
         check_finite("controls", &controls.as_array())?;
-        let start = Col::from_fn(n, |i| x0v[i]);
-        let us: Vec<Col<f64>> = controls
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|r| crate::arrays::row(&r))
-            .collect();
+        let start: Vec<f64> = (0..n).map(|i| x0v[i]).collect();
+        let us = crate::arrays::series(&controls.as_array());
         let t = us.len();
         let (model, projection) = (self.model.clone(), self.projection.clone());
         let states = released(py, move || {
@@ -220,7 +214,7 @@ impl PyModel {
         })?;
         let mut out = Array2::from_elem((t + 1, n), f64::NAN);
         for (k, s) in states.iter().enumerate() {
-            for (j, v) in values(s).iter().enumerate() {
+            for (j, v) in s.iter().enumerate() {
                 out[[k, j]] = *v;
             }
         }

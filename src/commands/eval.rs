@@ -5,6 +5,8 @@
 
 use std::path::PathBuf;
 
+use faer::ColRef;
+
 use super::fit::{model_columns, StateProjection};
 use super::{num, write_folder, DataArgs, SummaryLine};
 use crate::dad::{multistep_error, rollout, trajectory_error, Projection};
@@ -39,7 +41,7 @@ pub fn step_errors(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) 
     (1..tr.states.len())
         .map(|t| match pred.get(t) {
             Some(p) => {
-                let e = (&tr.states[t] - p).norm_l2();
+                let e = (tr.states.col(t) - ColRef::from_slice(p)).norm_l2();
                 if e.is_finite() {
                     e
                 } else {
@@ -270,12 +272,12 @@ mod tests {
     fn horizon_curve_of_a_constant_bias_grows_linearly_and_ends_at_the_multistep_error() {
         // Truth stays at 0; the model drifts by 0.1 per step: ‖x_k − x̂_k‖ = 0.1 k.
         let tr = Trajectory {
-            states: vec![Col::zeros(1); 5],
-            controls: vec![Col::zeros(1); 4],
+            states: vec![Col::zeros(1); 5].into(),
+            controls: vec![Col::zeros(1); 4].into(),
         };
         let short = Trajectory {
-            states: vec![Col::zeros(1); 3],
-            controls: vec![Col::zeros(1); 2],
+            states: vec![Col::zeros(1); 3].into(),
+            controls: vec![Col::zeros(1); 2].into(),
         };
         let m = drift();
         let curve = horizon_curve(&m, &[tr.clone(), short], None);

@@ -5,6 +5,8 @@
 
 use std::path::PathBuf;
 
+use faer::ColRef;
+
 use super::eval::load;
 use super::{emit, DataArgs};
 use crate::dad::rollout;
@@ -66,9 +68,9 @@ pub fn run(args: PredictArgs) -> Result<String, Error> {
     let value = |i: usize, t: usize| -> Vec<f64> {
         match preds[i].get(t) {
             Some(p) if p.iter().all(|v| v.is_finite()) => {
-                let truth = &file.trajectories[i].trajectory.states[t];
-                let mut row: Vec<f64> = p.iter().copied().collect();
-                row.push((truth - p).norm_l2());
+                let truth = file.trajectories[i].trajectory.states.col(t);
+                let mut row: Vec<f64> = p.to_vec();
+                row.push((truth - ColRef::from_slice(p)).norm_l2());
                 row
             }
             _ => vec![f64::NAN; n + 1],

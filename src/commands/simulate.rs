@@ -75,15 +75,15 @@ pub fn replay(
     for (i, l) in out.trajectories.iter_mut().enumerate() {
         let mut rng = noise.map(|seed| stream(seed, 0, Purpose::Collect, i as u32));
         let tr = &mut l.trajectory;
-        let mut states = vec![tr.states[0].clone()];
-        for u in &tr.controls {
-            let x = &states[states.len() - 1];
-            let next = system.step(x.as_ref(), u.as_ref(), rng.as_mut());
+        let mut states = tr.states.slice(0..1);
+        for u in tr.controls.cols() {
+            let x = states.col(states.len() - 1);
+            let next = system.step(x, u, rng.as_mut());
             if !next.iter().all(|v| v.is_finite()) {
                 stopped.push((l.id.clone(), states.len()));
                 break;
             }
-            states.push(next);
+            states.push_col(next.as_ref());
         }
         tr.controls.truncate(states.len() - 1);
         l.extras.truncate(states.len());

@@ -211,8 +211,8 @@ impl Fitter<'_> {
     ) -> Result<Arc<dyn Model>, FitError> {
         let first = trajectories.first().ok_or(FitError::Empty)?;
         let (n_x, n_u) = (
-            first.states.first().map_or(0, |x| x.nrows()),
-            first.controls.first().map_or(0, |u| u.nrows()),
+            first.states.first().map_or(0, <[f64]>::len),
+            first.controls.first().map_or(0, <[f64]>::len),
         );
         let pairs = PairSet::from_trajectories(n_x, n_u, trajectories);
         Ok(self.learner.fit(&pairs, seed)?.into())
@@ -222,6 +222,7 @@ impl Fitter<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::data::Series;
     use crate::rng::{stream, Purpose};
 
     /// `n` trajectories of 6 steps of a damped linear system under seeded random controls.
@@ -233,14 +234,14 @@ mod tests {
             .map(|_| {
                 let mut x = Col::from_fn(2, |_| rng.random_range(-1.0..1.0));
                 let mut tr = Trajectory {
-                    states: vec![x.clone()],
-                    controls: vec![],
+                    states: std::iter::once(x.clone()).collect(),
+                    controls: Series::new(1),
                 };
                 for _ in 0..6 {
                     let u = Col::from_fn(1, |_| rng.random_range(-1.0..1.0));
                     x = Col::from_fn(2, |i| 0.9 * x[i] + 0.1 * u[0] * (i as f64 + 1.0));
-                    tr.states.push(x.clone());
-                    tr.controls.push(u);
+                    tr.states.push_col(x.as_ref());
+                    tr.controls.push_col(u.as_ref());
                 }
                 tr
             })
@@ -355,7 +356,7 @@ mod tests {
         // pairs.
         let mut data = trajectories(7);
         for tr in &mut data {
-            for x in &mut tr.states {
+            for x in tr.states.iter_mut() {
                 x[0] += 0.3 * (3.0 * x[1]).sin();
             }
         }

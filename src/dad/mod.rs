@@ -355,8 +355,8 @@ impl Dad {
     ) -> Result<DadResult, FitError> {
         let first = train.first().ok_or(FitError::Empty)?;
         let (n_x, n_u) = (
-            first.states.first().map_or(0, |x| x.nrows()),
-            first.controls.first().map_or(0, |u| u.nrows()),
+            first.states.first().map_or(0, <[f64]>::len),
+            first.controls.first().map_or(0, <[f64]>::len),
         );
         let selection_metric = self.selection_error();
         let chosen_sources: Vec<Trajectory>;

@@ -426,8 +426,8 @@ impl Building {
             id: self.id,
             split: self.split.map_or(Split::Train, |(s, _)| s),
             trajectory: Trajectory {
-                states: self.states,
-                controls,
+                states: self.states.into_iter().collect(),
+                controls: controls.into_iter().collect(),
             },
             extras: self.extras,
             line: self.line,

@@ -138,14 +138,14 @@ fn uncontrolled_trajectories_have_empty_controls() {
     let f = parse("traj,t,x0\n0,0,1\n0,1,2\n").unwrap();
     let tr = &f.trajectories[0].trajectory;
     assert_eq!(tr.len(), 1);
-    assert_eq!(tr.controls[0].nrows(), 0);
+    assert_eq!((tr.controls.len(), tr.controls[0].len()), (1, 0));
 }
 
 #[test]
 fn run_file_has_trial_method_iteration_columns() {
     let tr = Trajectory {
-        states: vec![Col::zeros(2), Col::from_fn(2, |i| i as f64)],
-        controls: vec![Col::from_fn(1, |_| 0.5)],
+        states: vec![Col::zeros(2), Col::from_fn(2, |i| i as f64)].into(),
+        controls: vec![Col::from_fn(1, |_| 0.5)].into(),
     };
     let f = from_run(2, 1, &[(3, "dagger".into(), 2, tr)]);
     let text = f.to_csv();

@@ -3,9 +3,9 @@
 //! (prediction and truth one step apart). What DaD does twice per iteration (along the
 //! training trajectories, then on the validation ones), and what `dad eval` reports.
 
-use faer::Col;
+use faer::{Col, ColRef};
 
-use crate::data::{values, values_mut, Trajectory};
+use crate::data::{values, values_mut, Series, Trajectory};
 use crate::learn::Model;
 
 /// Maps a predicted state (its n entries) back onto the state manifold (e.g. quaternion
@@ -14,24 +14,19 @@ pub type Projection<'a> = Option<&'a (dyn Fn(&mut [f64]) + Sync)>;
 
 /// Eq. 3 with projection: x̂_0 = x_0, x̂_{t+1} = project(f̂(x̂_t, u_t)). Stops after the
 /// first non-finite prediction (which it returns).
-pub fn rollout(
-    model: &dyn Model,
-    x0: &Col<f64>,
-    us: &[Col<f64>],
-    project: Projection<'_>,
-) -> Vec<Col<f64>> {
-    let mut states = Vec::with_capacity(us.len() + 1);
-    states.push(x0.clone());
-    for u in us {
-        let mut next = Col::zeros(x0.nrows());
+pub fn rollout(model: &dyn Model, x0: &[f64], us: &Series, project: Projection<'_>) -> Series {
+    let mut states = Series::with_capacity(x0.len(), us.len() + 1);
+    states.push(x0);
+    let mut next = Col::zeros(x0.len());
+    for u in us.cols() {
         if let Some(x) = states.last() {
-            model.predict_to(x.as_ref(), u.as_ref(), next.as_mut());
+            model.predict_to(ColRef::from_slice(x), u, next.as_mut());
         }
         if let Some(project) = project {
             project(values_mut(&mut next));
         }
         let finite = values(&next).iter().all(|v| v.is_finite());
-        states.push(next);
+        states.push(values(&next));
         if !finite {
             break;
         }
@@ -213,7 +208,7 @@ impl Rollouts {
             let row = &mut self.truth[t * n * b..(t + 1) * n * b];
             for (k, tr) in trajectories.iter().enumerate() {
                 if let Some(x) = tr.states.get(t) {
-                    for (i, v) in values(x).iter().take(n).enumerate() {
+                    for (i, v) in x.iter().take(n).enumerate() {
                         row[i * b + k] = *v;
                     }
                 }
@@ -223,7 +218,7 @@ impl Rollouts {
             let row = &mut self.controls[t * m * b..(t + 1) * m * b];
             for (k, tr) in trajectories.iter().enumerate() {
                 if let Some(u) = tr.controls.get(t) {
-                    for (j, v) in values(u).iter().take(m).enumerate() {
+                    for (j, v) in u.iter().take(m).enumerate() {
                         row[j * b + k] = *v;
                     }
                 }
@@ -233,7 +228,7 @@ impl Rollouts {
             self.steps.push(tr.len());
             self.state_count.push(tr.states.len());
             self.starts
-                .push(tr.states.first().is_some_and(|x| x.nrows() == n));
+                .push(tr.states.first().is_some_and(|x| x.len() == n));
         }
     }
 

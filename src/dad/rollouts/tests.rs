@@ -48,13 +48,11 @@ fn one_by_one(model: &dyn Model, trs: &[Trajectory], project: Projection<'_>) ->
                 return 0.0;
             }
             let xs = rollout(model, &tr.states[0], &tr.controls, project);
-            if xs.len() < tr.states.len()
-                || !values(&xs[xs.len() - 1]).iter().all(|v| v.is_finite())
-            {
+            if xs.len() < tr.states.len() || !xs[xs.len() - 1].iter().all(|v| v.is_finite()) {
                 return f64::INFINITY;
             }
             let s: f64 = (1..tr.states.len())
-                .map(|t| squared_distance(values(&tr.states[t]), values(&xs[t])))
+                .map(|t| squared_distance(&tr.states[t], &xs[t]))
                 .sum();
             (s / tr.len() as f64).sqrt()
         })
@@ -115,7 +113,7 @@ fn offset_terms_and_errors_match_single_rollouts() {
         let usable = xs.len().min(tr.len());
         let mut sum = 0.0;
         for (t, xh) in xs.iter().enumerate().take(usable) {
-            let d = squared_distance(values(&tr.states[t + 1]), values(xh));
+            let d = squared_distance(&tr.states[t + 1], xh);
             assert_eq!(
                 r.offset(k, t).to_bits(),
                 d.to_bits(),
@@ -172,7 +170,7 @@ fn both_errors_match_single_rollouts_at_every_state_size() {
             let steps = tr.len() as f64;
             let sum = |lag: usize| -> f64 {
                 (0..tr.len())
-                    .map(|t| squared_distance(values(&tr.states[t + 1]), values(&xs[t + 1 - lag])))
+                    .map(|t| squared_distance(&tr.states[t + 1], &xs[t + 1 - lag]))
                     .sum()
             };
             assert_eq!(

@@ -2,6 +2,9 @@
 
 use faer::Col;
 
+mod series;
+pub use series::Series;
+
 /// The entries of an owned column as a slice (an owned `Col` is always contiguous), for the
 /// inner loops where faer's generic iterators cost more than the arithmetic.
 #[inline]
@@ -24,9 +27,9 @@ pub fn values_mut(c: &mut Col<f64>) -> &mut [f64] {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     /// States x_0..x_T.
-    pub states: Vec<Col<f64>>,
+    pub states: Series,
     /// Controls u_0..u_{T-1}.
-    pub controls: Vec<Col<f64>>,
+    pub controls: Series,
 }
 
 impl Trajectory {
@@ -40,7 +43,7 @@ impl Trajectory {
     }
     /// RMS power sqrt(mean_t ‖x_t‖²) over t = 0..T (DaD's first filter scale).
     pub fn rms_power(&self) -> f64 {
-        let s: f64 = self.states.iter().map(|x| x.squared_norm_l2()).sum();
+        let s: f64 = self.states.cols().map(|x| x.squared_norm_l2()).sum();
         (s / self.states.len().max(1) as f64).sqrt()
     }
     /// Splits into consecutive segments of at most `len` transitions, each starting from
@@ -54,8 +57,8 @@ impl Trajectory {
         while start < self.len() {
             let end = (start + len).min(self.len());
             out.push(Trajectory {
-                states: self.states[start..=end].to_vec(),
-                controls: self.controls[start..end].to_vec(),
+                states: self.states.slice(start..end + 1),
+                controls: self.controls.slice(start..end),
             });
             start = end;
         }
@@ -152,7 +155,7 @@ impl PairSet {
         let mut out = PairSet::new(n_x, n_u);
         for tr in trajectories {
             for t in 0..tr.len() {
-                out.push(&tr.states[t], &tr.controls[t], &tr.states[t + 1]);
+                out.push_values(&tr.states[t], &tr.controls[t], &tr.states[t + 1]);
             }
         }
         out
