@@ -47,9 +47,19 @@ impl Series {
             dim > 0 && rows.len().is_multiple_of(dim),
             "rows of {dim} entries"
         );
-        let mut s = Self::with_capacity(dim, rows.len() / dim);
-        for row in rows.chunks_exact(dim) {
-            s.push(row);
+        let len = rows.len() / dim;
+        let mut s = Self {
+            dim,
+            len,
+            blocks: vec![Block::default(); len * dim.div_ceil(BLOCK)],
+        };
+        let stride = s.stride();
+        for (to, row) in s
+            .entries_mut()
+            .chunks_exact_mut(stride)
+            .zip(rows.chunks_exact(dim))
+        {
+            to[..dim].copy_from_slice(row);
         }
         s
     }
@@ -272,6 +282,10 @@ mod tests {
                 assert_eq!(x.as_ptr() as usize % 64, 0, "dim {dim}, vector {t}");
             }
             assert_eq!(s.iter_mut().count(), 5);
+            if dim > 0 {
+                let flat: Vec<f64> = s.iter().flatten().copied().collect();
+                assert_eq!(Series::from_rows(dim, &flat), s);
+            }
             let part = s.slice(1..4);
             assert_eq!(
                 (part.len(), part.first(), part.last()),
