@@ -182,23 +182,30 @@ fn horizon_kernel<V: Lanes>(
         }
         let m = r.n_u;
         let (sn, sm) = (N * l, m * l);
-        scratch.clear();
-        scratch.resize((steps + 1) * sn + steps * sm, 0.0);
-        let (ps, pc) = scratch.split_at_mut((steps + 1) * sn);
+        // Only x_0 and the controls are written here (their padding lanes as zeros); the
+        // roll-out writes every lane of steps 1..=steps.
+        let need = (steps + 1) * sn + steps * sm;
+        if scratch.len() < need {
+            scratch.resize(need, 0.0);
+        }
+        let (ps, pc) = scratch[..need].split_at_mut((steps + 1) * sn);
         for i in 0..N {
-            ps[i * l..i * l + rest].copy_from_slice(&states[i * b + whole..(i + 1) * b]);
+            pad_lanes(
+                &mut ps[i * l..(i + 1) * l],
+                &states[i * b + whole..(i + 1) * b],
+            );
         }
         for t in 0..steps {
             for j in 0..m {
                 let from = &controls[(t * m + j) * b + whole..(t * m + j + 1) * b];
-                pc[t * sm + j * l..][..rest].copy_from_slice(from);
+                pad_lanes(&mut pc[t * sm + j * l..][..l], from);
             }
         }
         roll_blocks::<V, N, 1>(r, [0], l, steps, ps, pc);
         for t in 1..=steps {
             for i in 0..N {
                 let to = &mut states[(t * N + i) * b + whole..(t * N + i + 1) * b];
-                to.copy_from_slice(&ps[t * sn + i * l..][..rest]);
+                short_copy(to, &ps[t * sn + i * l..][..rest]);
             }
         }
     }
@@ -211,6 +218,25 @@ fn horizon_kernel<V: Lanes>(
         6 => sized::<V, 6>(model, b, steps, states, controls, scratch),
         7 => sized::<V, 7>(model, b, steps, states, controls, scratch),
         _ => sized::<V, 8>(model, b, steps, states, controls, scratch),
+    }
+}
+
+/// One register's lanes (`to`, at most [`PAD_LANES`]): `from`'s entries, then zeros.
+#[inline(always)]
+fn pad_lanes(to: &mut [f64], from: &[f64]) {
+    for (l, v) in to.iter_mut().enumerate().take(PAD_LANES) {
+        *v = from.get(l).copied().unwrap_or(0.0);
+    }
+}
+
+/// `to` = `from` for the few entries (fewer than [`PAD_LANES`]) of a padded register's real
+/// lanes, as moves of a known bound instead of a call to `memcpy` per row.
+#[inline(always)]
+fn short_copy(to: &mut [f64], from: &[f64]) {
+    for l in 0..PAD_LANES {
+        if let (Some(t), Some(f)) = (to.get_mut(l), from.get(l)) {
+            *t = *f;
+        }
     }
 }
 
@@ -424,7 +450,9 @@ mod tests {
                 );
                 for isa in Isa::supported() {
                     let mut got = start.clone();
-                    let mut scratch = Vec::new();
+                    // A scratch left over from a larger set (NaN where a padded register
+                    // reads what it did not write).
+                    let mut scratch = vec![f64::NAN; 8 * (steps + 1) * (n + m)];
                     assert!(rollout_lanes_on(
                         isa,
                         &r,
