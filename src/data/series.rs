@@ -5,24 +5,14 @@ use std::ops::{Index, IndexMut, Range};
 
 use faer::{Col, ColRef};
 
-/// Entries per [`Block`]: 64 bytes of `f64`.
-const BLOCK: usize = 8;
-
-/// 64 bytes, 64-byte aligned: each vector of a [`Series`] starts on a block, as faer aligns
-/// an owned `Col`'s entries, so SIMD code that reads it as a column view sees the layout it
-/// saw with `Col`s.
-#[repr(C, align(64))]
-#[derive(Clone, Copy, Default, PartialEq)]
-struct Block([f64; BLOCK]);
-
-/// `len` vectors of `dim` entries each, stored one after another (each padded with zeros to
-/// whole blocks of 8 entries): x_t is `series[t]`, a slice of `dim` entries. One allocation
-/// for a whole trajectory, where a `Vec<Col<f64>>` makes one per vector.
+/// `len` vectors of `dim` entries each, stored one after another in one buffer: x_t is
+/// `series[t]`, a slice of `dim` entries (row t of a row-major `len × dim` array). One
+/// allocation for a whole trajectory, where a `Vec<Col<f64>>` makes one per vector.
 #[derive(Clone, Default, PartialEq)]
 pub struct Series {
     dim: usize,
     len: usize,
-    blocks: Vec<Block>,
+    entries: Vec<f64>,
 }
 
 impl Series {
@@ -36,7 +26,7 @@ impl Series {
         Self {
             dim,
             len: 0,
-            blocks: Vec::with_capacity(len * dim.div_ceil(BLOCK)),
+            entries: Vec::with_capacity(len * dim),
         }
     }
 
@@ -47,21 +37,11 @@ impl Series {
             dim > 0 && rows.len().is_multiple_of(dim),
             "rows of {dim} entries"
         );
-        let len = rows.len() / dim;
-        let mut s = Self {
+        Self {
             dim,
-            len,
-            blocks: vec![Block::default(); len * dim.div_ceil(BLOCK)],
-        };
-        let stride = s.stride();
-        for (to, row) in s
-            .entries_mut()
-            .chunks_exact_mut(stride)
-            .zip(rows.chunks_exact(dim))
-        {
-            to[..dim].copy_from_slice(row);
+            len: rows.len() / dim,
+            entries: rows.to_vec(),
         }
-        s
     }
 
     /// Entries per vector.
@@ -79,33 +59,28 @@ impl Series {
         self.len == 0
     }
 
-    /// Entries from one vector's start to the next's (`dim` rounded up to whole blocks).
-    fn stride(&self) -> usize {
-        self.dim.div_ceil(BLOCK) * BLOCK
+    /// Every vector's entries, row-major (`len × dim`).
+    pub fn as_rows(&self) -> &[f64] {
+        &self.entries
     }
 
     /// Appends a vector of [`Series::dim`] entries.
     pub fn push(&mut self, x: &[f64]) {
         assert_eq!(x.len(), self.dim, "a vector of the series' dimension");
-        for chunk in x.chunks(BLOCK) {
-            let mut block = Block::default();
-            block.0[..chunk.len()].copy_from_slice(chunk);
-            self.blocks.push(block);
-        }
+        self.entries.extend_from_slice(x);
         self.len += 1;
     }
 
     /// [`Series::push`] of a faer column (of any stride).
     pub fn push_col(&mut self, x: ColRef<'_, f64>) {
-        match x.try_as_col_major() {
-            Some(c) => self.push(c.as_slice()),
-            None => self.push(&(0..x.nrows()).map(|i| x[i]).collect::<Vec<_>>()),
-        }
+        assert_eq!(x.nrows(), self.dim, "a vector of the series' dimension");
+        self.entries.extend((0..x.nrows()).map(|i| x[i]));
+        self.len += 1;
     }
 
     /// Vector t, if t < len.
     pub fn get(&self, t: usize) -> Option<&[f64]> {
-        (t < self.len).then(|| &self.entries()[t * self.stride()..][..self.dim])
+        (t < self.len).then(|| &self.entries[t * self.dim..][..self.dim])
     }
 
     /// The first vector.
@@ -118,7 +93,7 @@ impl Series {
         self.len.checked_sub(1).and_then(|t| self.get(t))
     }
 
-    /// Vector t as a faer column view (64-byte aligned, as an owned `Col`'s).
+    /// Vector t as a faer column view.
     ///
     /// # Panics
     /// When t ≥ len.
@@ -137,8 +112,8 @@ impl Series {
 
     /// The vectors in order.
     pub fn iter(&self) -> impl DoubleEndedIterator<Item = &[f64]> + ExactSizeIterator + Clone {
-        let (dim, stride, entries) = (self.dim, self.stride(), self.entries());
-        (0..self.len).map(move |t| &entries[t * stride..][..dim])
+        let (dim, entries) = (self.dim, &self.entries[..]);
+        (0..self.len).map(move |t| &entries[t * dim..][..dim])
     }
 
     /// The vectors in order, as faer column views.
@@ -148,19 +123,19 @@ impl Series {
 
     /// The vectors in order, mutable.
     pub fn iter_mut(&mut self) -> impl Iterator<Item = &mut [f64]> {
-        let (dim, stride, len) = (self.dim, self.stride(), self.len);
-        let mut rest = self.entries_mut();
+        let (dim, len) = (self.dim, self.len);
+        let mut rest = &mut self.entries[..];
         (0..len).map(move |_| {
-            let (head, tail) = std::mem::take(&mut rest).split_at_mut(stride);
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(dim);
             rest = tail;
-            &mut head[..dim]
+            head
         })
     }
 
     /// Keeps the first `len` vectors.
     pub fn truncate(&mut self, len: usize) {
         if len < self.len {
-            self.blocks.truncate(len * self.dim.div_ceil(BLOCK));
+            self.entries.truncate(len * self.dim);
             self.len = len;
         }
     }
@@ -174,31 +149,10 @@ impl Series {
             range.start <= range.end && range.end <= self.len,
             "a range of the series"
         );
-        let per = self.dim.div_ceil(BLOCK);
         Series {
             dim: self.dim,
             len: range.len(),
-            blocks: self.blocks[range.start * per..range.end * per].to_vec(),
-        }
-    }
-
-    /// Every entry, padding included.
-    fn entries(&self) -> &[f64] {
-        // SAFETY: `Block` is `repr(C)` around `[f64; BLOCK]` with no padding (its size,
-        // 64 bytes, is its alignment), so the blocks are `BLOCK · len` initialised `f64`s.
-        unsafe {
-            std::slice::from_raw_parts(self.blocks.as_ptr().cast(), self.blocks.len() * BLOCK)
-        }
-    }
-
-    /// [`Series::entries`], mutable.
-    fn entries_mut(&mut self) -> &mut [f64] {
-        // SAFETY: as in `entries`, borrowed mutably from `self.blocks`.
-        unsafe {
-            std::slice::from_raw_parts_mut(
-                self.blocks.as_mut_ptr().cast(),
-                self.blocks.len() * BLOCK,
-            )
+            entries: self.entries[range.start * self.dim..range.end * self.dim].to_vec(),
         }
     }
 }
@@ -220,8 +174,8 @@ impl Index<usize> for Series {
 impl IndexMut<usize> for Series {
     fn index_mut(&mut self, t: usize) -> &mut [f64] {
         assert!(t < self.len, "vector {t} of a series of {}", self.len);
-        let (dim, stride) = (self.dim, self.stride());
-        &mut self.entries_mut()[t * stride..][..dim]
+        let dim = self.dim;
+        &mut self.entries[t * dim..][..dim]
     }
 }
 
@@ -267,7 +221,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn vectors_come_back_as_pushed_and_aligned_as_owned_columns() {
+    fn vectors_come_back_as_pushed() {
         for dim in [0, 1, 4, 8, 9, 13] {
             let mut s = Series::new(dim);
             for t in 0..5 {
@@ -279,7 +233,6 @@ mod tests {
                     x,
                     &(0..dim).map(|i| (10 * t + i) as f64).collect::<Vec<_>>()[..]
                 );
-                assert_eq!(x.as_ptr() as usize % 64, 0, "dim {dim}, vector {t}");
             }
             assert_eq!(s.iter_mut().count(), 5);
             if dim > 0 {
