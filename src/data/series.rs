@@ -11,6 +11,8 @@ use faer::{Col, ColRef};
 #[derive(Clone, Default, PartialEq)]
 pub struct Series {
     dim: usize,
+    /// `entries.len() / dim`, kept apart for vectors of no entries (a system without
+    /// controls).
     len: usize,
     entries: Vec<f64>,
 }
@@ -57,11 +59,6 @@ impl Series {
     /// True when it holds no vector.
     pub fn is_empty(&self) -> bool {
         self.len == 0
-    }
-
-    /// Every vector's entries, row-major (`len × dim`).
-    pub fn as_rows(&self) -> &[f64] {
-        &self.entries
     }
 
     /// Appends a vector of [`Series::dim`] entries.
@@ -199,14 +196,6 @@ impl From<Vec<Col<f64>>> for Series {
     /// [`Series::from_iter`] of the columns.
     fn from(cols: Vec<Col<f64>>) -> Self {
         cols.into_iter().collect()
-    }
-}
-
-impl<'a> IntoIterator for &'a Series {
-    type Item = &'a [f64];
-    type IntoIter = Box<dyn Iterator<Item = &'a [f64]> + 'a>;
-    fn into_iter(self) -> Self::IntoIter {
-        Box::new(self.iter())
     }
 }
 
