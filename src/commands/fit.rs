@@ -361,13 +361,18 @@ fn fit_sets(
             .map(|i| i.validation_aligned_error)
     };
     let initial_it = dad.plain_initial.as_ref().map(|_| 0);
-    let mut summary = Vec::new();
+    // When DaD selected its initial model, that is the initial model itself (one `Arc`):
+    // its errors are the initial model's rows, not computed again.
+    let same_model = Arc::ptr_eq(&initial, &dad.model);
+    let mut summary: Vec<SummaryRow> = Vec::new();
     for (name, model, it) in [
         ("initial", &initial, initial_it),
         ("dad", &dad.model, Some(dad.best_iteration)),
     ] {
         for (set, trajs) in [("train", tr), ("validation", va), ("test", te)] {
-            let known = if set == "validation" {
+            let known = if same_model && name == "dad" {
+                summary.iter().find(|r| r.set == set).map(|r| r.error)
+            } else if set == "validation" {
                 validated(it)
             } else {
                 None

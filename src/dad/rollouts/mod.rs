@@ -81,6 +81,24 @@ fn mean_errors(
     r.mean_errors(model, project)
 }
 
+/// Row t of `rows` (its first `w` entries) into lane k of step t of `out` (steps of w rows
+/// of `b` entries: entry i at t·w·b + i·b + k).
+#[inline(always)]
+fn scatter_lane<'a>(
+    out: &mut [f64],
+    rows: impl Iterator<Item = &'a [f64]>,
+    w: usize,
+    b: usize,
+    k: usize,
+) {
+    for (t, x) in rows.enumerate() {
+        let step = &mut out[t * w * b..][..w * b];
+        for (i, v) in x.iter().take(w).enumerate() {
+            step[i * b + k] = *v;
+        }
+    }
+}
+
 /// Whether every entry of `v` is finite (no early exit, so it vectorises).
 #[inline(always)]
 fn all_finite(v: &[f64]) -> bool {
@@ -203,26 +221,10 @@ impl Rollouts {
         self.steps.clear();
         self.state_count.clear();
         self.starts.clear();
-        // Step by step, so the writes of each component row are sequential.
-        for t in 0..=max {
-            let row = &mut self.truth[t * n * b..(t + 1) * n * b];
-            for (k, tr) in trajectories.iter().enumerate() {
-                if let Some(x) = tr.states.get(t) {
-                    for (i, v) in x.iter().take(n).enumerate() {
-                        row[i * b + k] = *v;
-                    }
-                }
-            }
-        }
-        for t in 0..max {
-            let row = &mut self.controls[t * m * b..(t + 1) * m * b];
-            for (k, tr) in trajectories.iter().enumerate() {
-                if let Some(u) = tr.controls.get(t) {
-                    for (j, v) in u.iter().take(m).enumerate() {
-                        row[j * b + k] = *v;
-                    }
-                }
-            }
+        // Trajectory by trajectory, each read in its memory order (its rows are contiguous).
+        for (k, tr) in trajectories.iter().enumerate() {
+            scatter_lane(&mut self.truth, tr.states.iter().take(max + 1), n, b, k);
+            scatter_lane(&mut self.controls, tr.controls.iter().take(max), m, b, k);
         }
         for tr in trajectories {
             self.steps.push(tr.len());
