@@ -1,6 +1,9 @@
 """The authors' DaD demo job from Python, in process, the arrays already in memory:
 `dad.fit` (the Rust engine) against `reference.py` (the same job in plain NumPy), timed
-alternately in one run; prints medians and the ratio.
+alternately in one run; prints medians and the ratio. When scikit-learn is installed, the
+same job with scikit-learn's `Ridge` as the fit (`reference.SklearnRidge`) is timed in the
+script too (5 runs, after the loop), for context: the ratio that counts is the one to the
+faster NumPy reference.
 
     python python/bench/bench_demo.py [RUNS] [--baseline DIR]      (RUNS default 30)
 
@@ -24,6 +27,13 @@ import numpy as np
 
 import dad
 import reference
+
+try:
+    import sklearn  # noqa: F401
+
+    SKLEARN = True
+except ImportError:
+    SKLEARN = False
 
 
 def load_baseline(folder):
@@ -57,6 +67,10 @@ def main():
     if baseline is not None:
         theirs = baseline.fit(xs, us)
         assert repr(theirs.summary) == repr(fit.summary), "the baseline's errors differ"
+    if SKLEARN:
+        sk = reference.dad(train, validation, learner=reference.SklearnRidge)
+        assert (sk[0], sk[2]) == (best, kept), "the scikit-learn reference decided otherwise"
+        np.testing.assert_allclose(sk[1], errors, rtol=1e-9)
     t_dad, t_ref, t_base = [], [], []
     for _ in range(runs):
         t0 = time.perf_counter()
@@ -79,7 +93,14 @@ def main():
     print("|---|---|")
     print(f"| `dad.fit` (Rust engine, in process) | {md * 1e3:.2f} ms |")
     print(f"| NumPy reference (`python/bench/reference.py`) | {mr * 1e3:.2f} ms |")
+    if SKLEARN:
+        # After the loop, so the loop's conditions are those of the runs without it; at
+        # ≈ 0.5 s a run, a cold start is lost in the noise.
+        ms = median_ms(lambda: reference.dad(train, validation, learner=reference.SklearnRidge), 5) / 1e3
+        print(f"| the same with scikit-learn's Ridge (`reference.SklearnRidge`) | {ms * 1e3:.2f} ms |")
     print(f"ratio reference / dad.fit: {mr / md:.1f}×")
+    if SKLEARN:
+        print(f"ratio scikit-learn reference / dad.fit (context only): {ms / md:.1f}×")
     if baseline is not None:
         mb = statistics.median(t_base)
         print(f"baseline dad.fit: {mb * 1e3:.2f} ms, ratio {mr / mb:.1f}×; ours {mb / md:.2f}× faster")

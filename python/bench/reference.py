@@ -5,7 +5,8 @@ their code: ridge regression of Δ = x_{t+1} − x_t on the raw [x_t, u_t] with 
 unpenalised intercept (scikit-learn's `Ridge(alpha=1e-4)`, solved by Cholesky on the
 centred normal equations as scikit-learn does for dense data), the offset multi-step error,
 the power and error filters, and the first strict minimum of the validation error over
-refits 0 … N − 1.
+refits 0 … N − 1. `SklearnRidge` is the same fit by scikit-learn itself (`dad(...,
+learner=SklearnRidge)`), for a user's usual way of writing this job.
 """
 
 import numpy as np
@@ -23,6 +24,19 @@ class Ridge:
 
     def predict(self, x, u):
         return x + np.concatenate([x, u], axis=-1) @ self.w + self.b
+
+
+class SklearnRidge:
+    """x̂' = x + sklearn.linear_model.Ridge(alpha).predict([x, u]) (scikit-learn imported on
+    first use: an optional dependency, `pip install "./python[bench]"`)."""
+
+    def __init__(self, inputs, targets, alpha):
+        from sklearn.linear_model import Ridge as ScikitRidge  # noqa: PLC0415
+
+        self.model = ScikitRidge(alpha=alpha).fit(inputs, targets)
+
+    def predict(self, x, u):
+        return x + self.model.predict(np.concatenate([x, u], axis=-1))
 
 
 def rollouts(model, states, controls):
@@ -47,14 +61,15 @@ def pairs(states, controls):
     return inputs, targets
 
 
-def dad(train, validation, iterations=25, alpha=1e-4, power_filter=1.0, error_filter=1.5):
-    """The authors' DaD on (states (K, T + 1, n), controls (K, T, m)) pairs of arrays.
+def dad(train, validation, iterations=25, alpha=1e-4, power_filter=1.0, error_filter=1.5, learner=Ridge):
+    """The authors' DaD on (states (K, T + 1, n), controls (K, T, m)) pairs of arrays, with
+    `learner(inputs, targets, alpha)` as the fit (`Ridge` or `SklearnRidge`).
 
     Returns (selected iteration, validation errors of refits 0 … N − 1, kept pairs per
     iteration 1 … N, the selected model)."""
     xs, us = train
     inputs, targets = pairs(xs, us)
-    model = Ridge(inputs, targets, alpha)
+    model = learner(inputs, targets, alpha)
     power = float(np.mean(np.sqrt(np.mean(np.sum(xs * xs, axis=2), axis=1))))
     models, errors, kept = [model], [], []
     for _ in range(iterations):
@@ -69,7 +84,7 @@ def dad(train, validation, iterations=25, alpha=1e-4, power_filter=1.0, error_fi
         inputs = np.concatenate([inputs, new_in])
         targets = np.concatenate([targets, corr[keep]])
         kept.append(int(keep.sum()))
-        model = Ridge(inputs, targets, alpha)
+        model = learner(inputs, targets, alpha)
         models.append(model)
     best = 0
     for i, e in enumerate(errors):
