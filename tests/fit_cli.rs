@@ -137,6 +137,67 @@ fn eval_of_the_saved_models_reproduces_the_errors_fit_reported() {
 }
 
 #[test]
+fn a_dad_model_that_is_the_initial_one_reports_its_own_errors_on_every_set() {
+    // With no DaD iteration, DaD's model is its initial one, whose summary rows `dad fit`
+    // takes over instead of recomputing them: each must still be what `dad eval` measures
+    // of dad.model.json on that set (train, validation and test all differ).
+    let sys = dad::demo::system();
+    let mut file = TrajectoryFile::from_trajectories(4, 1, Vec::new());
+    file.has_split = true;
+    for (purpose, n, split) in [
+        (Purpose::InitialData, 8, Split::Train),
+        (Purpose::Eval, 6, Split::Validation),
+        (Purpose::Test, 6, Split::Test),
+    ] {
+        let trajectories = dad::demo::trajectories(&sys, n, 20, 0, purpose);
+        for mut l in TrajectoryFile::from_trajectories(4, 1, trajectories).trajectories {
+            l.id = file.trajectories.len().to_string();
+            l.split = split;
+            file.trajectories.push(l);
+        }
+    }
+    let dir = scratch("initial-is-dad");
+    let data = write(&dir, "data.csv", &file);
+    let (fit, eval) = (dir.join("fit"), dir.join("eval"));
+    dad()
+        .args(["fit", "--quiet", "--set", "dad.iterations=0", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&fit)
+        .assert()
+        .success();
+    dad()
+        .args(["eval", "--model"])
+        .arg(fit.join("dad.model.json"))
+        .arg("--data")
+        .arg(&data)
+        .arg("--out")
+        .arg(&eval)
+        .assert()
+        .success();
+    let (reported, measured) = (
+        summary(&fit.join("summary.csv")),
+        summary(&eval.join("summary.csv")),
+    );
+    let errors: Vec<f64> = ["train", "validation", "test"]
+        .iter()
+        .map(|set| {
+            let (got, want) = (
+                error_of(&reported, "dad", set),
+                error_of(&measured, "dad", set),
+            );
+            assert!((got - want).abs() <= 1e-12, "{set}: fit {got}, eval {want}");
+            assert_eq!(got, error_of(&reported, "initial", set), "{set}");
+            got
+        })
+        .collect();
+    assert!(
+        errors[0] != errors[1] && errors[1] != errors[2],
+        "{errors:?}"
+    );
+}
+
+#[test]
 fn simulate_without_noise_reproduces_the_run_bit_for_bit() {
     let dir = scratch("simulate");
     let out = dir.join("sim.csv");

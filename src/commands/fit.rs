@@ -371,7 +371,10 @@ fn fit_sets(
     ] {
         for (set, trajs) in [("train", tr), ("validation", va), ("test", te)] {
             let known = if same_model && name == "dad" {
-                summary.iter().find(|r| r.set == set).map(|r| r.error)
+                let initial_row = summary
+                    .iter()
+                    .find(|r| r.model == "initial" && r.set == set);
+                initial_row.map(|r| r.error)
             } else if set == "validation" {
                 validated(it)
             } else {
