@@ -141,21 +141,7 @@ fn a_dad_model_that_is_the_initial_one_reports_its_own_errors_on_every_set() {
     // With no DaD iteration, DaD's model is its initial one, whose summary rows `dad fit`
     // takes over instead of recomputing them: each must still be what `dad eval` measures
     // of dad.model.json on that set (train, validation and test all differ).
-    let sys = dad::demo::system();
-    let mut file = TrajectoryFile::from_trajectories(4, 1, Vec::new());
-    file.has_split = true;
-    for (purpose, n, split) in [
-        (Purpose::InitialData, 8, Split::Train),
-        (Purpose::Eval, 6, Split::Validation),
-        (Purpose::Test, 6, Split::Test),
-    ] {
-        let trajectories = dad::demo::trajectories(&sys, n, 20, 0, purpose);
-        for mut l in TrajectoryFile::from_trajectories(4, 1, trajectories).trajectories {
-            l.id = file.trajectories.len().to_string();
-            l.split = split;
-            file.trajectories.push(l);
-        }
-    }
+    let file = demo_split_file([8, 6, 6], 20);
     let dir = scratch("initial-is-dad");
     let data = write(&dir, "data.csv", &file);
     let (fit, eval) = (dir.join("fit"), dir.join("eval"));
@@ -235,6 +221,28 @@ fn simulate_without_noise_reproduces_the_run_bit_for_bit() {
 }
 
 /// Writes `file` into `dir/name` and returns the path.
+/// Noise-free demo cartpole trajectories of `steps` steps, labelled train, validation and
+/// test (`counts` of each, from their own seeded streams).
+fn demo_split_file(counts: [usize; 3], steps: usize) -> TrajectoryFile {
+    let sys = dad::demo::system();
+    let mut file = TrajectoryFile::from_trajectories(4, 1, Vec::new());
+    file.has_split = true;
+    let roles = [
+        (Purpose::InitialData, Split::Train),
+        (Purpose::Eval, Split::Validation),
+        (Purpose::Test, Split::Test),
+    ];
+    for ((purpose, split), n) in roles.into_iter().zip(counts) {
+        let trajectories = dad::demo::trajectories(&sys, n, steps, 0, purpose);
+        for mut l in TrajectoryFile::from_trajectories(4, 1, trajectories).trajectories {
+            l.id = file.trajectories.len().to_string();
+            l.split = split;
+            file.trajectories.push(l);
+        }
+    }
+    file
+}
+
 fn write(dir: &Path, name: &str, file: &TrajectoryFile) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, file.to_csv()).unwrap();
@@ -319,25 +327,7 @@ fn with_transition_noise_off_aligned_dad_lowers_the_cartpole_test_error_and_the_
     // Measured here: initial 0.0691; the aligned variant's DaD 0.0626; the authors' DaD
     // (the default) selects a model that runs a step ahead, 5× worse on the aligned error
     // (tests/dad_learning.rs has the same on other data).
-    let sys = dad::demo::system();
-    let mut file = TrajectoryFile::from_trajectories(4, 1, Vec::new());
-    file.has_split = true;
-    for (purpose, n, split) in [
-        (Purpose::InitialData, 25, Split::Train),
-        (Purpose::Eval, 25, Split::Validation),
-        (Purpose::Test, 50, Split::Test),
-    ] {
-        let part = TrajectoryFile::from_trajectories(
-            4,
-            1,
-            dad::demo::trajectories(&sys, n, dad::demo::STEPS, 0, purpose),
-        );
-        for mut l in part.trajectories {
-            l.id = file.trajectories.len().to_string();
-            l.split = split;
-            file.trajectories.push(l);
-        }
-    }
+    let file = demo_split_file([25, 25, 50], dad::demo::STEPS);
     let dir = scratch("cartpole");
     let data = write(&dir, "cartpole.csv", &file);
     for preset in ["aligned", "authors"] {
