@@ -6,7 +6,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dad::learn::oracle::TrueModel;
+use dad::control::oracle::TrueModel;
 use dad::system::cartpole::Cartpole;
 use dad::system::System;
 use faer::Col;

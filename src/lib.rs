@@ -41,6 +41,7 @@ pub mod learn;
 pub mod lock;
 pub mod model_file;
 pub mod output;
+pub mod planar;
 pub mod plot;
 pub mod pool;
 pub mod profile;

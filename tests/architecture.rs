@@ -26,15 +26,17 @@ const LAYERS: &[(&str, &[&str])] = &[
             "interrupt",
             "lock",
             "stats",
+            "planar",
             "data",
             "table",
             "trajio",
         ],
     ),
-    (
-        "components",
-        &["simd", "system", "learn", "control", "task", "dad"],
-    ),
+    ("numerics", &["simd"]),
+    // Plants, learners and DaD know nothing of each other's layer above: a check that needs
+    // a plant and a controller (the expert, the true dynamics as a model) is a controller's.
+    ("models", &["system", "task", "learn", "dad"]),
+    ("controllers", &["control"]),
     ("schema", &["registry", "config"]),
     (
         "engine",

@@ -7,15 +7,16 @@ pub mod explore;
 pub mod ilqr;
 pub mod lqr;
 pub mod open_loop;
+pub mod oracle;
 pub mod trim;
 
 use faer::{Col, ColRef};
 
-use crate::learn::oracle::TrueModel;
 use crate::learn::Model;
 use crate::rng::TrialRng;
 use crate::system::System;
 use crate::task::Task;
+use oracle::TrueModel;
 
 /// Why a controller could not be built.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]

@@ -14,7 +14,7 @@ use faer::prelude::*;
 use faer::{Col, ColRef, Mat, Side};
 
 use super::{clip_to_bounds, ControlError};
-use crate::learn::oracle::central_jacobian;
+use crate::control::oracle::central_jacobian;
 use crate::learn::Model;
 use crate::system::System;
 
@@ -88,7 +88,7 @@ pub fn least_squares_trim(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::oracle::TrueModel;
+    use crate::control::oracle::TrueModel;
     use crate::system::arm::Arm;
 
     #[test]

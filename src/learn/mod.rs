@@ -9,7 +9,6 @@
 pub mod features;
 mod learned;
 pub mod normal;
-pub mod oracle;
 pub mod rff;
 pub mod ridge;
 

@@ -410,7 +410,7 @@ impl Lanes for Avx512x8 {
 }
 
 /// `+ − × ÷` and negation as operators (and `+ f64`, `× f64` with the constant splatted), so
-/// generic dynamics ([`crate::system::dual::Real`]) run on lanes unchanged.
+/// generic dynamics ([`crate::simd::real::Real`]) run on lanes unchanged.
 macro_rules! lane_ops {
     ($t:ty) => {
         impl std::ops::Add for $t {
@@ -460,16 +460,6 @@ macro_rules! lane_ops {
             #[inline(always)]
             fn mul(self, c: f64) -> $t {
                 Lanes::mul(self, <$t as Lanes>::splat(c))
-            }
-        }
-        impl crate::system::dual::Real for $t {
-            #[inline(always)]
-            fn sin_cos(self) -> ($t, $t) {
-                crate::simd::trig::sin_cos(self)
-            }
-            #[inline(always)]
-            fn from_f64(c: f64) -> $t {
-                <$t as Lanes>::splat(c)
             }
         }
     };

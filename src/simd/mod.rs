@@ -12,7 +12,10 @@
 //! caps the dispatch of a whole run to force the narrower path.
 
 pub(crate) mod lanes;
+pub mod real;
 pub mod trig;
+
+pub use real::Real;
 
 use std::sync::OnceLock;
 

@@ -4,7 +4,7 @@
 //! every arithmetic operation applies the chain rule to the gradient, so evaluating a map
 //! once on seeded duals gives its value and all N columns of its Jacobian, exact up to
 //! round-off (no step size, no truncation error). Simulators write their dynamics once,
-//! generic over [`Real`], and run it on `f64` (the simulation) or on duals (the Jacobians
+//! generic over [`Real`] (`simd::real`), and run it on `f64` (the simulation) or on duals (the Jacobians
 //! that iLQR needs about the true dynamics).
 //!
 //! The value part performs exactly the `f64` operations of the generic code, so the value of
@@ -15,34 +15,7 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// The scalar operations the generic dynamics use: `f64` and [`Dual`]. Mixed operations take
-/// the `f64` on the right (IEEE `+` and `×` commute exactly, so `x * c` rounds as `c * x`).
-pub trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-    + Add<f64, Output = Self>
-    + Mul<f64, Output = Self>
-{
-    /// (sin x, cos x), by [`crate::simd::trig::sin_cos`].
-    fn sin_cos(self) -> (Self, Self);
-    /// The constant `c` (in every lane).
-    fn from_f64(c: f64) -> Self;
-}
-
-impl Real for f64 {
-    #[inline(always)]
-    fn sin_cos(self) -> (f64, f64) {
-        crate::simd::trig::sin_cos(self)
-    }
-    #[inline(always)]
-    fn from_f64(c: f64) -> f64 {
-        c
-    }
-}
+use crate::simd::Real;
 
 /// A value and its gradient with respect to N inputs, on `f64` or on lanes of f64 (T).
 #[derive(Debug, Clone, Copy, PartialEq)]

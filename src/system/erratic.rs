@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::plant::System;
 use crate::check::Invalid;
+use crate::planar::{unicycle_arc, wrap_angle};
 use crate::rng::TrialRng;
 
 /// Erratic base parameters. Two-entry keys are (forward, turning).
@@ -101,34 +102,6 @@ fn positive_or_inf(key: &str, v: &[f64], n: usize) -> Result<(), Invalid> {
         )),
         None => Ok(()),
     }
-}
-
-/// sin(a)/a, safe at a = 0.
-fn sinc(a: f64) -> f64 {
-    if a.abs() < 1e-4 {
-        1.0 - a * a / 6.0
-    } else {
-        a.sin() / a
-    }
-}
-
-/// The exact pose after driving at constant (v, ω) for `h` seconds from (x, y, θ): the
-/// chord of the arc has length v h sinc(ω h / 2) and heading θ + ω h / 2.
-pub fn unicycle_arc(pose: [f64; 3], v: f64, w: f64, h: f64) -> [f64; 3] {
-    let half = 0.5 * w * h;
-    let chord = v * h * sinc(half);
-    let dir = pose[2] + half;
-    [
-        pose[0] + chord * dir.cos(),
-        pose[1] + chord * dir.sin(),
-        pose[2] + w * h,
-    ]
-}
-
-/// Wraps an angle into [−π, π).
-pub fn wrap_angle(a: f64) -> f64 {
-    use std::f64::consts::{PI, TAU};
-    (a + PI).rem_euclid(TAU) - PI
 }
 
 impl Erratic {

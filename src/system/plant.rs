@@ -132,7 +132,7 @@ pub trait System: Send + Sync {
     }
     /// Exact Jacobians (∂s'/∂s (n × n), ∂s'/∂u (n × m)) of the noise-free step
     /// s' = `step(s, u, None)` at (s, u), if the system can give them. `None` by default:
-    /// [`crate::learn::oracle::TrueModel`] then falls back on central differences of `step`.
+    /// [`crate::control::oracle::TrueModel`] then falls back on central differences of `step`.
     /// The cartpole overrides it with dual numbers ([`super::dual`]).
     fn step_jacobians(
         &self,

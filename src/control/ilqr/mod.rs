@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{require_full_observation, ControlError, Controller, Expert, Policy};
 use crate::check::Invalid;
-use crate::learn::oracle::TrueModel;
+use crate::control::oracle::TrueModel;
 use crate::learn::Model;
 use crate::rng::TrialRng;
 use crate::system::System;

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::dare::{self, DareOptions};
 use super::{ControlError, Controller, Policy};
 use crate::check::Invalid;
-use crate::learn::oracle::central_jacobian;
+use crate::control::oracle::central_jacobian;
 use crate::learn::Model;
 use crate::rng::TrialRng;
 use crate::system::{StateErrorFn, System};

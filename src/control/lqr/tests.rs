@@ -1,7 +1,7 @@
 //! Tests of [`super`].
 
 use super::*;
-use crate::learn::oracle::TrueModel;
+use crate::control::oracle::TrueModel;
 use crate::rng::{stream, Purpose};
 use faer::mat;
 

@@ -16,7 +16,8 @@ use faer::{Col, ColRef, Mat};
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::dual::{Dual, Real};
+use super::dual::Dual;
+use crate::simd::Real;
 use super::plant::System;
 use crate::check::Invalid;
 use crate::rng::TrialRng;
@@ -502,4 +503,4 @@ impl System for Cartpole {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

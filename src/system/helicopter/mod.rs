@@ -25,8 +25,6 @@ use crate::task::Task;
 use quat::{axis_angle, conj, normalized, qmul, rotate, Quat};
 
 mod quat;
-#[cfg(test)]
-mod sanity;
 
 /// Mass m, kg (§4).
 pub const MASS: f64 = 5.0;

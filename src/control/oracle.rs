@@ -7,7 +7,7 @@
 
 use faer::{Col, ColRef, Mat};
 
-use super::Model;
+use crate::learn::Model;
 use crate::system::System;
 
 /// A [`System`] as a [`Model`]: `predict` is the noise-free `step`; `jacobians` are the
@@ -121,7 +121,8 @@ impl Model for TrueModel<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::cartpole::Cartpole;
+    use crate::system::cartpole::{tests::POINTS, Cartpole};
+    use crate::system::System;
 
     #[test]
     fn true_model_predicts_the_noise_free_step() {
@@ -161,5 +162,45 @@ mod tests {
         });
         assert!((j[(0, 0)] - 3.0).abs() < 1e-10 && (j[(1, 3)] + 0.5).abs() < 1e-10);
         assert_eq!(j[(0, 1)], 0.0);
+    }
+
+    #[test]
+    fn the_cartpoles_dual_jacobians_match_central_differences_to_1e_7() {
+        let c = Cartpole::default();
+        let cd = TrueModel::new(&c);
+        for (s, u) in POINTS {
+            let x = Col::from_fn(4, |i| s[i]);
+            let uc = Col::from_fn(1, |_| u);
+            let (a, b) = c.step_jacobians(x.as_ref(), uc.as_ref()).unwrap();
+            let (a_cd, b_cd) = cd.central_jacobians(x.as_ref(), uc.as_ref());
+            // Relative to the size of the Jacobian's row (the state coordinate's scale).
+            for i in 0..4 {
+                let scale = (0..4)
+                    .map(|j| a_cd[(i, j)].abs())
+                    .fold(b_cd[(i, 0)].abs(), f64::max);
+                for j in 0..5 {
+                    let (got, want) = if j < 4 {
+                        (a[(i, j)], a_cd[(i, j)])
+                    } else {
+                        (b[(i, 0)], b_cd[(i, 0)])
+                    };
+                    let rel = (got - want).abs() / scale;
+                    assert!(
+                        rel < 1e-7,
+                        "{s:?} {u}: entry ({i}, {j}) {got} vs {want}, {rel:e}"
+                    );
+                }
+            }
+            if u.abs() > c.force_limit {
+                assert_eq!(b, Mat::<f64>::zeros(4, 1));
+            }
+        }
+        // At the limit itself (a kink) ∂s'/∂u is the one-sided derivative from inside.
+        let x = Col::from_fn(4, |i| [0.2, 0.3, 4.0, -3.0][i]);
+        let at = |u: f64| c.step(x.as_ref(), Col::from_fn(1, |_| u).as_ref(), None);
+        let (_, _, b) = c.step_with_jacobians([0.2, 0.3, 4.0, -3.0], c.force_limit);
+        let e = 1e-6;
+        let inside = (at(c.force_limit) - at(c.force_limit - e)) * (1.0 / e);
+        assert!((&inside - b.col(0)).norm_max() < 1e-5 * inside.norm_max());
     }
 }

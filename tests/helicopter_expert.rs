@@ -1,12 +1,17 @@
-//! HELICOPTER.md §9 reference checks that need the linearisation and the expert LQR:
-//! B at hover, the open-loop spectrum, the expert gains, basin and cost.
+//! The helicopter's reference checks that need the linearisation and the expert LQR
+//! (docs/systems.md, the helicopter's sanity checks): B at hover, the open-loop spectrum, the
+//! expert gains, basin and cost. They sit above the plant and the controller, so here.
 
 use faer::prelude::*;
-use faer::{Col, Mat};
+use faer::{Col, ColRef, Mat};
 
-use super::*;
-use crate::control::lqr::linearize;
-use crate::learn::oracle::TrueModel;
+use dad::control::lqr::{linearize, Lqr, LqrPolicy};
+use dad::control::oracle::TrueModel;
+use dad::control::Policy;
+use dad::learn::Model;
+use dad::rng::{stream, Purpose};
+use dad::system::helicopter::*;
+use dad::system::System;
 
 fn heli() -> Helicopter {
     Helicopter::default()
@@ -138,11 +143,6 @@ fn open_loop_is_marginally_unstable_with_a_defective_unit_eigenvalue() {
     assert!((at1000 / 3.7e5 - 1.0).abs() < 0.02, "|A^1000| = {at1000}");
 }
 
-use crate::control::lqr::{Lqr, LqrPolicy};
-use crate::control::Policy;
-use crate::learn::Model;
-use crate::rng::{stream, Purpose};
-
 fn expert(h: &Helicopter) -> LqrPolicy {
     Lqr::default()
         .solve(&TrueModel::new(h), h, &h.hover_task(100))
@@ -155,7 +155,7 @@ fn run(
     pi: &dyn Policy,
     x0: Col<f64>,
     steps: usize,
-    mut rng: Option<&mut crate::rng::TrialRng>,
+    mut rng: Option<&mut dad::rng::TrialRng>,
 ) -> (Vec<Col<f64>>, Vec<Col<f64>>) {
     let mut dummy = stream(0, 0, Purpose::Test, 99);
     let (mut xs, mut us) = (vec![x0], Vec::new());
@@ -333,7 +333,7 @@ fn constant_coordinate_absorbs_a_model_drift_at_the_goal() {
     for t in 0..600 {
         let u = pi.act(t, x.as_ref(), &mut stream(0, 0, Purpose::Control, 0));
         x = model.predict(x.as_ref(), u.as_ref());
-        h.project(crate::data::values_mut(&mut x));
+        h.project(dad::data::values_mut(&mut x));
     }
     let e = h.state_error(x.as_ref(), xs.as_ref());
     assert!((4..20).all(|i| e[i].abs() < 1e-3), "settled error {:?}", e);
