@@ -17,11 +17,11 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::dual::Dual;
-use crate::simd::Real;
 use super::plant::System;
 use crate::check::Invalid;
 use crate::rng::TrialRng;
 use crate::simd::lanes::Lanes;
+use crate::simd::Real;
 
 /// Cartpole parameters.
 ///
