@@ -91,8 +91,9 @@ fn demo(c: &mut Criterion) {
             ))
         })
     });
-    // `dad fit` without process start and file I/O: parse the CSV, both fits, the outputs.
-    let (cfg, _) = FitConfig::load(None, &[]).expect("defaults");
+    // `dad fit` of the authors' demo job without process start and file I/O: parse the CSV,
+    // both fits, the outputs.
+    let (cfg, _) = FitConfig::load(None, &[dad::demo::AUTHORS.to_string()]).expect("defaults");
     let text = dad::demo::file(0).to_csv();
     g.bench_function("fit_in_process/trajs=50/steps=50", |b| {
         b.iter(|| {

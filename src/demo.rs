@@ -99,13 +99,16 @@ pub fn file_with_test(seed: u64, test: usize) -> TrajectoryFile {
     f
 }
 
-/// The DaD part of the demo job as `dad fit` runs it on [`file()`] with its default settings.
+/// The `--set` that makes `dad fit` the authors' demo job: their DaD exactly.
+pub const AUTHORS: &str = "dad.preset=\"authors\"";
+
+/// The DaD part of the demo job as `dad fit --set dad.preset='"authors"'` runs it on [`file()`].
 pub struct DadJob {
     /// The training trajectories (the half `dad fit` keeps).
     pub train: Vec<Trajectory>,
     /// The validation trajectories (the seeded half it holds out).
     pub validation: Vec<Trajectory>,
-    /// `dad fit`'s default `[dad]` settings (the authors' 25 iterations).
+    /// The authors' `[dad]` settings (25 iterations, a seeded half held out).
     pub dad: Dad,
     /// The generator DaD continues with after the hold-out draw.
     pub rng: TrialRng,
@@ -117,7 +120,7 @@ pub struct DadJob {
 /// [`ConfigError`] if `dad fit`'s built-in defaults did not parse (a bug).
 pub fn dad_job(seed: u64) -> Result<DadJob, ConfigError> {
     let file = file(seed);
-    let (cfg, _) = FitConfig::load(None, &[])?;
+    let (cfg, _) = FitConfig::load(None, &[AUTHORS.to_string()])?;
     let sel = select(&file, &cfg);
     let pick = |idx: &[usize]| -> Vec<Trajectory> {
         idx.iter()

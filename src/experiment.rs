@@ -13,8 +13,14 @@ use crate::config::{self, ExperimentSpec};
 use crate::error::Error;
 use crate::{output, runner, store};
 
-/// The embedded default experiment (`configs/cartpole.toml`), run by `dad run` without a config.
-pub const DEFAULT_CONFIG: &str = include_str!("../configs/cartpole.toml");
+/// The embedded default experiment, run by `dad run` without a config: `configs/baxter.toml`,
+/// the Baxter arm (Fig. 5), in which DAgger learns a policy within a few per cent of the
+/// expert's cost in every trial, in seconds — so the first run shows the loop working (and,
+/// in the same summary, what DaD does to it).
+pub const DEFAULT_CONFIG: &str = include_str!("../configs/baxter.toml");
+
+/// How messages name the embedded default.
+pub const DEFAULT_LABEL: &str = "<embedded configs/baxter.toml>";
 
 /// `dad run` settings (the command line's are in the binary, `src/cli/`).
 #[derive(Debug, Clone, Default)]
@@ -43,7 +49,7 @@ pub struct RunArgs {
 pub fn load_spec(path: Option<&Path>, set: &[String]) -> Result<ExperimentSpec, Error> {
     let (cfg, source) = match path {
         Some(p) => config::load(p, set)?,
-        None => config::load_str("<embedded configs/cartpole.toml>", DEFAULT_CONFIG, set)?,
+        None => config::load_str(DEFAULT_LABEL, DEFAULT_CONFIG, set)?,
     };
     Ok(config::validate::validate(cfg, &source)?)
 }
@@ -182,7 +188,7 @@ fn run_planned(
                 .map_err(|e| Error::Run(e.to_string()))?;
             let text = format!(
                 "{}results in {}\n",
-                output::summary(&result, &p.spec.config.experiment.name),
+                output::summary(&result, &p.spec),
                 p.out.display()
             );
             texts

@@ -59,5 +59,6 @@ pub mod table;
 pub mod task;
 pub mod trajio;
 pub mod trial;
+pub mod verdict;
 
 pub use error::Error;

@@ -10,6 +10,7 @@ use crate::dagger::IterationRecord;
 use crate::runner::RunResult;
 use crate::stats::{mean, paired, std, stderr};
 use crate::table::{self, Fixed, Num};
+use crate::verdict::finals;
 use serde::Serialize;
 
 pub use crate::table::num;
@@ -243,24 +244,6 @@ struct CurveLine<'a> {
     stable_policies: Num,
 }
 
-/// Final-iteration values of `field` per trial for `method`, in trial order.
-fn finals(
-    records: &[IterationRecord],
-    method: &str,
-    field: fn(&IterationRecord) -> f64,
-) -> Vec<f64> {
-    let last = records
-        .iter()
-        .filter(|r| r.method == method)
-        .map(|r| r.iteration)
-        .max();
-    records
-        .iter()
-        .filter(|r| r.method == method && Some(r.iteration) == last)
-        .map(field)
-        .collect()
-}
-
 /// A per-trial value of a record.
 type Field = fn(&IterationRecord) -> f64;
 
@@ -269,7 +252,8 @@ type Field = fn(&IterationRecord) -> f64;
 /// roll-outs — the stable share, the cost cap, DaD's relative change, and the paired
 /// statistics of `dagger+dad` against `dagger` and against the null control `dagger_half`
 /// (costs and held-out multi-step error) and of each method against the references.
-pub fn summary(result: &RunResult, name: &str) -> String {
+pub fn summary(result: &RunResult, spec: &crate::config::ExperimentSpec) -> String {
+    let name = &spec.config.experiment.name;
     let mut s = String::new();
     let _ = writeln!(s, "{name}: final iteration, over trials (mean ± stderr)");
     let _ = writeln!(
@@ -324,7 +308,7 @@ pub fn summary(result: &RunResult, name: &str) -> String {
         );
         let _ = writeln!(
             s,
-            "{label:<38} n={} ratio of means {:.3}, geometric mean ratio {:.3} (per trial {:.3}..{:.3}, median {:.3}), wins/losses {}/{}, sign p={:.3}, wilcoxon p={:.3}",
+            "{label:<38} n={} ratio of means {:.3}, geometric mean ratio {:.3} (per trial {:.3}..{:.3}, median {:.3}), wins/losses {}/{}, sign p={:.3}, wilcoxon p on log ratios={:.3}",
             p.n, p.ratio_of_means, p.geometric_mean_ratio, p.ratio_min, p.ratio_max, p.ratio_median, p.wins, p.losses, p.sign_p, p.wilcoxon_p
         );
     };
@@ -369,6 +353,12 @@ pub fn summary(result: &RunResult, name: &str) -> String {
             100.0 * (b - a) / a
         );
     }
+    let split = spec.config.dad.validation() == crate::dad::Validation::Holdout;
+    s.push_str(&crate::verdict::summary_lines(
+        &result.records,
+        &result.methods,
+        split,
+    ));
     s
 }
 

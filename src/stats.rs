@@ -1,6 +1,8 @@
 //! Paired statistics for comparing two methods on the same trials: mean and standard error,
-//! ratios, the geometric mean of per-trial ratios, wins/losses with a two-sided sign test,
-//! and the Wilcoxon signed-rank test (exact without ties, normal approximation with them).
+//! ratios, the geometric mean of per-trial ratios with its interval, wins/losses with a
+//! two-sided sign test, the Wilcoxon signed-rank test on the per-trial log ratios (exact
+//! without ties, normal approximation with them), the exact McNemar test of two paired
+//! yes/no outcomes, and Holm's step-down adjustment of a family of p-values.
 
 /// Mean of `v` (NaN when empty).
 pub fn mean(v: &[f64]) -> f64 {
@@ -43,13 +45,19 @@ pub struct Paired {
     pub ratio_median: f64,
     /// Largest per-trial ratio.
     pub ratio_max: f64,
+    /// 95 % interval of `geometric_mean_ratio` ([`geometric_ratio_interval`]).
+    pub interval: (f64, f64),
     /// Trials where B < A.
     pub wins: usize,
     /// Trials where B > A.
     pub losses: usize,
+    /// Trials where B = A.
+    pub ties: usize,
     /// Two-sided sign-test p-value on wins vs losses.
     pub sign_p: f64,
-    /// Two-sided Wilcoxon signed-rank p-value on B − A.
+    /// Two-sided Wilcoxon signed-rank p-value on the per-trial log ratios ln(B_i / A_i) of
+    /// the pairs where both are positive and finite: the scale of the geometric mean, so a
+    /// capped crash counts as one large ratio, not as a difference that outweighs the rest.
     pub wilcoxon_p: f64,
 }
 
@@ -65,7 +73,7 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
         .collect();
     let wins = a.iter().zip(b).filter(|(x, y)| y < x).count();
     let losses = a.iter().zip(b).filter(|(x, y)| y > x).count();
-    let diffs: Vec<f64> = a.iter().zip(b).map(|(x, y)| y - x).collect();
+    let ties = a.iter().zip(b).filter(|(x, y)| y == x).count();
     let mut ratios: Vec<f64> = a
         .iter()
         .zip(b)
@@ -91,11 +99,64 @@ pub fn paired(a: &[f64], b: &[f64]) -> Paired {
         } else {
             mean(&logs).exp()
         },
+        interval: geometric_ratio_interval(a, b),
         wins,
         losses,
+        ties,
         sign_p: sign_test(wins, losses),
-        wilcoxon_p: wilcoxon(&diffs),
+        wilcoxon_p: wilcoxon(&logs),
     }
+}
+
+/// Two paired yes/no outcomes (a stable policy found, per trial) of methods A and B.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PairedOutcomes {
+    /// Pairs.
+    pub n: usize,
+    /// Trials where A said yes.
+    pub a: usize,
+    /// Trials where B said yes.
+    pub b: usize,
+    /// Trials where only A said yes.
+    pub only_a: usize,
+    /// Trials where only B said yes.
+    pub only_b: usize,
+    /// The exact two-sided McNemar p-value: the sign test on the discordant trials.
+    pub p: f64,
+}
+
+/// McNemar's test of `b` against `a` (same length, same trial order).
+pub fn mcnemar(a: &[bool], b: &[bool]) -> PairedOutcomes {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let count = |v: &[bool]| v.iter().filter(|x| **x).count();
+    let only_a = a.iter().zip(b).filter(|(x, y)| **x && !**y).count();
+    let only_b = a.iter().zip(b).filter(|(x, y)| !**x && **y).count();
+    PairedOutcomes {
+        n,
+        a: count(a),
+        b: count(b),
+        only_a,
+        only_b,
+        p: sign_test(only_a, only_b),
+    }
+}
+
+/// Holm's step-down adjustment of the family `p` (in any order): the k-th smallest
+/// p-value of m becomes max over j ≤ k of min(1, (m − j + 1) p_(j)). Rejecting where the
+/// adjusted value is below α keeps the chance of any false rejection in the family below
+/// α. NaN p-values (no test) stay NaN and do not count in m.
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..p.len()).filter(|&i| !p[i].is_nan()).collect();
+    order.sort_by(|&i, &j| p[i].total_cmp(&p[j]));
+    let m = order.len();
+    let mut out = vec![f64::NAN; p.len()];
+    let mut running = 0.0f64;
+    for (k, &i) in order.iter().enumerate() {
+        running = running.max(((m - k) as f64 * p[i]).min(1.0));
+        out[i] = running;
+    }
+    out
 }
 
 /// The 97.5 % quantile of Student's t with `df` degrees of freedom: table values for
@@ -301,6 +362,55 @@ mod tests {
         let exact = wilcoxon(&d);
         let approx = wilcoxon_with(&d, true);
         assert!((exact - approx).abs() < 0.01, "{exact} vs {approx}");
+    }
+
+    #[test]
+    fn wilcoxon_reads_the_log_ratios_so_one_large_cost_does_not_outweigh_the_rest() {
+        // Costs over ten decades: B is 20–29 % cheaper in nine trials and 10 % dearer in the
+        // trial whose costs are largest. On raw differences that trial has the top rank
+        // (W⁺ = 10 of 55, exact p = 0.084); on the log ratios it is the smallest (W⁺ = 1,
+        // p = 4/1024).
+        let a: Vec<f64> = (1..=10).map(|i| 10f64.powi(i)).collect();
+        let mut b: Vec<f64> = a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| (0.8 - 0.01 * i as f64) * x)
+            .collect();
+        b[9] = 1.1 * a[9];
+        let p = paired(&a, &b);
+        let raw: Vec<f64> = a.iter().zip(&b).map(|(x, y)| y - x).collect();
+        assert!(
+            (wilcoxon(&raw) - 86.0 / 1024.0).abs() < 1e-12,
+            "{}",
+            wilcoxon(&raw)
+        );
+        assert!(
+            (p.wilcoxon_p - 4.0 / 1024.0).abs() < 1e-12,
+            "{}",
+            p.wilcoxon_p
+        );
+        assert_eq!((p.wins, p.losses, p.ties), (9, 1, 0));
+    }
+
+    #[test]
+    fn holm_multiplies_the_k_th_smallest_by_m_minus_k_and_keeps_the_order() {
+        let adj = holm(&[0.01, 0.04, f64::NAN, 0.03, 0.5]);
+        // m = 4: 0.01·4, 0.03·3 = 0.09, 0.04·2 = 0.08 → raised to 0.09, 0.5·1.
+        assert!((adj[0] - 0.04).abs() < 1e-15);
+        assert!((adj[3] - 0.09).abs() < 1e-15);
+        assert!((adj[1] - 0.09).abs() < 1e-15);
+        assert!((adj[4] - 0.5).abs() < 1e-15);
+        assert!(adj[2].is_nan());
+        assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
+    }
+
+    #[test]
+    fn mcnemar_counts_the_discordant_trials() {
+        let a = [true, true, true, false, true, true];
+        let b = [false, false, false, false, true, false];
+        let t = mcnemar(&a, &b);
+        assert_eq!((t.n, t.a, t.b, t.only_a, t.only_b), (6, 5, 1, 4, 0));
+        assert!((t.p - 0.125).abs() < 1e-12);
     }
 
     #[test]

@@ -41,7 +41,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "engine",
         &[
-            "rollout", "trial", "dagger", "runner", "output", "store", "sweep",
+            "rollout", "trial", "dagger", "verdict", "runner", "output", "store", "sweep",
         ],
     ),
     (

@@ -158,6 +158,23 @@ fn default_run_without_config_writes_all_files() {
     for f in ["trials.csv", "curves.csv", "config.toml", "summary.txt"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
+    // The embedded default is the Baxter arm, and its summary ends with the verdict lines,
+    // underpowered at 2 trials.
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(config.contains("name = \"baxter\"") && config.contains("[system.baxter]"));
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    let tail: Vec<&str> = summary.lines().rev().take(4).collect();
+    for (line, label) in tail.iter().rev().zip([
+        "DaD vs DAgger",
+        "DaD vs the null control",
+        "DAgger vs the expert",
+        "DAgger vs doing nothing",
+    ]) {
+        assert!(
+            line.starts_with(&format!("  {label}: underpowered (2 trials")),
+            "{line}"
+        );
+    }
     // A different config into the same folder is refused with exit 2.
     dad()
         .args(["run", "--quiet", "--set", "experiment.seed=9"])

@@ -36,7 +36,12 @@ fn saved_run() -> &'static Path {
     RUN.get_or_init(|| {
         let out = scratch("run").join("out");
         dad()
-            .args(["run", "--quiet", "--save-trajectories"])
+            .args([
+                "run",
+                "configs/cartpole.toml",
+                "--quiet",
+                "--save-trajectories",
+            ])
             .args(["--set", "experiment.trials=2"])
             .args(["--set", "experiment.iterations=3"])
             .args(["--set", "dad.iterations=3"])

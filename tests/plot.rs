@@ -11,11 +11,17 @@ use common::{dad, small_run};
 
 /// `dad plot DIR --out OUT`; the printed paths.
 fn plot(dir: &Path, out: &Path) -> Vec<String> {
+    plot_with(dir, out, &[])
+}
+
+/// `dad plot DIR --out OUT EXTRA…`: the printed paths.
+fn plot_with(dir: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
     let o = dad()
         .arg("plot")
         .arg(dir)
         .arg("--out")
         .arg(out)
+        .args(extra)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -123,9 +129,19 @@ fn costs_spanning_decades_get_a_log_axis() {
     for tick in [">100</text>", ">1e4</text>", ">1e6</text>"] {
         assert!(svg.contains(tick), "no tick {tick}");
     }
-    // Its test errors (all 0.1) are one value: a linear axis.
+    // The geometric mean (the default) is drawn on a log axis even where the values span
+    // no decade; the arithmetic mean only past two decades: its test errors (all 0.1) are
+    // one value, a linear axis.
     let svg = std::fs::read_to_string(fake.join("cartpole_authors_test_error.svg")).unwrap();
+    assert!(svg.contains("(log scale)"));
+    assert!(svg.contains("geometric mean with its 95 % interval over 2 trials"));
+    let means = dir.path().join("means");
+    plot_with(&fake, &means, &["--statistic", "mean"]);
+    let svg = std::fs::read_to_string(means.join("cartpole_authors_test_error.svg")).unwrap();
     assert!(!svg.contains("(log scale)"));
+    assert!(svg.contains("mean ± standard error over 2 trials"));
+    let svg = std::fs::read_to_string(means.join("cartpole_authors_cost.svg")).unwrap();
+    assert!(svg.contains("(log scale)"));
 }
 
 #[test]

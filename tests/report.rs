@@ -1,8 +1,11 @@
 //! `dad report`: on a small real results tree its claims table has every claim's row and its
-//! numbers are the ones recomputed from trials.csv; on a hand-made 30-trial result its
-//! verdicts follow the data (DaD better → reproduced, the methods' costs swapped →
-//! reversed, DaD better than `dagger` only as much as the null control → split alone); bad
-//! folders exit 2 with one line naming the folder.
+//! numbers are the ones recomputed from trials.csv; on hand-made 30-trial results its
+//! verdicts follow the data and the rule (DaD better → reproduced, the methods' costs
+//! swapped → reversed, DaD better than `dagger` only as much as the null control → split
+//! alone; the test reads log ratios, not raw differences; Holm's adjustment over the table
+//! can turn a raw p < 0.05 into no verdict; a ratio inside the practical band is no
+//! practical difference; 3b is two rows; a preset without a split shows n/a for the null
+//! control); bad folders exit 2 with one line naming the folder.
 
 mod common;
 
@@ -46,7 +49,18 @@ fn report_on_a_small_run_has_every_claim_and_the_numbers_of_trials_csv() {
     let run = dir.path().join("cartpole");
     small_run(&run);
     let text = report(&[dir.path()], &dir.path().join("REPORT.md"));
-    for figure in ["2a", "2a (RFF)", "2b", "3a", "3b", "6a", "6b", "4", "5"] {
+    for figure in [
+        "2a",
+        "2a (RFF)",
+        "2b",
+        "3a",
+        "3b (DAgger alone)",
+        "3b (with DaD)",
+        "6a",
+        "6b",
+        "4",
+        "5",
+    ] {
         let row = claim(&text, figure, "authors");
         assert!(row.contains("**"), "{row}");
     }
@@ -101,6 +115,14 @@ fn fake_result_of(dir: &Path, template: &Path, methods: &[(&str, &[f64])]) {
     std::fs::write(dir.join("done"), "0\n").unwrap();
 }
 
+/// The 2a row of a report on one hand-made cartpole result.
+fn verdict_2a(dir: &Path, template: &Path, name: &str, costs: [&[f64]; 3]) -> String {
+    let d = dir.join(name);
+    fake_result(&d, template, costs[0], costs[1], costs[2]);
+    let text = report(&[&d], &dir.join(format!("{name}.md")));
+    claim(&text, "2a", "authors").to_string()
+}
+
 #[test]
 fn report_verdicts_follow_the_data() {
     let dir = tempfile::tempdir().unwrap();
@@ -108,19 +130,124 @@ fn report_verdicts_follow_the_data() {
     small_run(&template);
     let base: Vec<f64> = (0..30).map(|t| 100.0 + t as f64).collect();
     let better: Vec<f64> = base.iter().map(|c| 0.9 * c).collect();
-    let verdict = |dagger: &[f64], half: &[f64], with_dad: &[f64], name: &str| {
-        let d = dir.path().join(name);
-        fake_result(&d, &template, dagger, half, with_dad);
-        let text = report(&[&d], &dir.path().join(format!("{name}.md")));
-        claim(&text, "2a", "authors").to_string()
-    };
-    assert!(verdict(&base, &base, &better, "better").ends_with("**reproduced** |"));
+    let v = |name: &str, costs: [&[f64]; 3]| verdict_2a(dir.path(), &template, name, costs);
+    assert!(v("better", [&base, &base, &better]).ends_with("**reproduced** |"));
     // The same data with the methods' costs swapped.
-    assert!(verdict(&better, &better, &base, "swapped").ends_with("**reversed** |"));
+    assert!(v("swapped", [&better, &better, &base]).ends_with("**reversed** |"));
     // DaD beats dagger, but no more than the null control does.
-    assert!(verdict(&base, &better, &better, "split").ends_with("**split alone** |"));
-    // No difference.
-    assert!(verdict(&base, &base, &base, "same").ends_with("**not reproduced** |"));
+    assert!(v("split", [&base, &better, &better]).ends_with("**split alone** |"));
+    // No difference at all: a ratio of 1 is inside the practical band.
+    assert!(v("same", [&base, &base, &base])
+        .ends_with("**not reproduced (no practical difference)** |"));
+}
+
+#[test]
+fn a_consistent_gain_inside_the_practical_band_is_no_practical_difference() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    let base: Vec<f64> = (0..30).map(|t| 100.0 + t as f64).collect();
+    // 2 % cheaper in every trial: p < 0.001, but 0.98 lies inside [0.95, 1.05].
+    let slightly: Vec<f64> = base.iter().map(|c| 0.98 * c).collect();
+    let row = verdict_2a(dir.path(), &template, "band", [&base, &base, &slightly]);
+    assert!(row.contains("p <0.001"), "{row}");
+    assert!(
+        row.ends_with("**not reproduced (no practical difference)** |"),
+        "{row}"
+    );
+    // 6 % cheaper: outside the band, reproduced.
+    let more: Vec<f64> = base.iter().map(|c| 0.94 * c).collect();
+    let row = verdict_2a(dir.path(), &template, "outside", [&base, &base, &more]);
+    assert!(row.ends_with("**reproduced** |"), "{row}");
+}
+
+#[test]
+fn the_test_reads_log_ratios_so_the_trials_with_the_largest_costs_do_not_decide() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    // Costs over ten decades; DaD 20 % cheaper in the 20 cheapest trials and 10 % dearer in
+    // the 10 dearest. Raw differences are ranked by the dear trials (p = 0.66); the log
+    // ratios see 20 gains and 10 smaller losses (p < 0.001, geometric mean 0.89).
+    let base: Vec<f64> = (0..30).map(|i| 10f64.powf(i as f64 / 3.0)).collect();
+    let with_dad: Vec<f64> = base
+        .iter()
+        .enumerate()
+        .map(|(i, c)| if i < 20 { 0.8 * c } else { 1.1 * c })
+        .collect();
+    let raw: Vec<f64> = base.iter().zip(&with_dad).map(|(a, b)| b - a).collect();
+    assert!(dad::stats::wilcoxon(&raw) > 0.5);
+    let row = verdict_2a(dir.path(), &template, "scales", [&base, &base, &with_dad]);
+    assert!(row.contains("dad/dagger 0.8896 ["), "{row}");
+    assert!(row.ends_with("**reproduced** |"), "{row}");
+}
+
+#[test]
+fn holm_over_the_table_turns_a_raw_p_below_0_05_into_no_significant_difference() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    // Per-trial log ratios ±0.02·r for r = 1…30, positive for r ≤ 14 and r = 26: W⁺ = 131,
+    // exact p = 0.0364, geometric mean 0.873. The row's two tests (against dagger and the
+    // null control, which here has dagger's costs) are the table's family: Holm doubles
+    // the smaller p to 0.0729.
+    let base: Vec<f64> = (0..30).map(|t| 100.0 + t as f64).collect();
+    let with_dad: Vec<f64> = base
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let r = (i + 1) as f64;
+            let up = i < 14 || i == 25;
+            c * (if up { 0.02 * r } else { -0.02 * r }).exp()
+        })
+        .collect();
+    let row = verdict_2a(dir.path(), &template, "holm", [&base, &base, &with_dad]);
+    assert!(row.contains("p 0.036 (Holm 0.073)"), "{row}");
+    assert!(
+        row.ends_with("**not reproduced (no significant difference)** |"),
+        "{row}"
+    );
+}
+
+#[test]
+fn rff_against_linear_is_two_rows_and_a_preset_without_a_split_has_no_null_control() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    let base: Vec<f64> = (0..30).map(|t| 100.0 + t as f64).collect();
+    let half: Vec<f64> = base.iter().map(|c| 0.5 * c).collect();
+    let double: Vec<f64> = base.iter().map(|c| 2.0 * c).collect();
+    let results = dir.path().join("results");
+    // RFF: DAgger alone half the linear learner's cost, with DaD double it.
+    let write = |name: &str, dagger: &[f64], with_dad: &[f64], aligned: bool| {
+        let d = results.join(name);
+        fake_result(&d, &template, dagger, dagger, with_dad);
+        let path = d.join("config.toml");
+        let mut config = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("name = \"cartpole\"", &format!("name = \"{name}\""));
+        if aligned {
+            config = config
+                .replace("preset = \"authors\"", "preset = \"aligned\"")
+                .replace("validation = \"holdout\"", "validation = \"train\"");
+        }
+        std::fs::write(path, config).unwrap();
+    };
+    write("helicopter", &half, &double, false);
+    write("helicopter_linear", &base, &base, false);
+    write("cartpole", &base, &half, true);
+    let text = report(&[&results], &dir.path().join("REPORT.md"));
+    assert!(claim(&text, "3b (DAgger alone)", "authors").ends_with("**reproduced** |"));
+    assert!(claim(&text, "3b (with DaD)", "authors").ends_with("**reversed** |"));
+    let row = claim(&text, "2a", "aligned");
+    assert!(row.contains("dad/dagger_half n/a: no split"), "{row}");
+    assert!(!row.contains("dad/dagger_half 0.5"), "{row}");
+    assert!(row.ends_with("**reproduced** |"), "{row}");
+    let overview = text
+        .lines()
+        .find(|l| l.starts_with("| cartpole | aligned |"))
+        .unwrap();
+    assert!(overview.ends_with("| n/a: no split |"), "{overview}");
 }
 
 #[test]

@@ -174,6 +174,28 @@ pub struct FoldersArgs {
     /// Where to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// What each figure's line shows over trials: the geometric mean with its 95 % interval
+    /// on a log axis (the verdicts' scale), or the arithmetic mean ± standard error.
+    #[arg(long, value_enum, default_value = "geometric")]
+    pub statistic: StatisticArg,
+}
+
+/// `--statistic`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum StatisticArg {
+    /// Geometric mean with its 95 % interval, log axis.
+    Geometric,
+    /// Arithmetic mean ± standard error.
+    Mean,
+}
+
+impl From<StatisticArg> for dad::plot::Statistic {
+    fn from(a: StatisticArg) -> Self {
+        match a {
+            StatisticArg::Geometric => dad::plot::Statistic::Geometric,
+            StatisticArg::Mean => dad::plot::Statistic::Mean,
+        }
+    }
 }
 
 /// `dad report`'s help of `DIRS`.
@@ -186,8 +208,8 @@ pub const PLOT_DIRS: &str = "Result folders (`dad run` outputs, or folders holdi
 /// `dad plot`'s help of `--out`.
 pub const PLOT_OUT: &str = "The folder to write the SVG files into (default: the first DIR)";
 
-plain!(FoldersArgs => dad::report::ReportArgs { dirs, out });
-plain!(FoldersArgs => dad::plot::PlotArgs { dirs, out });
+plain!(FoldersArgs => dad::report::ReportArgs { dirs, out; statistic });
+plain!(FoldersArgs => dad::plot::PlotArgs { dirs, out; statistic });
 
 /// `dad sweep` arguments.
 #[derive(Debug, clap::Args)]
@@ -238,7 +260,7 @@ plain!(MergeArgs => dad::sweep::MergeArgs { dir, quiet });
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// The config files, run together on one pool (each into its own folder); omitted,
-    /// the embedded cartpole experiment runs.
+    /// the embedded default experiment runs (configs/baxter.toml).
     pub configs: Vec<PathBuf>,
     /// Overrides, output folder, quiet, force.
     #[command(flatten)]

@@ -21,7 +21,7 @@ pub struct Cli {
 /// `dad <command>`.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run experiments (the embedded cartpole config when CONFIG is omitted).
+    /// Run experiments (the embedded configs/baxter.toml when CONFIG is omitted).
     #[command(mut_arg("out", |a| a.help(args::RUN_OUT)))]
     #[command(mut_arg("force", |a| a.help(args::RUN_FORCE)))]
     Run(args::RunArgs),

@@ -1,8 +1,9 @@
 //! One SVG line chart, written by hand (no plotting crate): x = DAgger iteration, one
-//! polyline per series with a shaded band of ± one standard error, dashed horizontal lines
-//! for references, axis ticks and labels, and a legend to the right of the plot area. The
-//! y-axis is logarithmic when the plotted means span more than [`LOG_SPAN`] (capped
-//! failures at 1e6 next to costs of ~100), linear otherwise.
+//! polyline per series with a shaded band (its interval), dashed horizontal lines for
+//! references, axis ticks and labels, and a legend to the right of the plot area. The
+//! y-axis is logarithmic when the chart asks for it ([`Chart::log`]) or the plotted values
+//! span more than [`LOG_SPAN`] (capped failures at 1e6 next to costs of ~100), provided
+//! every value is positive; linear otherwise.
 
 use std::fmt::Write as _;
 
@@ -16,15 +17,42 @@ pub const PALETTE: [&str; 10] = [
     "#bcbd22", "#17becf",
 ];
 
-/// One point of a series: the mean over trials at a DAgger iteration and its standard error.
+/// One point of a series: a statistic over trials at a DAgger iteration and its band.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
     /// DAgger iteration (0-based).
     pub x: f64,
-    /// Mean over trials, in the chart's y unit. A non-finite mean is not drawn.
-    pub mean: f64,
-    /// Standard error of the mean, same unit; a non-finite one draws no band there.
-    pub stderr: f64,
+    /// The statistic over trials (a mean, a geometric mean), in the chart's y unit. A
+    /// non-finite value is not drawn.
+    pub value: f64,
+    /// The band's lower edge, same unit; non-finite: no band there.
+    pub low: f64,
+    /// The band's upper edge, same unit; non-finite: no band there.
+    pub high: f64,
+}
+
+impl Point {
+    /// A mean with a band of ± one standard error.
+    pub fn mean_stderr(x: f64, mean: f64, stderr: f64) -> Point {
+        Point {
+            x,
+            value: mean,
+            low: mean - stderr,
+            high: mean + stderr,
+        }
+    }
+    /// Whether the band is drawn here.
+    fn has_band(&self) -> bool {
+        self.low.is_finite() && self.high.is_finite() && self.high > self.low
+    }
+    /// The band's edges, or the value where there is no band.
+    fn edges(&self) -> (f64, f64) {
+        if self.has_band() {
+            (self.low, self.high)
+        } else {
+            (self.value, self.value)
+        }
+    }
 }
 
 /// One line of a chart.
@@ -54,6 +82,9 @@ pub struct Chart {
     pub y_label: String,
     /// The lines, drawn and listed in the legend in this order.
     pub series: Vec<Series>,
+    /// A logarithmic y-axis whenever every value is positive (a geometric mean's chart),
+    /// not only past [`LOG_SPAN`].
+    pub log: bool,
 }
 
 /// The y-axis mapping.
@@ -78,20 +109,13 @@ pub enum Scale {
 }
 
 impl Scale {
-    /// Chooses the axis for `points`: log when every finite mean is positive and they span
-    /// more than [`LOG_SPAN`], else linear with "nice" (1, 2, 5 × 10^k) ticks covering every
-    /// mean ± stderr.
-    pub fn choose<'a>(points: impl IntoIterator<Item = &'a Point> + Clone) -> Scale {
-        let means = || {
-            points
-                .clone()
-                .into_iter()
-                .map(|p| p.mean)
-                .filter(|m| m.is_finite())
-        };
-        let se = |p: &Point| if p.stderr.is_finite() { p.stderr } else { 0.0 };
-        let min = means().fold(f64::INFINITY, f64::min);
-        let max = means().fold(f64::NEG_INFINITY, f64::max);
+    /// Chooses the axis for `points`: log when every finite value and band edge is
+    /// positive and `log` asks for it or they span more than [`LOG_SPAN`], else linear with
+    /// "nice" (1, 2, 5 × 10^k) ticks covering every value and band.
+    pub fn choose<'a>(points: impl IntoIterator<Item = &'a Point> + Clone, log: bool) -> Scale {
+        let finite = || points.clone().into_iter().filter(|p| p.value.is_finite());
+        let min = finite().map(|p| p.value).fold(f64::INFINITY, f64::min);
+        let max = finite().map(|p| p.value).fold(f64::NEG_INFINITY, f64::max);
         if !min.is_finite() {
             return Scale::Linear {
                 lo: 0.0,
@@ -99,20 +123,15 @@ impl Scale {
                 step: 0.2,
             };
         }
-        if min > 0.0 && max / min > LOG_SPAN {
-            let top = points
-                .clone()
-                .into_iter()
-                .filter(|p| p.mean.is_finite())
-                .map(|p| p.mean + se(p))
-                .fold(max, f64::max);
-            let lo = min.log10().floor() as i32;
-            let hi = (top.log10().ceil() as i32).max(lo + 1);
+        let mut lo = finite().map(|p| p.edges().0).fold(min, f64::min);
+        let mut hi = finite().map(|p| p.edges().1).fold(max, f64::max);
+        if min > 0.0 && (log || max / min > LOG_SPAN) {
+            // A band reaching zero or below (a normal interval) is cut at the lowest value.
+            let bottom = if lo > 0.0 { lo } else { min };
+            let lo = bottom.log10().floor() as i32;
+            let hi = (hi.log10().ceil() as i32).max(lo + 1);
             return Scale::Log { lo, hi };
         }
-        let finite = || points.clone().into_iter().filter(|p| p.mean.is_finite());
-        let mut lo = finite().map(|p| p.mean - se(p)).fold(min, f64::min);
-        let mut hi = finite().map(|p| p.mean + se(p)).fold(max, f64::max);
         // A cost band reaching below zero is the normal approximation's artefact: costs are
         // never negative, so the axis stops at 0.
         if min >= 0.0 {
@@ -233,7 +252,7 @@ const HEIGHT: f64 = 440.0;
 /// grid lines and legend swatches `<line>`s).
 pub fn svg(chart: &Chart) -> String {
     let all: Vec<&Point> = chart.series.iter().flat_map(|s| &s.points).collect();
-    let scale = Scale::choose(all.iter().copied());
+    let scale = Scale::choose(all.iter().copied(), chart.log);
     let ticks = scale.ticks();
     let xs = || {
         chart
@@ -358,7 +377,7 @@ pub fn svg(chart: &Chart) -> String {
             let mut pts: Vec<Point> = sr
                 .points
                 .iter()
-                .filter(|p| p.mean.is_finite())
+                .filter(|p| p.value.is_finite())
                 .copied()
                 .collect();
             if sr.reference {
@@ -371,12 +390,11 @@ pub fn svg(chart: &Chart) -> String {
         })
         .collect();
     for (sr, pts) in &drawn {
-        if !pts.iter().any(|p| p.stderr.is_finite() && p.stderr > 0.0) {
+        if !pts.iter().any(Point::has_band) {
             continue;
         }
-        let se = |p: &Point| if p.stderr.is_finite() { p.stderr } else { 0.0 };
-        let upper = pts.iter().map(|p| (px(p.x), py(p.mean + se(p))));
-        let lower = pts.iter().rev().map(|p| (px(p.x), py(p.mean - se(p))));
+        let upper = pts.iter().map(|p| (px(p.x), py(p.edges().1)));
+        let lower = pts.iter().rev().map(|p| (px(p.x), py(p.edges().0)));
         let ring: Vec<String> = upper
             .chain(lower)
             .map(|(x, y)| format!("{x:.1},{y:.1}"))
@@ -391,7 +409,7 @@ pub fn svg(chart: &Chart) -> String {
     for (sr, pts) in &drawn {
         let line: Vec<String> = pts
             .iter()
-            .map(|p| format!("{:.1},{:.1}", px(p.x), py(p.mean)))
+            .map(|p| format!("{:.1},{:.1}", px(p.x), py(p.value)))
             .collect();
         let _ = writeln!(
             s,
@@ -441,13 +459,13 @@ mod tests {
     use super::*;
 
     fn pt(x: f64, mean: f64, stderr: f64) -> Point {
-        Point { x, mean, stderr }
+        Point::mean_stderr(x, mean, stderr)
     }
 
     #[test]
     fn means_spanning_more_than_two_decades_get_a_log_axis_with_decade_ticks() {
         let pts = [pt(0.0, 120.0, 5.0), pt(1.0, 1e6, 0.0)];
-        let scale = Scale::choose(pts.iter());
+        let scale = Scale::choose(pts.iter(), false);
         assert_eq!(scale, Scale::Log { lo: 2, hi: 6 });
         let labels: Vec<String> = scale.ticks().into_iter().map(|t| t.1).collect();
         assert_eq!(labels, ["100", "1000", "1e4", "1e5", "1e6"]);
@@ -456,7 +474,7 @@ mod tests {
     #[test]
     fn means_within_two_decades_get_a_linear_axis_covering_every_band() {
         let pts = [pt(0.0, 3.0, 1.0), pt(1.0, 250.0, 30.0)];
-        let Scale::Linear { lo, hi, step } = Scale::choose(pts.iter()) else {
+        let Scale::Linear { lo, hi, step } = Scale::choose(pts.iter(), false) else {
             panic!("expected a linear axis");
         };
         assert!((0.0..=2.0).contains(&lo) && hi >= 280.0, "{lo} {hi}");
@@ -469,9 +487,39 @@ mod tests {
     }
 
     #[test]
+    fn a_geometric_chart_asks_for_a_log_axis_within_two_decades_and_a_band_sets_its_ends() {
+        let pts = [
+            Point {
+                x: 0.0,
+                value: 80.0,
+                low: 60.0,
+                high: 120.0,
+            },
+            Point {
+                x: 1.0,
+                value: 300.0,
+                low: 250.0,
+                high: 1500.0,
+            },
+        ];
+        assert!(matches!(
+            Scale::choose(pts.iter(), false),
+            Scale::Linear { .. }
+        ));
+        assert_eq!(Scale::choose(pts.iter(), true), Scale::Log { lo: 1, hi: 4 });
+    }
+
+    #[test]
     fn a_zero_or_negative_mean_keeps_the_axis_linear() {
         let pts = [pt(0.0, 0.0, 0.0), pt(1.0, 1e6, 0.0)];
-        assert!(matches!(Scale::choose(pts.iter()), Scale::Linear { .. }));
+        assert!(matches!(
+            Scale::choose(pts.iter(), false),
+            Scale::Linear { .. }
+        ));
+        assert!(matches!(
+            Scale::choose(pts.iter(), true),
+            Scale::Linear { .. }
+        ));
     }
 
     #[test]
@@ -503,6 +551,7 @@ mod tests {
     #[test]
     fn svg_has_one_polyline_per_series_and_skips_nan_points() {
         let chart = Chart {
+            log: false,
             title: "a <b> & c".into(),
             subtitle: String::new(),
             x_label: "DAgger iteration".into(),

@@ -1,8 +1,10 @@
-//! `dad plot`: the paper's learning curves (Figs. 2–6: cost per DAgger iteration, mean ±
-//! standard error over trials) as SVG files, from finished result folders. Per experiment
-//! three charts — best-so-far cost, the iteration's own cost, and the multi-step test error —
-//! with every method as a line and the `expert` and `zero` references as dashed horizontal
-//! lines. The drawing itself is [`chart`].
+//! `dad plot`: the paper's learning curves (Figs. 2–6: cost per DAgger iteration over
+//! trials) as SVG files, from finished result folders. Per experiment three charts —
+//! best-so-far cost, the iteration's own cost, and the multi-step test error — with every
+//! method as a line and the `expert` and `zero` references as dashed horizontal lines. The
+//! line is the statistic the verdicts use ([`Statistic::Geometric`]: the geometric mean
+//! with its 95 % interval, on a log axis), or the arithmetic mean ± standard error, which
+//! one failed trial can set ([`Statistic::Mean`]). The drawing itself is [`chart`].
 
 pub mod chart;
 
@@ -11,7 +13,7 @@ use std::path::PathBuf;
 pub use chart::{Chart, Point, Scale, Series};
 
 use crate::report::load::{Experiment, ReportError, Row};
-use crate::stats::{mean, stderr};
+use crate::stats::{mean, stderr, t_quantile_975};
 
 /// The methods that are references, not learners: drawn as horizontal lines.
 pub const REFERENCES: [&str; 2] = ["expert", "zero"];
@@ -42,11 +44,72 @@ const FIGURES: [Figure; 3] = [
     },
 ];
 
-/// Mean ± standard error over trials of `field` at each DAgger iteration of `method`, in
-/// iteration order (the unit is the field's: cost, or test error). Non-finite values (an
-/// errored trial's NaN) are left out of their iteration; an iteration with none left has a
-/// NaN mean, which the chart does not draw.
-pub fn curve(e: &Experiment, method: &str, field: fn(&Row) -> f64) -> Vec<Point> {
+/// What a chart's line shows at each DAgger iteration, over trials.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Statistic {
+    /// exp(mean ln v) over the positive values, with the 95 % t interval of the logs
+    /// exponentiated, on a log axis: the scale of the verdicts' geometric-mean ratios, which
+    /// one capped trial does not set. Non-positive values are left out.
+    #[default]
+    Geometric,
+    /// The arithmetic mean ± one standard error.
+    Mean,
+}
+
+impl Statistic {
+    /// `geometric` or `mean` (the command line's names).
+    pub fn name(self) -> &'static str {
+        match self {
+            Statistic::Geometric => "geometric",
+            Statistic::Mean => "mean",
+        }
+    }
+
+    /// The point at `x` of `values` (the finite ones).
+    fn point(self, x: f64, values: &[f64]) -> Point {
+        match self {
+            Statistic::Mean => Point::mean_stderr(x, mean(values), stderr(values)),
+            Statistic::Geometric => {
+                let logs: Vec<f64> = values
+                    .iter()
+                    .filter(|v| **v > 0.0)
+                    .map(|v| v.ln())
+                    .collect();
+                let m = mean(&logs);
+                let half = if logs.len() >= 2 {
+                    t_quantile_975(logs.len() - 1) * stderr(&logs)
+                } else {
+                    f64::NAN
+                };
+                Point {
+                    x,
+                    value: m.exp(),
+                    low: (m - half).exp(),
+                    high: (m + half).exp(),
+                }
+            }
+        }
+    }
+
+    /// The subtitle's words.
+    fn describe(self) -> &'static str {
+        match self {
+            Statistic::Geometric => "geometric mean with its 95 % interval",
+            Statistic::Mean => "mean ± standard error",
+        }
+    }
+}
+
+/// `statistic` over trials of `field` at each DAgger iteration of `method`, in iteration
+/// order (the unit is the field's: cost, or test error). Non-finite values (an errored
+/// trial's NaN) are left out of their iteration; an iteration with none left has a NaN
+/// value, which the chart does not draw.
+pub fn curve(
+    e: &Experiment,
+    method: &str,
+    field: fn(&Row) -> f64,
+    statistic: Statistic,
+) -> Vec<Point> {
     let mut iterations: Vec<usize> = e
         .rows
         .iter()
@@ -65,11 +128,7 @@ pub fn curve(e: &Experiment, method: &str, field: fn(&Row) -> f64) -> Vec<Point>
                 .map(field)
                 .filter(|v| v.is_finite())
                 .collect();
-            Point {
-                x: k as f64,
-                mean: mean(&v),
-                stderr: stderr(&v),
-            }
+            statistic.point(k as f64, &v)
         })
         .collect()
 }
@@ -77,12 +136,12 @@ pub fn curve(e: &Experiment, method: &str, field: fn(&Row) -> f64) -> Vec<Point>
 /// The charts of one experiment as (file name, SVG text): `<name>_<preset>_best.svg`
 /// (best-so-far cost on the selecting roll-outs, `Row::best_cost`), `…_cost.svg` (each
 /// iteration's own cost, `Row::cost`) and `…_test_error.svg` (multi-step error on held-out
-/// trajectories, `Row::test_error`). Every method in the file is a line, mean ± stderr over
+/// trajectories, `Row::test_error`). Every method in the file is a line, `statistic` over
 /// trials per iteration; a reference (`expert`, `zero`) is a dashed horizontal line at its
-/// last iteration's mean. A method whose values are all NaN (the references' test error) is
+/// last iteration's value. A method whose values are all NaN (the references' test error) is
 /// left out of that chart, and a chart with no line left is not returned. A method keeps its
 /// colour across the three charts.
-pub fn experiment_figures(e: &Experiment) -> Vec<(String, String)> {
+pub fn experiment_figures(e: &Experiment, statistic: Statistic) -> Vec<(String, String)> {
     let methods = e.methods();
     let mut out = Vec::new();
     for fig in &FIGURES {
@@ -91,8 +150,8 @@ pub fn experiment_figures(e: &Experiment) -> Vec<(String, String)> {
             .enumerate()
             .filter_map(|(i, m)| {
                 let reference = REFERENCES.contains(&m.as_str());
-                let mut points = curve(e, m, fig.field);
-                points.retain(|p| p.mean.is_finite());
+                let mut points = curve(e, m, fig.field, statistic);
+                points.retain(|p| p.value.is_finite());
                 if reference {
                     points = points.pop().into_iter().collect();
                 }
@@ -110,7 +169,8 @@ pub fn experiment_figures(e: &Experiment) -> Vec<(String, String)> {
         let chart = Chart {
             title: format!("{} ({}): {}", e.name(), e.preset(), fig.what),
             subtitle: format!(
-                "mean ± standard error over {} trials{}",
+                "{} over {} trials{}",
+                statistic.describe(),
                 e.trials(),
                 if series.iter().any(|s| s.reference) {
                     "; dashed: references"
@@ -121,6 +181,7 @@ pub fn experiment_figures(e: &Experiment) -> Vec<(String, String)> {
             x_label: "DAgger iteration".into(),
             y_label: fig.what.into(),
             series,
+            log: statistic == Statistic::Geometric,
         };
         out.push((
             format!("{}_{}_{}.svg", e.name(), e.preset(), fig.suffix),
@@ -160,6 +221,8 @@ pub struct PlotArgs {
     pub dirs: Vec<PathBuf>,
     /// The folder to write the SVG files into (default: the first DIR).
     pub out: Option<PathBuf>,
+    /// What each line shows (default: the geometric mean with its interval).
+    pub statistic: Statistic,
 }
 
 /// Runs `dad plot`: writes every experiment's charts into the out folder (created if
@@ -176,7 +239,7 @@ pub fn run(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
         .map_err(|e| PlotError::Write(format!("{}: {e}", out.display())))?;
     let mut written: Vec<PathBuf> = Vec::new();
     for e in &experiments {
-        for (name, svg) in experiment_figures(e) {
+        for (name, svg) in experiment_figures(e, args.statistic) {
             let stem = name.trim_end_matches(".svg");
             let name = (1..)
                 .map(|n| match n {
@@ -198,11 +261,12 @@ pub fn run(args: &PlotArgs) -> Result<Vec<PathBuf>, PlotError> {
 mod tests {
     use super::*;
 
-    /// An experiment of the embedded cartpole config with `rows` (method, iteration, trial,
+    /// An experiment of the cartpole config with `rows` (method, iteration, trial,
     /// cost; test error NaN for the references).
     fn experiment(rows: &[(&str, usize, u32, f64)]) -> Experiment {
         let (cfg, source) =
-            crate::config::load_str("cartpole", crate::experiment::DEFAULT_CONFIG, &[]).unwrap();
+            crate::config::load_str("cartpole", include_str!("../../configs/cartpole.toml"), &[])
+                .unwrap();
         let spec = crate::config::validate::validate(cfg, &source).unwrap();
         Experiment {
             dir: PathBuf::from("results/cartpole"),
@@ -241,12 +305,36 @@ mod tests {
             ("dagger", 1, 0, 2.0),
             ("dagger", 1, 1, f64::NAN),
         ]);
-        let c = curve(&e, "dagger", |r| r.cost);
+        let c = curve(&e, "dagger", |r| r.cost, Statistic::Mean);
         assert_eq!(c.len(), 2);
-        assert_eq!((c[0].x, c[0].mean, c[0].stderr), (0.0, 2.0, 1.0));
-        // The NaN trial is left out: one value, no stderr.
-        assert_eq!(c[1].mean, 2.0);
-        assert!(c[1].stderr.is_nan());
+        assert_eq!(
+            (c[0].x, c[0].value, c[0].low, c[0].high),
+            (0.0, 2.0, 1.0, 3.0)
+        );
+        // The NaN trial is left out: one value, no band.
+        assert_eq!(c[1].value, 2.0);
+        assert!(c[1].low.is_nan() && c[1].high.is_nan());
+    }
+
+    #[test]
+    fn the_geometric_curve_is_not_set_by_one_capped_trial() {
+        // Nine trials at 100 and one capped at 1e6: the mean is 1e5 + 90, the geometric
+        // mean 10^2.4 ≈ 251, with an interval around it on the logs.
+        let mut rows: Vec<(&str, usize, u32, f64)> =
+            (0..9).map(|t| ("dagger", 0, t, 100.0)).collect();
+        rows.push(("dagger", 0, 9, 1e6));
+        let e = experiment(&rows);
+        let mean = curve(&e, "dagger", |r| r.cost, Statistic::Mean);
+        assert!((mean[0].value - 100_090.0).abs() < 1e-6);
+        let g = curve(&e, "dagger", |r| r.cost, Statistic::Geometric);
+        assert!(
+            (g[0].value - 10f64.powf(2.4)).abs() < 1e-9,
+            "{}",
+            g[0].value
+        );
+        assert!(g[0].low < g[0].value && g[0].value < g[0].high);
+        // The interval is symmetric on the logs: low · high = value².
+        assert!((g[0].low * g[0].high / (g[0].value * g[0].value) - 1.0).abs() < 1e-12);
     }
 
     #[test]
@@ -259,7 +347,7 @@ mod tests {
             ("expert", 0, 0, 50.0),
             ("zero", 0, 0, 400.0),
         ]);
-        let figs = experiment_figures(&e);
+        let figs = experiment_figures(&e, Statistic::Geometric);
         let names: Vec<&str> = figs.iter().map(|f| f.0.as_str()).collect();
         assert_eq!(
             names,

@@ -1,23 +1,118 @@
-//! The paper's claims, one row each per DaD preset found, judged by stated rules.
+//! The paper's claims, one row each per DaD preset found, judged by the rule of
+//! [`crate::verdict`] and the claim-specific rules stated in [`RULES`].
 //!
-//! Rule for a comparison claim ("DaD beats DAgger"): the final fresh cost (the returned
-//! policy on roll-outs no selection saw) of `dagger+dad` against `dagger`, paired by trial,
-//! two-sided Wilcoxon signed-rank test at α = 0.05. With fewer than 30 trials the verdict is
-//! **underpowered**, whatever the numbers. Otherwise: p < α and geometric mean ratio < 1 →
-//! **reproduced**, unless the same test against the null control `dagger_half` (the same
-//! split, no DaD) is not also significant in that direction → **split alone**; p < α and
-//! ratio > 1 → **reversed**; else **not reproduced**. A claim whose experiment is missing is
-//! **not testable**. The other claims' rules are stated in their rows.
+//! Every p-value a verdict reads enters one family, the whole table: they are adjusted
+//! together by Holm's method, and each row shows the raw and the adjusted value; the
+//! verdict reads the adjusted one. A number shown only for context (the Erratic's fresh
+//! cost, 3b's other learner) carries its raw p and no verdict.
 
 use std::fmt::Write as _;
 
 use super::{compare, fmt, p_value, Comparison, Experiment, ALPHA, MIN_TRIALS};
+use crate::stats::{holm, mcnemar, PairedOutcomes};
+use crate::verdict::{found_stable, Verdict, RULE};
 
-/// What a claim's row says.
-struct Judged {
-    measured: String,
-    verdict: String,
+/// The claim-specific rules, printed above the table.
+pub const RULES: &str = "A comparison claim (\"DaD beats DAgger\") is **reproduced** when `dagger+dad` is \
+    better than `dagger` and also better than the null control `dagger_half` (DaD's split with no DaD \
+    iterations); **split alone** when it beats `dagger` but not the null control; **reversed** when it is \
+    worse than `dagger`; otherwise **not reproduced** (with no practical or no significant difference). \
+    Where the preset holds nothing out (`dad.validation = \"train\"`) the null control is `dagger` itself \
+    and its test is n/a. 2b: the per-trial ratio dad/dagger is higher with actuation noise than without \
+    (paired by trial), testable only when 2a shows a gain. 3b: RFF against the linear learner on the \
+    helicopter, paired by trial, once with DAgger alone and once with DaD. 6a: a trial \"found a stable \
+    policy\" when some iteration's policy survived all its evaluation roll-outs; reproduced when `dagger` \
+    found one in at most half the trials and `dagger+dad` in more (McNemar on the discordant trials). \
+    6b: reproduced when DaD against DAgger shows no practical or no significant difference. 4: the \
+    held-out multi-step test error instead of cost. 5: both methods found a stable policy in ≥ 90 % of \
+    the trials (a count, no test).";
+
+/// One test a verdict reads: a paired comparison or a paired yes/no outcome.
+enum Test {
+    Cost(Comparison),
+    Stable(PairedOutcomes),
 }
+
+impl Test {
+    fn p(&self) -> f64 {
+        match self {
+            Test::Cost(c) => c.wilcoxon_p,
+            Test::Stable(s) => s.p,
+        }
+    }
+    fn n(&self) -> usize {
+        match self {
+            Test::Cost(c) => c.n,
+            Test::Stable(s) => s.n,
+        }
+    }
+}
+
+/// A test as a claim's row holds it, with the adjusted p filled in after the family is known.
+struct Tested {
+    label: String,
+    test: Test,
+    adjusted: f64,
+}
+
+impl Tested {
+    fn new(label: impl Into<String>, test: Test) -> Self {
+        Tested {
+            label: label.into(),
+            test,
+            adjusted: f64::NAN,
+        }
+    }
+    /// The cost verdict under the rule (a stable-outcome test has none: underpowered or not).
+    fn verdict(&self) -> Verdict {
+        match &self.test {
+            Test::Cost(c) => Verdict::of(c, self.adjusted),
+            Test::Stable(_) => Verdict::NoSignificantDifference,
+        }
+    }
+    /// `label ratio [lo, hi], W/L/T, p raw (Holm adj)`.
+    fn show(&self) -> String {
+        match &self.test {
+            Test::Cost(c) => format!(
+                "{} {} [{}, {}], {}/{}/{}, p {} (Holm {})",
+                self.label,
+                fmt(c.geometric_mean_ratio),
+                fmt(c.interval.0),
+                fmt(c.interval.1),
+                c.wins,
+                c.losses,
+                c.ties,
+                p_value(c.wilcoxon_p),
+                p_value(self.adjusted)
+            ),
+            Test::Stable(s) => format!(
+                "{} {}/{n}, {}/{n} (discordant {}, {}; McNemar p {} (Holm {}))",
+                self.label,
+                s.a,
+                s.b,
+                s.only_a,
+                s.only_b,
+                p_value(s.p),
+                p_value(self.adjusted),
+                n = s.n
+            ),
+        }
+    }
+}
+
+/// A claim's row before its verdict: the tests its verdict reads, context, and the rule.
+struct Row {
+    figure: &'static str,
+    says: &'static str,
+    preset: &'static str,
+    tests: Vec<Tested>,
+    /// Numbers shown for context, or why a test is missing.
+    context: Vec<String>,
+    decide: Decide,
+}
+
+/// A claim's verdict from its tests (adjusted p filled in).
+type Decide = fn(&[Tested]) -> String;
 
 /// Per-trial fresh costs.
 fn fresh(e: &Experiment, m: &str) -> Vec<f64> {
@@ -30,78 +125,83 @@ fn get<'a>(all: &'a [Experiment], name: &str, preset: &str) -> Option<&'a Experi
         .find(|e| e.name() == name && e.preset() == preset)
 }
 
-/// `ratio [lo, hi], W/L/T, p`.
-fn show(c: &Comparison) -> String {
-    format!(
-        "{} [{}, {}], {}/{}/{}, p {}",
-        fmt(c.geometric_mean_ratio),
-        fmt(c.interval.0),
-        fmt(c.interval.1),
-        c.wins,
-        c.losses,
-        c.ties,
-        p_value(c.wilcoxon_p)
-    )
+/// Whether the claim has enough trials (every test of the row).
+fn powered(tests: &[Tested]) -> bool {
+    !tests.is_empty() && tests.iter().all(|t| t.test.n() >= MIN_TRIALS)
 }
 
-/// Direction of a significant comparison: -1 better, +1 worse, 0 not significant.
-fn direction(c: &Comparison) -> i32 {
-    if c.wilcoxon_p < ALPHA && c.geometric_mean_ratio < 1.0 {
-        -1
-    } else if c.wilcoxon_p < ALPHA && c.geometric_mean_ratio > 1.0 {
-        1
-    } else {
-        0
+/// The not-reproduced verdict with its reason.
+fn not_reproduced(v: Verdict) -> String {
+    match v {
+        Verdict::NoPracticalDifference => "not reproduced (no practical difference)".into(),
+        _ => "not reproduced (no significant difference)".into(),
     }
 }
 
-/// The plain verdict of a comparison claim: underpowered below [`MIN_TRIALS`], else from
-/// [`direction`].
-fn verdict(c: &Comparison) -> &'static str {
-    if c.n < MIN_TRIALS {
-        return "underpowered";
+/// "DaD beats DAgger": tests[0] dad/dagger, tests[1] (if the preset splits) dad/dagger_half.
+fn decide_beats(t: &[Tested]) -> String {
+    if !powered(t) {
+        return "underpowered".into();
     }
-    match direction(c) {
-        -1 => "reproduced",
-        1 => "reversed",
-        _ => "not reproduced",
+    let main = t[0].verdict();
+    match main {
+        Verdict::Lower => match t.get(1).map(Tested::verdict) {
+            Some(Verdict::Lower) | None => "reproduced".into(),
+            Some(_) => "split alone".into(),
+        },
+        Verdict::Higher => "reversed".into(),
+        v => not_reproduced(v),
     }
 }
 
-/// "DaD beats DAgger" on experiment `name` (the module's rule).
-fn dad_beats_dagger(all: &[Experiment], name: &str, preset: &str) -> Judged {
-    let Some(e) = get(all, name, preset) else {
-        return missing(name);
+/// A one-test claim that B is better than A: reproduced / reversed / not reproduced.
+fn decide_lower(t: &[Tested]) -> String {
+    if !powered(t) {
+        return "underpowered".into();
+    }
+    match t[0].verdict() {
+        Verdict::Lower => "reproduced".into(),
+        Verdict::Higher => "reversed".into(),
+        v => not_reproduced(v),
+    }
+}
+
+fn comparison_row(
+    all: &[Experiment],
+    name: &'static str,
+    preset: &'static str,
+    figure: &'static str,
+    says: &'static str,
+) -> Row {
+    let mut row = Row {
+        figure,
+        says,
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: decide_beats,
     };
-    let c = compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"));
-    let half = e
-        .methods()
-        .iter()
-        .any(|m| m == "dagger_half")
-        .then(|| compare(&fresh(e, "dagger_half"), &fresh(e, "dagger+dad")));
-    let mut measured = format!("dad/dagger {}", show(&c));
-    if let Some(h) = &half {
-        let _ = write!(measured, "; dad/dagger_half {}", show(h));
+    let Some(e) = get(all, name, preset) else {
+        row.context.push(format!("no `{name}` result"));
+        return row;
+    };
+    row.tests.push(Tested::new(
+        "dad/dagger",
+        Test::Cost(compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"))),
+    ));
+    if !e.splits() {
+        row.context
+            .push("dad/dagger_half n/a: no split (the null control is dagger)".into());
+    } else if e.methods().iter().any(|m| m == "dagger_half") {
+        row.tests.push(Tested::new(
+            "dad/dagger_half",
+            Test::Cost(compare(&fresh(e, "dagger_half"), &fresh(e, "dagger+dad"))),
+        ));
+    } else {
+        row.context
+            .push("dad/dagger_half: no null control in this run".into());
     }
-    let split_alone = c.n >= MIN_TRIALS
-        && direction(&c) == -1
-        && half.as_ref().is_some_and(|h| direction(h) != -1);
-    Judged {
-        measured,
-        verdict: if split_alone {
-            "split alone"
-        } else {
-            verdict(&c)
-        }
-        .into(),
-    }
-}
-
-fn missing(name: &str) -> Judged {
-    Judged {
-        measured: format!("no `{name}` result"),
-        verdict: "not testable".into(),
-    }
+    row
 }
 
 /// Per-trial dad / dagger of the fresh costs.
@@ -114,241 +214,306 @@ fn ratios(e: &Experiment) -> Vec<f64> {
 }
 
 /// 2b: DaD's gain is smaller with actuation noise than without (2a).
-fn smaller_gain_with_noise(all: &[Experiment], preset: &str) -> Judged {
+fn smaller_gain_with_noise(all: &[Experiment], preset: &'static str) -> Row {
+    let mut row = Row {
+        figure: "2b",
+        says: "… with less gain under actuation noise",
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: |t| {
+            if !powered(t) {
+                return "underpowered".into();
+            }
+            if t[0].verdict() != Verdict::Lower {
+                return "not testable (no gain without noise)".into();
+            }
+            match t[1].verdict() {
+                Verdict::Higher => "reproduced".into(),
+                v => not_reproduced(v),
+            }
+        },
+    };
     let (Some(a), Some(b)) = (
         get(all, "cartpole", preset),
         get(all, "cartpole_control_noise", preset),
     ) else {
-        return missing("cartpole / cartpole_control_noise");
+        row.context
+            .push("no `cartpole` / `cartpole_control_noise` result".into());
+        return row;
     };
-    let gain_a = compare(&fresh(a, "dagger"), &fresh(a, "dagger+dad"));
+    row.tests.push(Tested::new(
+        "dad/dagger without noise",
+        Test::Cost(compare(&fresh(a, "dagger"), &fresh(a, "dagger+dad"))),
+    ));
     // Paired by trial index (the same seeds): is dad/dagger higher with noise?
-    let c = crate::stats::paired(&ratios(a), &ratios(b));
-    let measured = format!(
-        "dad/dagger without noise {}, with noise {}; with-noise ratio higher in {}/{} trials, p {}",
-        fmt(gain_a.geometric_mean_ratio),
-        fmt(compare(&fresh(b, "dagger"), &fresh(b, "dagger+dad")).geometric_mean_ratio),
-        c.losses,
-        c.n,
-        p_value(c.wilcoxon_p)
-    );
-    let verdict = if gain_a.n < MIN_TRIALS {
-        "underpowered"
-    } else if direction(&gain_a) != -1 {
-        "not testable (no gain without noise)"
-    } else if c.wilcoxon_p < ALPHA && c.geometric_mean_ratio > 1.0 {
-        "reproduced"
-    } else {
-        "not reproduced"
-    };
-    Judged {
-        measured,
-        verdict: verdict.into(),
-    }
+    row.tests.push(Tested::new(
+        "(dad/dagger with noise)/(without)",
+        Test::Cost(compare(&ratios(a), &ratios(b))),
+    ));
+    row
 }
 
-/// 3b: RFF beats the linear learner on the helicopter (DaD's models; paired by trial, the
+/// 3b: RFF beats the linear learner on the helicopter, with `method` (paired by trial: the
 /// same seeds give the same initial data and evaluation roll-outs).
-fn rff_beats_linear(all: &[Experiment], preset: &str) -> Judged {
+fn rff_beats_linear(
+    all: &[Experiment],
+    preset: &'static str,
+    method: &'static str,
+    figure: &'static str,
+) -> Row {
+    let mut row = Row {
+        figure,
+        says: "RFF beats the linear learner on the helicopter",
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: decide_lower,
+    };
     let (Some(rff), Some(lin)) = (
         get(all, "helicopter", preset),
         get(all, "helicopter_linear", preset),
     ) else {
-        return missing("helicopter / helicopter_linear");
+        row.context
+            .push("no `helicopter` / `helicopter_linear` result".into());
+        return row;
     };
-    let c = compare(&fresh(lin, "dagger+dad"), &fresh(rff, "dagger+dad"));
-    let d = compare(&fresh(lin, "dagger"), &fresh(rff, "dagger"));
-    Judged {
-        measured: format!("rff/linear with DaD {}; without {}", show(&c), show(&d)),
-        verdict: verdict(&c).into(),
-    }
+    row.tests.push(Tested::new(
+        "rff/linear",
+        Test::Cost(compare(&fresh(lin, method), &fresh(rff, method))),
+    ));
+    row
 }
 
-/// Trials in which some iteration's policy survived every evaluation roll-out.
-fn found_stable(e: &Experiment, method: &str) -> Vec<bool> {
-    let mut out = vec![false; e.trials()];
-    for r in e.rows.iter().filter(|r| r.method == method) {
-        if r.stable_fraction >= 1.0 {
-            if let Some(v) = out.get_mut(r.trial as usize) {
-                *v = true;
-            }
-        }
-    }
-    out
+/// Stable-policy outcomes of `dagger` (A) and `dagger+dad` (B).
+fn stable_outcomes(e: &Experiment) -> PairedOutcomes {
+    mcnemar(
+        &found_stable(&e.rows, "dagger", e.trials()),
+        &found_stable(&e.rows, "dagger+dad", e.trials()),
+    )
 }
 
 /// 6a: with random exploration DAgger alone often finds no stable policy (and DaD does).
-fn dagger_unstable_random(all: &[Experiment], preset: &str) -> Judged {
+fn dagger_unstable_random(all: &[Experiment], preset: &'static str) -> Row {
+    let mut row = Row {
+        figure: "6a",
+        says: "with random exploration DAgger-only often finds no stable policy",
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: |t| {
+            if !powered(t) {
+                return "underpowered".into();
+            }
+            let Test::Stable(s) = &t[0].test else {
+                return "not testable".into();
+            };
+            if 2 * s.a <= s.n && s.only_b > s.only_a && t[0].adjusted < ALPHA {
+                "reproduced".into()
+            } else {
+                "not reproduced".into()
+            }
+        },
+    };
     let Some(e) = get(all, "helicopter_random_explore", preset) else {
-        return missing("helicopter_random_explore");
+        row.context
+            .push("no `helicopter_random_explore` result".into());
+        return row;
     };
-    let (a, b) = (found_stable(e, "dagger"), found_stable(e, "dagger+dad"));
-    let n = a.len();
-    let count = |v: &[bool]| v.iter().filter(|x| **x).count();
-    let only_dad = a.iter().zip(&b).filter(|(x, y)| !**x && **y).count();
-    let only_dagger = a.iter().zip(&b).filter(|(x, y)| **x && !**y).count();
-    let p = crate::stats::sign_test(only_dad, only_dagger);
-    let verdict = if n < MIN_TRIALS {
-        "underpowered"
-    } else if 2 * count(&a) <= n && only_dad > only_dagger && p < ALPHA {
-        "reproduced"
-    } else {
-        "not reproduced"
-    };
-    Judged {
-        measured: format!(
-            "found a stable policy: dagger {}/{n}, dagger+dad {}/{n} (only dad {only_dad}, only dagger {only_dagger}, sign p {})",
-            count(&a),
-            count(&b),
-            p_value(p)
-        ),
-        verdict: verdict.into(),
-    }
+    row.tests.push(Tested::new(
+        "found a stable policy: dagger, dagger+dad",
+        Test::Stable(stable_outcomes(e)),
+    ));
+    row
 }
 
 /// 6b: without exploration roll-outs DaD makes no significant difference.
-fn no_difference_without_exploration(all: &[Experiment], preset: &str) -> Judged {
+fn no_difference_without_exploration(all: &[Experiment], preset: &'static str) -> Row {
+    let mut row = Row {
+        figure: "6b",
+        says: "without exploration roll-outs DaD brings no significant gain",
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: |t| {
+            if !powered(t) {
+                return "underpowered".into();
+            }
+            match t[0].verdict() {
+                Verdict::NoPracticalDifference | Verdict::NoSignificantDifference => {
+                    "reproduced".into()
+                }
+                Verdict::Lower => "not reproduced (DaD better)".into(),
+                _ => "not reproduced (DaD worse)".into(),
+            }
+        },
+    };
     let Some(e) = get(all, "helicopter_no_explore", preset) else {
-        return missing("helicopter_no_explore");
+        row.context.push("no `helicopter_no_explore` result".into());
+        return row;
     };
-    let c = compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"));
-    let verdict = if c.n < MIN_TRIALS {
-        "underpowered"
-    } else if direction(&c) == 0 {
-        "reproduced"
-    } else {
-        "not reproduced"
-    };
-    Judged {
-        measured: format!("dad/dagger {}", show(&c)),
-        verdict: verdict.into(),
-    }
+    row.tests.push(Tested::new(
+        "dad/dagger",
+        Test::Cost(compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"))),
+    ));
+    row
 }
 
 /// 4: on the Erratic DaD gives a better forward model (held-out multi-step test error).
-fn better_forward_model(all: &[Experiment], preset: &str) -> Judged {
+fn better_forward_model(all: &[Experiment], preset: &'static str) -> Row {
+    let mut row = Row {
+        figure: "4",
+        says: "on the Erratic DaD gives a better forward model",
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: decide_lower,
+    };
     let Some(e) = get(all, "erratic", preset) else {
-        return missing("erratic");
+        row.context.push("no `erratic` result".into());
+        return row;
     };
     let test = |m: &str| e.finals(m, |r| r.test_error);
-    let c = compare(&test("dagger"), &test("dagger+dad"));
+    row.tests.push(Tested::new(
+        "test error dad/dagger",
+        Test::Cost(compare(&test("dagger"), &test("dagger+dad"))),
+    ));
     let cost = compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"));
-    Judged {
-        measured: format!(
-            "test error dad/dagger {}; fresh cost {}",
-            show(&c),
-            show(&cost)
-        ),
-        verdict: verdict(&c).into(),
-    }
+    row.context.push(format!(
+        "context: fresh cost dad/dagger {} [{}, {}], raw p {}",
+        fmt(cost.geometric_mean_ratio),
+        fmt(cost.interval.0),
+        fmt(cost.interval.1),
+        p_value(cost.wilcoxon_p)
+    ));
+    row
 }
 
 /// 5: on the Baxter arm both methods reach a stable policy (the gain is small).
-fn both_stable_baxter(all: &[Experiment], preset: &str) -> Judged {
+fn both_stable_baxter(all: &[Experiment], preset: &'static str) -> Row {
+    let mut row = Row {
+        figure: "5",
+        says: "on the Baxter arm both reach a stable policy (small gain)",
+        preset,
+        tests: Vec::new(),
+        context: Vec::new(),
+        decide: |_| String::new(),
+    };
     let Some(e) = get(all, "baxter", preset) else {
-        return missing("baxter");
+        row.context.push("no `baxter` result".into());
+        row.decide = |_| "not testable".into();
+        return row;
     };
-    let (a, b) = (found_stable(e, "dagger"), found_stable(e, "dagger+dad"));
-    let n = a.len();
-    let count = |v: &[bool]| v.iter().filter(|x| **x).count();
+    let s = stable_outcomes(e);
     let c = compare(&fresh(e, "dagger"), &fresh(e, "dagger+dad"));
+    row.context.push(format!(
+        "found a stable policy: dagger {}/{n}, dagger+dad {}/{n}; context: fresh cost dad/dagger {} [{}, {}], raw p {}",
+        s.a,
+        s.b,
+        fmt(c.geometric_mean_ratio),
+        fmt(c.interval.0),
+        fmt(c.interval.1),
+        p_value(c.wilcoxon_p),
+        n = s.n
+    ));
     // Both "reach a stable policy": in at least 90 % of the trials each.
-    let verdict = if n < MIN_TRIALS {
-        "underpowered"
-    } else if 10 * count(&a) >= 9 * n && 10 * count(&b) >= 9 * n {
-        "reproduced"
+    row.decide = if s.n < MIN_TRIALS {
+        |_| "underpowered".into()
+    } else if 10 * s.a >= 9 * s.n && 10 * s.b >= 9 * s.n {
+        |_| "reproduced".into()
     } else {
-        "not reproduced"
+        |_| "not reproduced".into()
     };
-    Judged {
-        measured: format!(
-            "found a stable policy: dagger {}/{n}, dagger+dad {}/{n}; dad/dagger fresh cost {}",
-            count(&a),
-            count(&b),
-            show(&c)
-        ),
-        verdict: verdict.into(),
-    }
+    row
 }
 
-/// The claims table, one row per claim and preset present.
-pub fn render(all: &[Experiment]) -> String {
-    let mut presets: Vec<&str> = all.iter().map(|e| e.preset()).collect();
-    presets.sort_unstable();
-    presets.dedup();
-    let mut s = String::from("## Claims of the paper\n\n");
-    s.push_str(
-        "Verdict rule: the final fresh cost of `dagger+dad` against `dagger`, paired by trial, two-sided \
-         Wilcoxon signed-rank test at α = 0.05; fewer than 30 trials → underpowered; p < α and geometric mean \
-         ratio < 1 → reproduced, but **split alone** when the same test against the null control `dagger_half` \
-         (DaD's split, no DaD iterations) is not also significant; p < α and ratio > 1 → reversed; otherwise not \
-         reproduced. 2b: the per-trial log ratio is higher with noise (Wilcoxon, paired by trial), testable only \
-         when 2a shows a gain. 3b: DaD's fresh cost with RFF against linear, paired by trial. 6a: a trial \"found a \
-         stable policy\" when some iteration's policy survived all its evaluation roll-outs; reproduced when \
-         `dagger` found one in at most half the trials and `dagger+dad` in significantly more (sign test on the \
-         discordant trials). 6b: reproduced when the test finds no significant difference. 4: held-out \
-         multi-step test error instead of cost. 5: both methods found a stable policy in ≥ 90 % of the trials.\n\n",
-    );
-    s.push_str(
-        "| figure | the paper says | preset | measured | verdict |\n|---|---|---|---|---|\n",
-    );
-    type Judge = fn(&[Experiment], &str) -> Judged;
-    let rows: [(&str, &str, Judge); 9] = [
-        (
+/// Every claim's row for `preset`, in the paper's order.
+fn rows(all: &[Experiment], preset: &'static str) -> Vec<Row> {
+    vec![
+        comparison_row(
+            all,
+            "cartpole",
+            preset,
             "2a",
             "DAgger+DaD beats DAgger-only on the cartpole swing-up",
-            |a, p| dad_beats_dagger(a, "cartpole", p),
         ),
-        (
+        comparison_row(
+            all,
+            "cartpole_rff",
+            preset,
             "2a (RFF)",
             "… judged with a learner that can swing the pole up (RFF, `configs/cartpole_rff.toml`)",
-            |a, p| dad_beats_dagger(a, "cartpole_rff", p),
         ),
-        (
-            "2b",
-            "… with less gain under actuation noise",
-            smaller_gain_with_noise,
-        ),
-        (
+        smaller_gain_with_noise(all, preset),
+        comparison_row(
+            all,
+            "helicopter",
+            preset,
             "3a",
             "DAgger+DaD beats DAgger-only dramatically on the helicopter (RFF)",
-            |a, p| dad_beats_dagger(a, "helicopter", p),
         ),
-        (
-            "3b",
-            "RFF beats the linear learner on the helicopter",
-            rff_beats_linear,
-        ),
-        (
-            "6a",
-            "with random exploration DAgger-only often finds no stable policy",
-            dagger_unstable_random,
-        ),
-        (
-            "6b",
-            "without exploration roll-outs DaD brings no significant gain",
-            no_difference_without_exploration,
-        ),
-        (
-            "4",
-            "on the Erratic DaD gives a better forward model",
-            better_forward_model,
-        ),
-        (
-            "5",
-            "on the Baxter arm both reach a stable policy (small gain)",
-            both_stable_baxter,
-        ),
-    ];
-    for preset in presets {
-        for (figure, says, judge) in rows {
-            let j = judge(all, preset);
-            let _ = writeln!(
-                s,
-                "| {figure} | {says} | {preset} | {} | **{}** |",
-                j.measured, j.verdict
-            );
-        }
+        rff_beats_linear(all, preset, "dagger", "3b (DAgger alone)"),
+        rff_beats_linear(all, preset, "dagger+dad", "3b (with DaD)"),
+        dagger_unstable_random(all, preset),
+        no_difference_without_exploration(all, preset),
+        better_forward_model(all, preset),
+        both_stable_baxter(all, preset),
+    ]
+}
+
+/// The presets of `all`, sorted.
+fn presets(all: &[Experiment]) -> Vec<&'static str> {
+    let mut presets: Vec<&'static str> = all.iter().map(|e| e.preset()).collect();
+    presets.sort_unstable();
+    presets.dedup();
+    presets
+}
+
+/// The claims table, one row per claim and preset present, its p-values Holm-adjusted as
+/// one family.
+pub fn render(all: &[Experiment]) -> String {
+    let mut table: Vec<Row> = presets(all)
+        .into_iter()
+        .flat_map(|p| rows(all, p))
+        .collect();
+    let raw: Vec<f64> = table
+        .iter()
+        .flat_map(|r| r.tests.iter().map(|t| t.test.p()))
+        .collect();
+    let mut adjusted = holm(&raw).into_iter();
+    for t in table.iter_mut().flat_map(|r| r.tests.iter_mut()) {
+        t.adjusted = adjusted.next().unwrap_or(f64::NAN);
+    }
+    let mut s = String::from("## Claims of the paper\n\n");
+    let _ = writeln!(
+        s,
+        "Verdict rule: {RULE}. The family of the Holm adjustment is every p-value below that a verdict \
+         reads ({} tests). {RULES}\n",
+        raw.iter().filter(|p| !p.is_nan()).count()
+    );
+    s.push_str(
+        "| figure | the paper says | preset | measured: ratio [95 %], W/L/T, p (Holm) | verdict |\n|---|---|---|---|---|\n",
+    );
+    for r in &table {
+        let measured: Vec<String> = r
+            .tests
+            .iter()
+            .map(Tested::show)
+            .chain(r.context.iter().cloned())
+            .collect();
+        let verdict = if r.tests.is_empty() && r.context.iter().any(|c| c.starts_with("no `")) {
+            "not testable".to_string()
+        } else {
+            (r.decide)(&r.tests)
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | **{verdict}** |",
+            r.figure,
+            r.says,
+            r.preset,
+            measured.join("; ")
+        );
     }
     s
 }

@@ -80,19 +80,12 @@ impl Experiment {
     }
     /// The final iteration's value of `field` per trial for `method`, in trial order.
     pub fn finals(&self, method: &str, field: fn(&Row) -> f64) -> Vec<f64> {
-        let last = self
-            .rows
-            .iter()
-            .filter(|r| r.method == method)
-            .map(|r| r.iteration)
-            .max();
-        let mut rows: Vec<&Row> = self
-            .rows
-            .iter()
-            .filter(|r| r.method == method && Some(r.iteration) == last)
-            .collect();
-        rows.sort_by_key(|r| r.trial);
-        rows.into_iter().map(field).collect()
+        crate::verdict::finals(&self.rows, method, field)
+    }
+    /// Whether DaD held trajectories out (`dad.validation = "holdout"`): without a split the
+    /// null control `dagger_half` is `dagger` itself, and its columns are "n/a".
+    pub fn splits(&self) -> bool {
+        self.config.dad.validation() == crate::dad::Validation::Holdout
     }
     /// Number of trials.
     pub fn trials(&self) -> usize {

@@ -11,100 +11,34 @@ use std::fmt::Write as _;
 
 pub use load::{find, Experiment, ReportError, Row};
 
-use crate::stats::{geometric_ratio_interval, mean, paired, stderr};
-
-/// Trials a verdict needs; fewer give "underpowered".
-pub const MIN_TRIALS: usize = 30;
-/// Significance level of every test.
-pub const ALPHA: f64 = 0.05;
+use crate::stats::{mean, paired, stderr, Paired};
+pub use crate::verdict::{fmt, p_value, ALPHA, MIN_TRIALS};
 
 /// A per-trial value of a row.
 pub type Field = fn(&Row) -> f64;
 
 /// The paired comparison of method `b` against `a` on one field (lower is better).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Comparison {
-    /// Pairs.
-    pub n: usize,
-    /// mean(b) / mean(a).
-    pub ratio_of_means: f64,
-    /// Geometric mean of the per-trial ratios b/a.
-    pub geometric_mean_ratio: f64,
-    /// Its 95 % interval (t on the logs).
-    pub interval: (f64, f64),
-    /// Trials where b is lower, higher, equal.
-    pub wins: usize,
-    /// Trials where b is higher.
-    pub losses: usize,
-    /// Trials where they are equal.
-    pub ties: usize,
-    /// Two-sided sign test.
-    pub sign_p: f64,
-    /// Two-sided Wilcoxon signed-rank test.
-    pub wilcoxon_p: f64,
-}
+pub type Comparison = Paired;
 
-/// Compares the per-trial values `b` against `a`.
+/// Compares the per-trial values `b` against `a` ([`crate::stats::paired`]).
 pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
-    let p = paired(a, b);
-    Comparison {
-        n: p.n,
-        ratio_of_means: p.ratio_of_means,
-        geometric_mean_ratio: p.geometric_mean_ratio,
-        interval: geometric_ratio_interval(a, b),
-        wins: p.wins,
-        losses: p.losses,
-        ties: p.n - p.wins - p.losses,
-        sign_p: p.sign_p,
-        wilcoxon_p: p.wilcoxon_p,
-    }
+    paired(a, b)
 }
 
-impl Comparison {
-    /// `ratio 0.95 [0.90, 1.01], 20/8/2, sign p 0.036, Wilcoxon p 0.012` for tables.
-    pub fn cells(&self) -> [String; 5] {
-        [
-            fmt(self.ratio_of_means),
-            format!(
-                "{} [{}, {}]",
-                fmt(self.geometric_mean_ratio),
-                fmt(self.interval.0),
-                fmt(self.interval.1)
-            ),
-            format!("{}/{}/{}", self.wins, self.losses, self.ties),
-            p_value(self.sign_p),
-            p_value(self.wilcoxon_p),
-        ]
-    }
-}
-
-/// Four significant digits, or the value's own form when not finite.
-pub fn fmt(v: f64) -> String {
-    if !v.is_finite() {
-        return crate::output::num(v);
-    }
-    let a = v.abs();
-    if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        format!("{v:.3e}")
-    } else {
-        let digits = if a >= 1.0 {
-            (3 - a.log10().floor() as i32).max(0)
-        } else if a == 0.0 {
-            0
-        } else {
-            3 - a.log10().floor() as i32
-        };
-        format!("{v:.*}", digits as usize)
-    }
-}
-
-/// A p-value for tables: `<0.001` below that.
-pub fn p_value(p: f64) -> String {
-    if p < 1e-3 {
-        "<0.001".into()
-    } else {
-        format!("{p:.3}")
-    }
+/// `ratio of means, geometric mean [95 %], W/L/T, sign p, Wilcoxon p` cells for tables.
+fn cells(c: &Comparison) -> [String; 5] {
+    [
+        fmt(c.ratio_of_means),
+        format!(
+            "{} [{}, {}]",
+            fmt(c.geometric_mean_ratio),
+            fmt(c.interval.0),
+            fmt(c.interval.1)
+        ),
+        format!("{}/{}/{}", c.wins, c.losses, c.ties),
+        p_value(c.sign_p),
+        p_value(c.wilcoxon_p),
+    ]
 }
 
 /// mean ± stderr of `v`.
@@ -137,7 +71,7 @@ pub fn render_with(experiments: &[Experiment], figures: &[Vec<String>]) -> Strin
          cost every verdict uses; **best-so-far** is the same policy on the roll-outs that chose it (optimistic); \
          **stable** is the share of the last iteration's evaluation roll-outs that neither crashed nor diverged. \
          Ratios are B / A (below 1: B is better), the geometric mean of per-trial ratios with a 95 % t interval on \
-         the logs, W/L/T = B's wins/losses/ties.\n",
+         the logs, W/L/T = B's wins/losses/ties; every Wilcoxon test is on the per-trial log ratios.\n",
         experiments.len()
     );
     s.push_str(&claims::render(experiments));
@@ -168,6 +102,9 @@ fn overview(experiments: &[Experiment]) -> String {
             }
         };
         let ratio = |a: &str| {
+            if a == "dagger_half" && !e.splits() {
+                return "n/a: no split".to_string();
+            }
             if !(methods.iter().any(|x| x == a) && methods.iter().any(|x| x == "dagger+dad")) {
                 return "-".to_string();
             }
@@ -265,7 +202,9 @@ fn section(s: &mut String, e: &Experiment) {
         ("expert", "dagger"),
         ("expert", "dagger+dad"),
     ] {
-        if has(a) && has(b) {
+        // Without a split `dagger_half` is `dagger`: its comparisons would be duplicates.
+        let duplicate = (a == "dagger_half" || b == "dagger_half") && !e.splits();
+        if has(a) && has(b) && !duplicate {
             pairs.push((a, b));
         }
     }
@@ -283,7 +222,7 @@ fn section(s: &mut String, e: &Experiment) {
             if xa.iter().all(|v| v.is_nan()) || xb.iter().all(|v| v.is_nan()) {
                 continue;
             }
-            let c = compare(&xa, &xb).cells();
+            let c = cells(&compare(&xa, &xb));
             let _ = writeln!(
                 s,
                 "| {b} vs {a} | {what} | {} | {} | {} | {} | {} |",
@@ -359,6 +298,8 @@ pub struct ReportArgs {
     pub dirs: Vec<std::path::PathBuf>,
     /// The Markdown file to write (default: REPORT.md in the first folder).
     pub out: Option<std::path::PathBuf>,
+    /// What the figures' lines show (default: the geometric mean with its interval).
+    pub statistic: crate::plot::Statistic,
 }
 
 /// Runs `dad report`: writes the report and its figures (SVG, beside it), returns its path.
@@ -382,12 +323,13 @@ pub fn run(args: &ReportArgs) -> Result<std::path::PathBuf, ReportError> {
     // The figures beside the report (`dad plot`'s charts), then the report that links them,
     // written last: the old report goes first, so a report on disk always comes with every
     // figure it links (a failed or killed write leaves no report, and a re-run redoes it).
-    crate::store::fsio::remove_if_present(&out)
+    std::fs::create_dir_all(&dir)
+        .and_then(|()| crate::store::fsio::remove_if_present(&out))
         .map_err(|e| ReportError::Write(format!("{}: {e}", out.display())))?;
     let mut figures = Vec::new();
     for e in &experiments {
         let mut names = Vec::new();
-        for (file, svg) in crate::plot::experiment_figures(e) {
+        for (file, svg) in crate::plot::experiment_figures(e, args.statistic) {
             crate::store::write_atomic(&dir, &file, svg.as_bytes()).map_err(|err| {
                 ReportError::Write(format!("{}: {err}", dir.join(&file).display()))
             })?;

@@ -146,12 +146,11 @@ pub fn write(
     result: &RunResult,
     save_trajectories: bool,
 ) -> Result<(), StoreError> {
-    let name = &spec.config.experiment.name;
     let mut files = vec![
         (CONFIG, spec.resolved_toml.clone()),
         ("trials.csv", output::trials_csv(&result.records)),
         ("curves.csv", output::curves_csv(result)),
-        ("summary.txt", output::summary(result, name)),
+        ("summary.txt", output::summary(result, spec)),
     ];
     if save_trajectories {
         let (n, m) = (spec.system.observed_dim(), spec.system.control_dim());

@@ -12,8 +12,10 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+mod summary;
+
 pub use super::projection::{FitSection, ProjectionError, StateProjection};
-use super::{num, write_folder, DataArgs, SummaryLine};
+use super::{write_folder, DataArgs};
 use crate::check::Invalid;
 use crate::config::load::{load_str_as, ConfigError};
 use crate::dad::{multistep_error, Dad, DadResult, FitKind, Fitter, Projection};
@@ -23,13 +25,16 @@ use crate::learn::{FitError, Model};
 use crate::model_file::{ModelFile, ModelFileError};
 use crate::registry::LearnerConfig;
 use crate::rng::{stream, Purpose, TrialRng};
-use crate::table::{self, Num};
 use crate::trajio::{Columns, Split, TrajectoryFile};
+pub use summary::{fit_csv, summary_csv, summary_text};
 
-/// The `dad fit` defaults: the authors' DaD demo (`dad.preset = "authors"`: scikit-learn's
-/// ridge, α = 1e-4 on the raw weights with an unpenalised intercept, 25 DaD iterations, half
-/// of the training trajectories held out for validation when the data marks none, their
-/// offset error). `[learner.ridge]` is replaced by `--learner NAME`.
+/// The `dad fit` defaults: this project's DaD (`dad.preset = "aligned"`), which selects its
+/// model by the aligned multi-step error with the initial model among the candidates, so
+/// the model it returns is never worse than the plain fit on the selection set (the
+/// training trajectories, or those the data marks `validation`); the authors' demo values
+/// otherwise (ridge α = 1e-4 with an unpenalised intercept, 25 DaD iterations).
+/// `--set dad.preset='"authors"'` runs the authors' DaD exactly (a seeded half held out,
+/// their offset error, the raw penalty). `[learner.ridge]` is replaced by `--learner NAME`.
 pub const DEFAULT_CONFIG: &str = r#"# dad fit defaults; change with --learner NAME and --set KEY=VALUE.
 [fit]
 seed = 0
@@ -39,7 +44,7 @@ alpha = 1e-4
 standardize = true
 
 [dad]
-preset = "authors"
+preset = "aligned"
 iterations = 25
 power_filter = 1.0
 error_filter = 1.5
@@ -400,87 +405,6 @@ fn fit_sets(
     })
 }
 
-/// One `fit.csv` row.
-#[derive(Serialize, Default)]
-struct FitLine {
-    iteration: usize,
-    generated: usize,
-    kept: usize,
-    dataset_size: usize,
-    validation_error: Num,
-    validation_aligned_error: Num,
-}
-
-/// `fit.csv`: one row per DaD iteration (0 = the initial model).
-pub fn fit_csv(r: &DadResult) -> String {
-    table::csv(r.iterations.iter().map(|it| FitLine {
-        iteration: it.iteration,
-        generated: it.generated,
-        kept: it.kept,
-        dataset_size: it.dataset_size,
-        validation_error: Num(it.validation_error),
-        validation_aligned_error: Num(it.validation_aligned_error),
-    }))
-}
-
-/// `summary.csv`: `model,set,trajectories,error`.
-pub fn summary_csv(rows: &[SummaryRow]) -> String {
-    table::csv(rows.iter().map(|r| SummaryLine {
-        model: r.model,
-        set: r.set,
-        trajectories: r.trajectories,
-        error: Num(r.error),
-    }))
-}
-
-/// The printed summary.
-pub fn summary_text(o: &FitOutcome, learner: &str, label: &str, n_x: usize, n_u: usize) -> String {
-    let err = |model: &str, set: &str| {
-        o.summary
-            .iter()
-            .find(|r| r.model == model && r.set == set)
-            .map_or(f64::NAN, |r| r.error)
-    };
-    let mut s = format!(
-        "dad fit {label}: {} trajectories ({} train, {} validation, {} test), n = {n_x}, m = {n_u}, learner {learner}\n",
-        o.train.len() + o.validation.len() + o.test.len(),
-        o.train.len(),
-        o.validation.len(),
-        o.test.len(),
-    );
-    s.push_str(&format!(
-        "validation trajectories: {}\n",
-        o.validation_source
-    ));
-    let last = o.dad.iterations.last();
-    s.push_str(&format!(
-        "DaD: {} iterations, {} pairs at the end, selected iteration {}\n",
-        o.dad.iterations.len().saturating_sub(1),
-        last.map_or(0, |i| i.dataset_size),
-        o.dad.best_iteration
-    ));
-    s.push_str("multi-step error   initial        dad            dad / initial\n");
-    for set in ["train", "validation", "test"] {
-        let (a, b) = (err("initial", set), err("dad", set));
-        s.push_str(&format!(
-            "  {set:<16} {:<14} {:<14} {}\n",
-            short(a),
-            short(b),
-            short(b / a)
-        ));
-    }
-    s
-}
-
-/// Six significant digits for the printed table (the CSV files keep every digit).
-fn short(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.6}")
-    } else {
-        num(v)
-    }
-}
-
 /// `dad fit` arguments.
 #[derive(Debug, Clone, Default)]
 pub struct FitArgs {
@@ -576,6 +500,7 @@ pub fn run(args: FitArgs) -> Result<String, Error> {
         summary_text(
             &outcome,
             cfg.learner.name(),
+            cfg.dad.preset,
             &label,
             file.state_dim(),
             file.control_dim()
