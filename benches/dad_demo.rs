@@ -1,4 +1,4 @@
-//! The authors' DaD demo job (REFERENCES.md, `dad::demo`): 50 cartpole trajectories × 50
+//! The authors' DaD demo job (docs/method.md, `dad::demo`): 50 cartpole trajectories × 50
 //! steps, 25 for DaD's training and 25 for validation (the seeded half `dad fit` holds out),
 //! ridge α = 1e-4 with an unpenalised intercept, 25 DaD iterations. Their Python takes
 //! about 0.35 s for the DaD call; the target here is under 3.5 ms.

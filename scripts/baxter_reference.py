@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent reference numbers for the Baxter left arm, read straight from the URDF.
 
-Usage: python3 scripts/baxter_reference.py ../shared/data/baxter.urdf
+Usage: python3 scripts/baxter_reference.py [tests/fixtures/baxter/baxter.urdf]
 
 Pure standard library (no numpy). Walks the URDF tree from `torso` through every
 joint (fixed ones included) at the zero configuration and prints the numbers that
@@ -100,4 +100,4 @@ def main(path):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "../shared/data/baxter.urdf")
+    main(sys.argv[1] if len(sys.argv) > 1 else "tests/fixtures/baxter/baxter.urdf")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""High-precision cartpole trajectories from the equations of REFERENCES.md.
+"""High-precision cartpole trajectories from the equations of docs/systems.md.
 
 Usage: python3 scripts/cartpole_reference.py > tests/fixtures/cartpole_reference.csv
 

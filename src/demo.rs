@@ -1,4 +1,4 @@
-//! The authors' DaD demo job (REFERENCES.md), rebuilt for the benchmark, the `dad fit`
+//! The authors' DaD demo job (docs/method.md, "The authors' demo job"), rebuilt for the benchmark, the `dad fit`
 //! timing and the tests: 50 cartpole trajectories × 50 steps, half for DaD's training and
 //! half for validation, ridge α = 1e-4 with an intercept, 25 DaD iterations.
 //!

@@ -1,4 +1,4 @@
-//! The cartpole against trajectories computed from the equations of REFERENCES.md at 50
+//! The cartpole against trajectories computed from the equations of docs/systems.md at 50
 //! significant digits (`scripts/cartpole_reference.py`, stored in
 //! `tests/fixtures/cartpole_reference.csv`): the same RK4 scheme as the authors' simulator,
 //! without round-off. dad's noise-free steps must stay within 1e-9 of them, and the lane

@@ -1,4 +1,4 @@
-//! DaD with the `authors` preset is the authors' algorithm (REFERENCES.md, "Data as
+//! DaD with the `authors` preset is the authors' algorithm (docs/method.md, "DaD, the authors' algorithm"; "Data as
 //! Demonstrator for control: the authors' algorithm, exactly"), checked iteration by
 //! iteration against an independent re-implementation written here: plain loops over
 //! trajectories and pairs, scikit-learn's `Ridge(alpha, fit_intercept=True)` solved from
@@ -117,7 +117,7 @@ fn collinear_trajectories() -> Vec<Trajectory> {
 }
 
 // ---------------------------------------------------------------------------------------
-// Reference: REFERENCES.md's steps, written out
+// Reference: docs/method.md's steps, written out
 // ---------------------------------------------------------------------------------------
 
 /// A delta model x̂' = x + Wᵀ z + b on z = [x, u]; `w[j]` holds the n weights of input j.

@@ -380,6 +380,50 @@ fn with_transition_noise_off_aligned_dad_lowers_the_cartpole_test_error_and_the_
 }
 
 #[test]
+fn the_default_fit_never_returns_a_dad_model_much_worse_than_the_plain_one_on_the_demo() {
+    // `dad fit`'s default is the aligned preset: the initial model is a candidate and the
+    // selection reads the aligned multi-step error, so on the demo data (50 train, 50 test)
+    // DaD's test error stays within 5 % of the plain model's for ridge and RFF (measured:
+    // 0.914× and 1.000×). The authors' preset on the same data selects a model 2.5× worse,
+    // and the summary says so.
+    let dir = scratch("default_preset");
+    let data = write(&dir, "demo.csv", &dad::demo::file_with_test(0, 50));
+    let fit = |out: &Path, extra: &[&str]| {
+        let printed = dad()
+            .arg("fit")
+            .arg("--data")
+            .arg(&data)
+            .arg("--out")
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(printed.status.success());
+        let rows = summary(&out.join("summary.csv"));
+        let ratio = error_of(&rows, "dad", "test") / error_of(&rows, "initial", "test");
+        (String::from_utf8_lossy(&printed.stdout).into_owned(), ratio)
+    };
+    for learner in ["ridge", "rff"] {
+        let (text, ratio) = fit(&dir.join(learner), &["--learner", learner]);
+        assert!(ratio <= 1.05, "{learner}: dad / initial = {ratio}");
+        assert!(text.contains("DaD preset: aligned ("), "{text}");
+        assert!(text.contains("--set dad.preset='\"authors\"'"), "{text}");
+        assert!(!text.contains("warning:"), "{text}");
+        // 50 distinct trajectories: the validation set is the training set, counted once.
+        assert!(text.contains(": 100 trajectories (50 train, 50 validation, 50 test)"), "{text}");
+    }
+    let (text, ratio) = fit(&dir.join("authors"), &["--set", "dad.preset=\"authors\""]);
+    assert!(ratio > 2.0, "authors: {ratio}");
+    assert!(text.contains("DaD preset: authors ("), "{text}");
+    assert!(
+        text.contains(&format!(
+            "warning: the DaD model's test error is {ratio:.6}x the initial model's"
+        )),
+        "{text}"
+    );
+}
+
+#[test]
 fn predict_writes_the_roll_out_next_to_the_truth() {
     let dir = scratch("predict");
     let fit = dir.join("fit");

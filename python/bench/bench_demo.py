@@ -26,7 +26,11 @@ import time
 import numpy as np
 
 import dad
+
 import reference
+
+# The job is the authors' demo: their DaD exactly (dad.fit's default is this project's variant).
+AUTHORS = {"dad": {"preset": "authors"}}
 
 try:
     import sklearn  # noqa: F401
@@ -56,7 +60,7 @@ def main():
         del args[at : at + 2]
     runs = int(args[0]) if args else 30
     xs, us, _ = dad.demo_data()
-    fit = dad.fit(xs, us)
+    fit = dad.fit(xs, us, settings=AUTHORS)
     tr, va = fit.train_index, fit.validation_index
     train, validation = (xs[tr], us[tr]), (xs[va], us[va])
     best, errors, kept, _ = reference.dad(train, validation)
@@ -65,7 +69,7 @@ def main():
     assert best == fit.selected_iteration, "selected iterations differ"
     np.testing.assert_allclose(ours, errors, rtol=1e-9)
     if baseline is not None:
-        theirs = baseline.fit(xs, us)
+        theirs = baseline.fit(xs, us, settings=AUTHORS)
         assert repr(theirs.summary) == repr(fit.summary), "the baseline's errors differ"
     if SKLEARN:
         sk = reference.dad(train, validation, learner=reference.SklearnRidge)
@@ -74,7 +78,7 @@ def main():
     t_dad, t_ref, t_base = [], [], []
     for _ in range(runs):
         t0 = time.perf_counter()
-        dad.fit(xs, us)
+        dad.fit(xs, us, settings=AUTHORS)
         t1 = time.perf_counter()
         reference.dad(train, validation)
         t2 = time.perf_counter()
@@ -82,7 +86,7 @@ def main():
         t_ref.append(t2 - t1)
         if baseline is not None:
             t0 = time.perf_counter()
-            baseline.fit(xs, us)
+            baseline.fit(xs, us, settings=AUTHORS)
             t1 = time.perf_counter()
             reference.dad(train, validation)
             t_base.append(t1 - t0)
@@ -105,12 +109,12 @@ def main():
         mb = statistics.median(t_base)
         print(f"baseline dad.fit: {mb * 1e3:.2f} ms, ratio {mr / mb:.1f}×; ours {mb / md:.2f}× faster")
     # Where dad.fit's time goes: alone (warm caches), and without the DaD iterations.
-    alone = median_ms(lambda: dad.fit(xs, us), runs)
-    none = median_ms(lambda: dad.fit(xs, us, settings={"dad": {"iterations": 0}}), runs)
+    alone = median_ms(lambda: dad.fit(xs, us, settings=AUTHORS), runs)
+    none = median_ms(lambda: dad.fit(xs, us, settings={"dad": {"preset": "authors", "iterations": 0}}), runs)
     print(f"dad.fit alone: {alone:.2f} ms; with 0 DaD iterations: {none:.2f} ms")
     if baseline is not None:
-        alone = median_ms(lambda: baseline.fit(xs, us), runs)
-        none = median_ms(lambda: baseline.fit(xs, us, settings={"dad": {"iterations": 0}}), runs)
+        alone = median_ms(lambda: baseline.fit(xs, us, settings=AUTHORS), runs)
+        none = median_ms(lambda: baseline.fit(xs, us, settings={"dad": {"preset": "authors", "iterations": 0}}), runs)
         print(f"baseline alone: {alone:.2f} ms; with 0 DaD iterations: {none:.2f} ms")
 
 

@@ -13,7 +13,11 @@ import sys
 import time
 
 import dad
+
 import reference
+
+# The job is the authors' demo: their DaD exactly (dad.fit's default is this project's variant).
+AUTHORS = {"dad": {"preset": "authors"}}
 
 
 def median_ms(job, before, runs):
@@ -30,12 +34,12 @@ def median_ms(job, before, runs):
 def main():
     runs = int(sys.argv[1]) if len(sys.argv) > 1 else 40
     xs, us, _ = dad.demo_data()
-    fit = dad.fit(xs, us)
+    fit = dad.fit(xs, us, settings=AUTHORS)
     tr, va = fit.train_index, fit.validation_index
     train, validation = (xs[tr], us[tr]), (xs[va], us[va])
-    jobs = {"dad.fit": lambda: dad.fit(xs, us)}
+    jobs = {"dad.fit": lambda: dad.fit(xs, us, settings=AUTHORS)}
     for n in (5, 1, 0):
-        settings = {"dad": {"iterations": n}}
+        settings = {"dad": {"preset": "authors", "iterations": n}}
         jobs[f"dad.fit, {n} DaD iteration{'s' if n != 1 else ''}"] = lambda s=settings: dad.fit(xs, us, settings=s)
     jobs["Model.multistep_error (50 trajectories)"] = lambda: fit.dad.multistep_error(xs, us)
     jobs["Model.predict (50 rows)"] = lambda: fit.dad.predict(xs[0, :-1], us[0])

@@ -1,5 +1,4 @@
-"""The authors' DaD (REFERENCES.md, "Data as Demonstrator for control: the authors'
-algorithm, exactly") written here in plain NumPy, as the reference the benchmark times
+"""The authors' DaD (docs/method.md, "DaD, the authors' algorithm") written here in plain NumPy, as the reference the benchmark times
 `dad.fit` against and the tests check it with. Written from the description, not from
 their code: ridge regression of Δ = x_{t+1} − x_t on the raw [x_t, u_t] with an
 unpenalised intercept (scikit-learn's `Ridge(alpha=1e-4)`, solved by Cholesky on the

@@ -2,7 +2,7 @@
 on NumPy arrays, with the engine of the ``dad`` command line.
 
 >>> import numpy as np, dad
->>> fit = dad.fit(states, controls, settings={"dad": {"preset": "authors"}})
+>>> fit = dad.fit(states, controls)   # settings={"dad": {"preset": "authors"}}: the authors' DaD
 >>> fit.dad.predict(x, u)            # (N, n), (N, m) -> (N, n)
 >>> fit.dad.save("dad.model.json")   # read by `dad eval --model dad.model.json`
 
@@ -155,8 +155,9 @@ def fit(
         learner: 'ridge' (the default) or 'rff', at its defaults before `settings`; None
             takes the one `settings["learner"]` names.
         validation: (states, controls) for DaD's model selection. None: the rule of the
-            `[dad]` settings (the authors' preset holds out a seeded half of the training
-            trajectories).
+            `[dad]` settings (the default, aligned preset selects on the training
+            trajectories themselves, the initial model among the candidates; the authors'
+            preset holds out a seeded half of them).
         test: (states, controls) only reported on (`Fit.summary`).
         settings: nested dict of the CLI's `[learner.<name>]`, `[dad]` and `[fit]` keys,
             e.g. {"dad": {"preset": "aligned", "iterations": 10}}.

@@ -68,25 +68,26 @@ def test_settings_resolve_like_the_cli(dad_bin):
     resolved = dad.defaults(settings={"dad": {"preset": "aligned"}})
     assert 'preset = "aligned"' in resolved
     assert 'selection_error = "aligned"' in resolved
-    # The authors' preset is the default.
-    assert 'selection_error = "offset"' in dad.defaults()
+    # This project's aligned preset is the default; the authors' is one setting away.
+    assert 'selection_error = "aligned"' in dad.defaults()
+    assert 'selection_error = "offset"' in dad.defaults(settings={"dad": {"preset": "authors"}})
 
 
 def test_remembered_settings_follow_each_call(data):
     # dad.fit remembers the last settings it resolved: a repeat, a change, a bad setting
     # and a repeat after it must each resolve as alone.
     xs, us = data
-    aligned = {"dad": {"preset": "aligned", "iterations": 2}}
-    first = dad.fit(xs, us, settings=aligned)
-    again = dad.fit(xs, us, settings=aligned)
-    assert first.config == again.config and 'preset = "aligned"' in again.config
+    authors = {"dad": {"preset": "authors", "iterations": 2}}
+    first = dad.fit(xs, us, settings=authors)
+    again = dad.fit(xs, us, settings=authors)
+    assert first.config == again.config and 'preset = "authors"' in again.config
     other = dad.fit(xs, us, settings={"dad": {"iterations": 2}})
-    assert 'preset = "authors"' in other.config and len(other.iterations["iteration"]) == 3
+    assert 'preset = "aligned"' in other.config and len(other.iterations["iteration"]) == 3
     with pytest.raises(ValueError, match=r"^settings: dad.iterations"):
         dad.fit(xs, us, settings={"dad": {"iterations": -1}})
     with pytest.raises(ValueError, match=r"^settings: dad.iterations"):
         dad.fit(xs, us, settings={"dad": {"iterations": -1}})
-    assert dad.fit(xs, us, settings=aligned).config == first.config
+    assert dad.fit(xs, us, settings=authors).config == first.config
 
 
 def test_a_rust_panic_is_a_runtime_error_and_the_interpreter_carries_on(monkeypatch, data):

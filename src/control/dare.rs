@@ -3,7 +3,7 @@
 //! X = AᵀXA − (AᵀXB + S)(R + BᵀXB)⁻¹(BᵀXA + Sᵀ) + Q,  K = (R + BᵀXB)⁻¹(BᵀXA + Sᵀ),
 //!
 //! for the stage cost xᵀQx + 2xᵀSu + uᵀRu and the law u = −Kx. Solved by the
-//! structure-preserving doubling algorithm (SDA, `design/NUMERICS.md` §5), then checked:
+//! structure-preserving doubling algorithm (SDA, docs/method.md, "Numerics: the discrete algebraic Riccati equation"), then checked:
 //! the closed loop A − BK must have spectral radius < 1 − margin (this is what rejects a
 //! unit-circle mode that B cannot reach and Q cannot see, to which SDA still converges),
 //! and the relative residual is reported. One Newton–Kleinman step polishes X when the
@@ -231,7 +231,7 @@ fn reduce(
     })
 }
 
-/// The doubling iteration (NUMERICS.md §5) on the standard form; returns (X, iterations).
+/// The doubling iteration (docs/method.md, "Numerics: the discrete algebraic Riccati equation") on the standard form; returns (X, iterations).
 #[allow(non_snake_case)]
 fn sda(
     A: MatRef<'_, f64>,

@@ -17,7 +17,7 @@ use crate::rng::TrialRng;
 use crate::system::System;
 
 /// Random command noise: per-control std, or (unset) half of each control's box half-width,
-/// or 0.05 for unbounded controls (the helicopter's HELICOPTER.md §7 value).
+/// or 0.05 for unbounded controls (the helicopter's value, docs/systems.md §7).
 ///
 /// | name | default | meaning | valid range |
 /// |---|---|---|---|

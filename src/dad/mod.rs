@@ -10,7 +10,7 @@
 //!
 //! Where the authors' code and the paper's text leave room, every choice is a key, and two
 //! presets name the two algorithms this project runs ([`Preset`]): `authors`, the authors'
-//! public implementation step by step (REFERENCES.md), and `aligned`, this project's
+//! public implementation step by step (docs/method.md, "DaD, the authors' algorithm"), and `aligned`, this project's
 //! variant (honest aligned errors, no duplicated t = 0 pairs, every refit a candidate).
 //! [`Fitter`] is the one place that turns a data set into a plain or a DaD model, with the
 //! one train/validation split rule; `dad run`, `dad fit` and the diagnosis all call it.
@@ -61,7 +61,7 @@ pub enum Sources {
     Exploration,
 }
 
-/// How a model's multi-step error along a trajectory is measured (REFERENCES.md).
+/// How a model's multi-step error along a trajectory is measured (docs/method.md, "Multi-step errors").
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum ErrorMetric {

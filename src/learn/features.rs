@@ -2,7 +2,7 @@
 //!
 //! faer's sequential matrix products leave the upper halves of the AVX registers dirty, after
 //! which every libm call (`cos`, `sin`, `exp`) on that thread runs ~28× slower until a
-//! `vzeroupper` (NUMERICS.md §4.1). [`clear_avx_upper`] issues it; call it after a faer
+//! `vzeroupper` (docs/method.md, "Numerics: AVX state after faer calls"). [`clear_avx_upper`] issues it; call it after a faer
 //! product and before transcendental functions on the same thread.
 
 /// Clears the upper halves of the AVX registers (`vzeroupper`) when the CPU has AVX; a no-op

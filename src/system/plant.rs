@@ -99,7 +99,7 @@ pub trait System: Send + Sync {
     }
     /// The command that random exploration perturbs. The zero command by default; the
     /// helicopter returns the increment back to trim (u* − u_prev), so its random policy draws
-    /// absolute controls u* + ε (HELICOPTER.md §7).
+    /// absolute controls u* + ε (docs/systems.md §7).
     fn explore_base(&self, x: ColRef<'_, f64>) -> Col<f64> {
         self.zero_control(x)
     }

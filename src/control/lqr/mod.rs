@@ -31,11 +31,11 @@ use crate::task::Task;
 ///
 /// | name | default | meaning | valid range |
 /// |---|---|---|---|
-/// | `r_ridge` | 1e-9 | added to R's diagonal: the hover R is 0 (HELICOPTER.md §6 allows 1e-9·I); needed only when R + BᵀQB is singular (see [`Lqr::solve`]) | ≥ 0 |
+/// | `r_ridge` | 1e-9 | added to R's diagonal: the hover R is 0 (docs/systems.md §6 allows 1e-9·I); needed only when R + BᵀQB is singular (see [`Lqr::solve`]) | ≥ 0 |
 /// | `error_map_step` | 1e-6 | relative central-difference step for the error-state maps' Jacobians | (0, 1e-2] |
 /// | `stability_margin` | 1e-9 | reject a solution with ρ(A − BK) ≥ 1 − margin | [0, 0.5] |
 /// | `trim` | "zero" | the nominal command ū: `zero` = `System::zero_control(x̄)` (the helicopter's hold), `least_squares` = the command that holds x̄ on the model ([`super::trim`]; the arm's trim torque) | `zero`, `least_squares` |
-/// | `drift` | "affine" | what the policy does with the model's drift c at (x̄, ū): `affine` = the feed-forward k of the augmented Riccati recursion (HELICOPTER.md §6's constant column), `ignore` = k = 0, the plain u = ū − K ẽ about the trim | `affine`, `ignore` |
+/// | `drift` | "affine" | what the policy does with the model's drift c at (x̄, ū): `affine` = the feed-forward k of the augmented Riccati recursion (docs/systems.md §6's constant column), `ignore` = k = 0, the plain u = ū − K ẽ about the trim | `affine`, `ignore` |
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lqr {
@@ -177,7 +177,7 @@ pub struct LqrPolicy {
     pub e_ref: Col<f64>,
     /// F = −K in full error-state columns (m × n); zero in the constant column.
     pub feedback: Mat<f64>,
-    /// k (m), the affine term (HELICOPTER.md §6's constant column of K_ss).
+    /// k (m), the affine term (docs/systems.md §6's constant column of K_ss).
     pub feedforward: Col<f64>,
     /// ρ(A − BK) of the linearisation.
     pub rho: f64,

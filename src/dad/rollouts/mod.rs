@@ -1,4 +1,4 @@
-//! Multi-step roll-outs of a learned model (Eq. 3) and their errors (REFERENCES.md): the
+//! Multi-step roll-outs of a learned model (Eq. 3) and their errors (docs/method.md, "Multi-step errors"): the
 //! aligned error (the predicted state against the true one) and the authors' offset error
 //! (prediction and truth one step apart). What DaD does twice per iteration (along the
 //! training trajectories, then on the validation ones), and what `dad eval` reports.
@@ -35,7 +35,7 @@ pub fn rollout(model: &dyn Model, x0: &[f64], us: &Series, project: Projection<'
 }
 
 /// Multi-step error of one trajectory: sqrt(mean over t = 1..T of ‖x_t − x̂_t‖²), x̂ rolled
-/// out from the true x_0 with the recorded controls (the aligned form of REFERENCES.md).
+/// out from the true x_0 with the recorded controls (the aligned form of docs/method.md).
 /// Infinite when the roll-out diverges; 0 for a trajectory without transitions.
 pub fn trajectory_error(model: &dyn Model, tr: &Trajectory, project: Projection<'_>) -> f64 {
     let mut r = Rollouts::default();

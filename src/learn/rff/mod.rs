@@ -29,7 +29,7 @@ use crate::check::{self, Invalid};
 use crate::data::PairSet;
 use crate::simd::lanes::Lanes;
 
-/// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the products
+/// Rows per block when accumulating G and C (docs/method.md, "Numerics: incremental normal equations": ≥ 64 rows keeps the products
 /// near peak; 256 rows of D = 1000 features is a 2 MB buffer, about the L2 size).
 /// Rows are accumulated in full blocks only, whatever the sizes of the `add` calls: the rows
 /// of a partial last block wait in the fit and enter a copy of the statistics at `solve`.

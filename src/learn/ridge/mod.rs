@@ -27,7 +27,7 @@ use crate::data::PairSet;
 mod gram;
 mod lanes;
 
-/// Rows per block when accumulating G and C (NUMERICS.md §6: ≥ 64 rows keeps the product fast).
+/// Rows per block when accumulating G and C (docs/method.md, "Numerics: incremental normal equations": ≥ 64 rows keeps the product fast).
 pub const BLOCK_ROWS: usize = 128;
 
 /// Ridge learner parameters.

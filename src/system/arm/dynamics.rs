@@ -336,7 +336,7 @@ mod tests {
     }
 
     // Reference numbers printed by `python3 scripts/baxter_reference.py
-    // ../shared/data/baxter.urdf`, which walks the URDF tree itself (every fixed joint
+    // tests/fixtures/baxter/baxter.urdf`, which walks the URDF tree itself (every fixed joint
     // included, nothing folded) at q = 0 with its own rpy code:
     //   total arm mass (placeholders dropped) = 19.7108200000  (all 17 links: 19.71172)
     //   left_s0 origin in torso = [0.06402723984846331, 0.2590273845077734, 0.129626]

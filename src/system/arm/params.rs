@@ -1,7 +1,7 @@
 //! The Baxter left arm's kinematic and inertial parameters, transcribed by hand from
 //! Rethink Robotics' published model `baxter.urdf` (package baxter_description of
-//! baxter_common, © 2013–2015 Rethink Robotics, BSD 3-clause licence; the licence text
-//! ships with the model in the project's shared data). The numbers are copied as written
+//! baxter_common, © 2013–2015 Rethink Robotics, BSD 3-clause licence; the model and its
+//! licence text are in tests/fixtures/baxter/). The numbers are copied as written
 //! in the URDF (lengths in m, angles in rad, masses in kg, inertias in kg·m², torques in
 //! N·m, damping in N·m·s/rad); the crate never reads the URDF at run time.
 //!

@@ -1,7 +1,8 @@
 //! Helicopter hover (the paper's second experiment, "the simulator from \[16\]"): the
 //! Abbeel–Coates 21-D control-increment model with the "tic toc + sweeps data model
 //! (20070927)" coefficients, explicit Euler at dt = 0.05 s, additive white force and torque
-//! noise. The full specification is `design/HELICOPTER.md`; section numbers below refer to it.
+//! noise. The full specification is docs/systems.md, "Helicopter"; §2 … §9 below are its
+//! subsections, numbered there.
 //!
 //! State (§2, 0-based): `0..4` u_prev (aileron, elevator, rudder, collective), `4..8`
 //! u_delta_prev, `8..11` NED velocity, `11..14` NED position, `14..17` body rates,

@@ -1,4 +1,4 @@
-//! Quaternion algebra for the helicopter (HELICOPTER.md §3): scalar-last (x, y, z, w)
+//! Quaternion algebra for the helicopter (docs/systems.md §3): scalar-last (x, y, z, w)
 //! Hamilton products, rotation of vectors, and the axis-angle map.
 
 /// A quaternion (x, y, z, w), scalar last.
