@@ -410,7 +410,10 @@ fn the_default_fit_never_returns_a_dad_model_much_worse_than_the_plain_one_on_th
         assert!(text.contains("--set dad.preset='\"authors\"'"), "{text}");
         assert!(!text.contains("warning:"), "{text}");
         // 50 distinct trajectories: the validation set is the training set, counted once.
-        assert!(text.contains(": 100 trajectories (50 train, 50 validation, 50 test)"), "{text}");
+        assert!(
+            text.contains(": 100 trajectories (50 train, 50 validation, 50 test)"),
+            "{text}"
+        );
     }
     let (text, ratio) = fit(&dir.join("authors"), &["--set", "dad.preset=\"authors\""]);
     assert!(ratio > 2.0, "authors: {ratio}");
