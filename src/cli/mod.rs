@@ -26,7 +26,12 @@ pub enum Command {
     #[command(mut_arg("force", |a| a.help(args::RUN_FORCE)))]
     Run(args::RunArgs),
     /// List every registered system, learner, controller and exploration policy.
-    List,
+    List {
+        /// Print the configuration reference instead: every key of every section with its
+        /// default, meaning and valid range, as Markdown (docs/configuration.md).
+        #[arg(long)]
+        markdown: bool,
+    },
     /// Parse and check a config, print it resolved (defaults filled in); run nothing.
     Validate {
         /// The config file.
@@ -97,7 +102,8 @@ fn print(text: &str) -> Result<(), Error> {
 /// The command's [`Error`].
 pub fn dispatch(cli: Cli) -> Result<(), Error> {
     let text = match cli.command {
-        Command::List => dad::registry::list_text(),
+        Command::List { markdown: false } => dad::registry::list_text(),
+        Command::List { markdown: true } => dad::commands::configuration::markdown(),
         Command::Validate { config, set } => {
             dad::experiment::load_spec(Some(&config), &set)?.resolved_toml
         }

@@ -6,6 +6,7 @@
 //! settings (the command line's are in the binary, `src/cli/`) and returns the text for
 //! stdout, or an [`Error`].
 
+pub mod configuration;
 pub mod eval;
 pub mod fit;
 pub mod predict;

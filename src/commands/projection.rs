@@ -10,10 +10,7 @@ use crate::system::System;
 
 /// `[fit]`.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `seed` | 0 | seeds the validation hold-out, DaD's sub-sampling and the learner (RFF features) | any |
-/// | `projection` | none | a registered system (`dad list`) whose state projection is applied to every predicted state, in DaD's roll-outs and in every reported error (the helicopter's quaternion renormalisation); saved with the model, so `dad eval` and `dad predict` apply it too | a system whose observed state has the data's n entries |
+#[doc = include_str!("../keys/fit.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct FitSection {

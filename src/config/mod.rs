@@ -101,21 +101,7 @@ impl Reference {
 
 /// `[experiment]`.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `name` | "experiment" | results go to `results/<name>/` | non-empty, `[A-Za-z0-9_.-]` |
-/// | `trials` | 5 | independent trials (the paper: 5, Erratic 3) | ≥ 1 |
-/// | `seed` | 0 | experiment seed; every stream derives from (seed, trial, purpose) | any |
-/// | `iterations` | 10 | DAgger iterations after the initial data | ≥ 1 |
-/// | `methods` | ["dagger", "dagger_half", "dagger+dad"] | methods compared (`dagger_half`: the null control of DaD's split) | non-empty |
-/// | `references` | ["expert", "zero"] | reference rows | |
-/// | `eval_rollouts` | 10 | roll-outs per evaluation (same noise for all methods/iterations) | ≥ 1 |
-/// | `initial_rollouts` | 10 | exploration roll-outs in the initial data | ≥ 1 |
-/// | `policy_rollouts` | 1 | roll-outs of the current policy added per iteration | ≥ 0 |
-/// | `explore_rollouts` | 1 | exploration roll-outs added per iteration (the constant fraction) | ≥ 0 |
-/// | `initial_random_rollouts` | 0 | extra random-policy roll-outs in the initial data | ≥ 0 |
-/// | `initial_expert_rollouts` | 0 | extra expert roll-outs in the initial data (helicopter: 1) | ≥ 0 |
-/// | `test_policy` | "explore" | what drives the 5 held-out test trajectories per trial (multi-step error only): `explore` = the exploration policy, `expert` = the expert on the true system (goal-directed; the exploration policy if the expert cannot be built) | `explore`, `expert` |
+#[doc = include_str!("../keys/experiment.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Experiment {
@@ -179,15 +165,7 @@ impl Default for Experiment {
 
 /// `[task]`. Unset weights take the system's defaults (printed by `dad validate`).
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `horizon` | the system's (cartpole 100) | control steps T | ≥ 1 |
-/// | `q` | the system's | diagonal of Q (Eq. 6), one per state | ≥ 0, n entries |
-/// | `r` | the system's | diagonal of R, one per control | ≥ 0, m entries |
-/// | `qf` | the system's | diagonal of the terminal weight | ≥ 0, n entries |
-/// | `goal` | the system's | constant reference state (systems with a goal) | n finite entries |
-/// | `nominal` | smoothstep, 60 steps | cartpole: nominal swing-up trajectory | |
-/// | `cost_cap` | 1e6 | cost of a failed roll-out, and the cap on any roll-out | > 0 |
+#[doc = include_str!("../keys/task.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct TaskConfig {

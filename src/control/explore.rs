@@ -19,9 +19,7 @@ use crate::system::System;
 /// Random command noise: per-control std, or (unset) half of each control's box half-width,
 /// or 0.05 for unbounded controls (the helicopter's value, docs/systems.md §7).
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `std` | unset (see above) | std of the Gaussian added to the zero/trim command, per control | ≥ 0, m entries |
+#[doc = include_str!("../keys/exploration.random.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct RandomExplore {
@@ -37,9 +35,7 @@ pub struct ExpertExplore {}
 
 /// The expert plus Gaussian command noise.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `std` | unset (as `random`) | std of the noise added to the expert's command | ≥ 0, m entries |
+#[doc = include_str!("../keys/exploration.expert_noisy.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExpertNoisyExplore {
@@ -51,10 +47,7 @@ pub struct ExpertNoisyExplore {
 /// ε-random: with probability ε per step, add a Gaussian perturbation to the command of the
 /// current policy (the paper's Baxter exploration).
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `epsilon` | 0.2 | probability of a perturbation per step | [0, 1] |
-/// | `std` | unset (as `random`) | std of the perturbation | ≥ 0, m entries |
+#[doc = include_str!("../keys/exploration.eps_random.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct EpsRandomExplore {

@@ -26,12 +26,7 @@ use crate::task::Task;
 /// clipped to the system's control bounds. cos α makes the robot turn on the spot when the
 /// goal is abeam and back up when it is behind.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `k_v` | 0.5 | forward gain, (m/s)/m | ≥ 0 |
-/// | `k_omega` | 1.5 | turning gain, (rad/s)/rad | ≥ 0 |
-/// | `v_max` | 0.4 | forward speed limit of the plan, m/s | > 0 |
-/// | `omega_max` | 0.8 | turn-rate limit of the plan, rad/s | > 0 |
+#[doc = include_str!("../keys/controller.open_loop.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct OpenLoop {

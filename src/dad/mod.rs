@@ -134,22 +134,7 @@ impl Preset {
 /// DaD parameters. Keys left out take the preset's value; [`Dad::resolve`] writes them in
 /// (the resolved config printed by `dad validate` and saved with every result).
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `preset` | "authors" | the choices below not set explicitly ([`Preset`]) | `authors`, `aligned` |
-/// | `iterations` | 25 | N, DaD iterations | ≥ 0 |
-/// | `power_filter` | 1.0 | keep a pair only if ‖x_{t+1} − x̂_t‖ < this × mean RMS power of the training trajectories | > 0 |
-/// | `error_filter` | 1.5 | … and < this × the current model's mean roll-out error on them | > 0 |
-/// | `filter_error` | preset | the metric of that roll-out error ([`ErrorMetric`]) | `offset`, `aligned` |
-/// | `selection_error` | preset | the metric that selects the returned model | `offset`, `aligned` |
-/// | `synthetic_from` | preset | first step t of the synthetic pairs ([x̂_t, u_t] → x_{t+1}) | 0, 1 |
-/// | `evaluate_last` | preset | evaluate the N-th refit too (else refits 0…N−1 are the candidates) | bool |
-/// | `sources` | "all" | which training trajectories give synthetic pairs ([`Sources`]; a diagnostic, not the paper's) | `all`, `exploration` |
-/// | `segment_length` | 0 | roll out along segments of this many steps (footnote 1); 0 = whole trajectories | ≥ 0 |
-/// | `validation` | preset | `train` or `holdout` (see [`Validation`]) | |
-/// | `validation_fraction` | 0.5 | share of trajectories held out with `holdout` | (0, 1) |
-/// | `max_train_pairs` | 200000 | fit on a seeded uniform subsample of at most this many pairs | ≥ 1 |
-/// | `max_pairs` | 900000 | cap on the aggregated set (seeded uniform subsample) | ≥ max_train_pairs |
+#[doc = include_str!("../keys/dad.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Dad {

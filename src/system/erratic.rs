@@ -34,19 +34,7 @@ use crate::rng::TrialRng;
 
 /// Erratic base parameters. Two-entry keys are (forward, turning).
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `dt` | 0.1 | control period, s (10 Hz) | > 0 |
-/// | `substeps` | 10 | sub-steps per control period | 1 ..= 10000 |
-/// | `command_limit` | [0.5, 1.0] | bounds on \|v\| (m/s) and \|ω\| (rad/s) commands | > 0, 2 entries |
-/// | `time_constant` | [0.25, 0.2] | velocity tracking time constants, s; 0 = instant | ≥ 0, 2 entries |
-/// | `accel_limit` | [1.0, 3.0] | drive acceleration limits, m/s², rad/s²; `inf` = none | > 0, 2 entries |
-/// | `speed_limit` | [0.45, 0.9] | drive speed limits, m/s, rad/s; `inf` = none | > 0, 2 entries |
-/// | `track_width` | 0.38 | wheel separation, m (wheel slip only) | > 0 |
-/// | `slip_std` | 0.05 | relative std of each wheel's ground speed per period; 0 = none | ≥ 0 |
-/// | `pose_noise_std` | [0.002, 0.002, 0.005] | std of additive (x, y, θ) noise per step, m, m, rad | ≥ 0, 3 entries |
-/// | `goal` | [1.5, 1.0] | goal position in the robot's start frame, m | 2 finite entries |
-/// | `initial_std` | [0.005, 0.005, 0.01] | std of the initial pose about the origin | ≥ 0, 3 entries |
+#[doc = include_str!("../keys/system.erratic.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Erratic {

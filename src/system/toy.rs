@@ -16,10 +16,7 @@ use crate::task::Task;
 
 /// `[system.toy]`.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `damping` | 0.1 | velocity lost per second | [0, 10] |
-/// | `noise_std` | 0.01 | std of the transition noise w_t | ≥ 0 |
+#[doc = include_str!("../keys/system.toy.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Toy {

@@ -29,16 +29,7 @@ use crate::task::Task;
 
 /// iLQR parameters.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `max_iterations` | 100 | outer iterations, on a learned model | ≥ 1 |
-/// | `tolerance` | 1e-6 | stop when the relative cost decrease of an accepted step is below this, on a learned model | > 0 |
-/// | `expert_max_iterations` | 2000 | outer iterations of the expert (the true dynamics) | ≥ 1 |
-/// | `expert_tolerance` | 1e-9 | the expert's `tolerance`: it has converged when an accepted step lowers the plan cost by less than this share | > 0 |
-/// | `mu_init` | 1e-6 | initial Levenberg–Marquardt term on Q_uu | ≥ 0 |
-/// | `mu_max` | 1e10 | give up when μ exceeds this | > mu_init |
-/// | `line_search_steps` | 12 | step sizes 1, ½, ¼, … tried per iteration | ≥ 1 |
-/// | `saturation_penalty` | 1e-3 | weight on (v − u)², keeps v near the box | ≥ 0 |
+#[doc = include_str!("../../keys/controller.ilqr.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Ilqr {

@@ -29,13 +29,7 @@ use crate::task::Task;
 
 /// Steady-state LQR parameters.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `r_ridge` | 1e-9 | added to R's diagonal: the hover R is 0 (docs/systems.md §6 allows 1e-9·I); needed only when R + BᵀQB is singular (see [`Lqr::solve`]) | ≥ 0 |
-/// | `error_map_step` | 1e-6 | relative central-difference step for the error-state maps' Jacobians | (0, 1e-2] |
-/// | `stability_margin` | 1e-9 | reject a solution with ρ(A − BK) ≥ 1 − margin | [0, 0.5] |
-/// | `trim` | "zero" | the nominal command ū: `zero` = `System::zero_control(x̄)` (the helicopter's hold), `least_squares` = the command that holds x̄ on the model ([`super::trim`]; the arm's trim torque) | `zero`, `least_squares` |
-/// | `drift` | "affine" | what the policy does with the model's drift c at (x̄, ū): `affine` = the feed-forward k of the augmented Riccati recursion (docs/systems.md §6's constant column), `ignore` = k = 0, the plain u = ū − K ẽ about the trim | `affine`, `ignore` |
+#[doc = include_str!("../../keys/controller.lqr.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lqr {

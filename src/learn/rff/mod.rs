@@ -44,12 +44,7 @@ pub const MAX_FEATURES: usize = 20_000;
 
 /// Random-Fourier-feature learner parameters.
 ///
-/// | name | default (the paper gives none) | meaning | valid range |
-/// |---|---|---|---|
-/// | `features` | 1000 | number D of random features | 1 ..= 20000 |
-/// | `bandwidth` | 1.0 | RBF length scale σ as a multiple of the median pairwise distance of the standardised first-batch inputs | > 0 |
-/// | `alpha` | 1e-6 | ridge penalty per training row: λ = α·N, i.e. minimises (1/N)Σ‖Δ − Wᵀψ‖² + α‖W‖² (intercept unpenalised) | ≥ 0 |
-/// | `include_linear` | true | regress on [φ(z); z; 1] rather than [φ(z); 1] | bool |
+#[doc = include_str!("../../keys/learner.rff.md")]
 ///
 /// Why these defaults:
 /// - `features = 1000`: the helicopter has d = 21 + 4 = 25 inputs; D = 1000 keeps the

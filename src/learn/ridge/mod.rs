@@ -32,11 +32,7 @@ pub const BLOCK_ROWS: usize = 128;
 
 /// Ridge learner parameters.
 ///
-/// | name | default (the authors') | meaning | valid range |
-/// |---|---|---|---|
-/// | `alpha` | 1e-4 | ridge penalty α (intercept unpenalised) | ≥ 0 |
-/// | `penalty` | `dad.preset`'s: `raw` (authors), `standardized` (aligned) | what α penalises: the weights of the raw inputs (scikit-learn) or of the standardised inputs | `raw`, `standardized` |
-/// | `standardize` | true | centre and scale inputs from the first batch for the solve | bool |
+#[doc = include_str!("../../keys/learner.ridge.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Ridge {

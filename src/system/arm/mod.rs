@@ -49,19 +49,7 @@ type State = [f64; 2 * DOF];
 
 /// Baxter left-arm parameters. Per-joint keys list left_s0, s1, e0, e1, w0, w1, w2.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `dt` | 0.05 | control period, s | > 0 |
-/// | `max_substep` | 1e-3 | RK4 sub-step bound, s (⌈dt/max_substep⌉ sub-steps) | > 0, ≤ 2 λ_min(M(q₀)) / max(damping) |
-/// | `gravity` | 9.81 | gravity along the torso's −z, m/s²; 0 = off | ≥ 0 |
-/// | `torque_limit` | [50, 100, 50, 50, 15, 15, 15] | \|τ\| bounds, N·m (URDF effort limits) | > 0, 7 entries |
-/// | `damping` | [0.7; 7] | viscous joint damping, N·m·s/rad (URDF) | ≥ 0, 7 entries |
-/// | `actuation_noise_rel` | 0.05 | std of the multiplicative torque noise | ≥ 0 |
-/// | `actuation_noise_abs` | [0.5, 1.0, 0.5, 0.5, 0.15, 0.15, 0.15] | std of the additive torque noise, N·m (1 % of effort) | ≥ 0, 7 entries |
-/// | `initial_q` | [0, −0.55, 0, 0.75, 0, 1.26, 0] | mean initial angles, rad | 7 entries within the URDF limits |
-/// | `initial_std` | [0.02; 7] | std of the initial angles, rad (velocities start at 0) | ≥ 0, 7 entries |
-/// | `target_q` | [0.4, −0.3, −0.4, 1.1, 0.3, 0.6, 0.3] | target angles, rad | 7 entries within the URDF limits |
-/// | `failure_speed` | 20.0 | a roll-out fails when any \|q̇\| exceeds it, rad/s | > 0 |
+#[doc = include_str!("../../keys/system.baxter.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Arm {

@@ -25,20 +25,7 @@ use crate::simd::Real;
 
 /// Cartpole parameters.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `cart_mass` | 1.0 | M, kg | > 0 |
-/// | `pole_mass` | 0.1 | m, kg | > 0 |
-/// | `pole_length` | 0.5 | l, m | > 0 |
-/// | `friction` | 0.01 | f | ≥ 0 |
-/// | `gravity` | 9.81 | g, m/s² | ≥ 0 |
-/// | `dt` | 0.05 | control period, s | > 0 |
-/// | `max_substep` | 1e-4 | RK4 sub-step bound, s (⌈dt/max_substep⌉ sub-steps) | > 0 |
-/// | `force_limit` | 10.0 | \|u\| bound, N | > 0 |
-/// | `transition_noise_std` | [0.001, 0.01, 0.001, 0.01] | std of the additive state noise per step | ≥ 0, 4 entries |
-/// | `actuation_noise_std` | 0.0 | std of the noise added to the applied force, N | ≥ 0 |
-/// | `initial_state` | [0, 0, π, 0] | mean initial state | 4 finite entries |
-/// | `initial_std` | [0.05, 0.05, 0.05, 0.05] | std of the Gaussian initial state | ≥ 0, 4 entries |
+#[doc = include_str!("../../keys/system.cartpole.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Cartpole {
@@ -316,10 +303,7 @@ pub enum NominalShape {
 
 /// The nominal swing-up trajectory: the reference of the iLQR cost.
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `shape` | "smoothstep" | `linear` or `smoothstep` | |
-/// | `swing_steps` | 60 | steps to go from π to 0; the pole is held upright after | ≥ 1 |
+#[doc = include_str!("../../keys/task.nominal.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Nominal {

@@ -60,13 +60,7 @@ pub const HOVER_WEIGHTS: [f64; 21] = [
 
 /// Helicopter parameters (the §4 aerodynamic coefficients are the constants above).
 ///
-/// | name | default | meaning | valid range |
-/// |---|---|---|---|
-/// | `force_noise_std` | 1.0 | std of the white NED force noise w_F per step and axis, N (§5) | ≥ 0 |
-/// | `torque_noise_std` | 1.0 | std of the white body torque noise w_T per step and axis, N·m (§5) | ≥ 0 |
-/// | `dt` | 0.05 | control period (Euler step), s | > 0 |
-/// | `start_radius` | 10.0 | initial position uniform in a ball of this radius about hover, m (§7) | ≥ 0 |
-/// | `crash_radius` | 100.0 | a state with ‖p‖ above this (or any non-finite entry) has failed, m | > `start_radius` |
+#[doc = include_str!("../../keys/system.helicopter.md")]
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Helicopter {
