@@ -449,7 +449,7 @@ fn string_errors_are_found_in_signatures_closures_and_statics_only() {
     );
 }
 
-/// The longest a file of `src/` may be (issue 13: small files, one component each).
+/// The longest a file of `src/` may be (small files, one component each: ARCHITECTURE.md).
 const MAX_LINES: usize = 600;
 
 #[test]

@@ -37,17 +37,23 @@ fn pages() -> Vec<(PathBuf, String)> {
         .collect()
 }
 
-/// The fenced code blocks of a Markdown text, each as its lines.
+/// The fenced code blocks of a Markdown text that hold commands, each as its lines: blocks
+/// marked `sh`, `bash`, `shell`, `console` or nothing (a `text` block is output or a
+/// synopsis, a `toml` or `python` block is not the command line).
 fn code_blocks(text: &str) -> Vec<Vec<&str>> {
     let mut blocks = Vec::new();
-    let mut current: Option<Vec<&str>> = None;
+    let mut current: Option<(bool, Vec<&str>)> = None;
     for line in text.lines() {
-        if line.trim_start().starts_with("```") {
+        if let Some(fence) = line.trim_start().strip_prefix("```") {
             match current.take() {
-                Some(b) => blocks.push(b),
-                None => current = Some(Vec::new()),
+                Some((true, b)) => blocks.push(b),
+                Some((false, _)) => {}
+                None => {
+                    let shell = ["", "sh", "bash", "shell", "console"].contains(&fence.trim());
+                    current = Some((shell, Vec::new()));
+                }
             }
-        } else if let Some(b) = current.as_mut() {
+        } else if let Some((_, b)) = current.as_mut() {
             b.push(line);
         }
     }
@@ -128,14 +134,17 @@ fn the_readme_is_a_short_guide_without_hashes_issue_numbers_or_dated_sittings() 
         // A commit hash: 7 to 40 hex digits with a letter and a digit, as a word.
         for w in line.split(|c: char| !c.is_ascii_alphanumeric()) {
             let hexy = (7..=40).contains(&w.len())
-                && w.chars().all(|c| c.is_ascii_hexdigit() && !c.is_ascii_uppercase())
+                && w.chars()
+                    .all(|c| c.is_ascii_hexdigit() && !c.is_ascii_uppercase())
                 && w.chars().any(|c| c.is_ascii_digit())
                 && w.chars().any(|c| c.is_ascii_alphabetic());
             assert!(!hexy, "README.md:{n}: a commit hash? {w:?}");
         }
         let lower = line.to_lowercase();
         assert!(
-            !lower.contains("issue #") && !lower.contains("issue 1") && !lower.contains("issue 2")
+            !lower.contains("issue #")
+                && !lower.contains("issue 1")
+                && !lower.contains("issue 2")
                 && !lower.contains("issue 3"),
             "README.md:{n}: an issue number: {line}"
         );
@@ -168,7 +177,10 @@ fn a_changed_default_changes_the_configuration_page() {
     // The page's defaults are the code's: the cartpole's pole mass as the code has it, and
     // a page made with another value would not be the committed one.
     let page = dad::commands::configuration::markdown();
-    assert!(page.contains("| `pole_mass` | `0.1` |"), "the cartpole row moved");
+    assert!(
+        page.contains("| `pole_mass` | `0.1` |"),
+        "the cartpole row moved"
+    );
     let changed = page.replace("| `pole_mass` | `0.1` |", "| `pole_mass` | `0.2` |");
     let committed = std::fs::read_to_string(root().join("docs/configuration.md")).unwrap();
     assert_ne!(changed, committed);
@@ -187,7 +199,9 @@ fn every_command_line_in_the_docs_parses_and_the_quick_ones_run() {
                     parsed.command,
                     cli::Command::List { .. } | cli::Command::Validate { .. }
                 );
-                let placeholder = args.iter().any(|a| a.chars().any(|c| c.is_ascii_uppercase()) && !a.contains('.'));
+                let placeholder = args
+                    .iter()
+                    .any(|a| a.chars().any(|c| c.is_ascii_uppercase()) && !a.contains('.'));
                 if quick && !placeholder {
                     let status = std::process::Command::new(env!("CARGO_BIN_EXE_dad"))
                         .args(&args[1..])
@@ -217,7 +231,14 @@ fn every_command_line_in_the_docs_parses_and_the_quick_ones_run() {
 /// The repository paths a text names: words starting with a top folder of the repository.
 fn named_paths(text: &str) -> BTreeSet<String> {
     const TOP: [&str; 9] = [
-        "src/", "tests/", "scripts/", "configs/", "docs/", "python/", "benches/", "examples/",
+        "src/",
+        "tests/",
+        "scripts/",
+        "configs/",
+        "docs/",
+        "python/",
+        "benches/",
+        "examples/",
         ".ci/",
     ];
     let mut out = BTreeSet::new();
@@ -225,10 +246,9 @@ fn named_paths(text: &str) -> BTreeSet<String> {
         let w = raw.trim_end_matches(['.', '…']);
         let starts = TOP.iter().any(|t| w.starts_with(t));
         // Placeholders (configs/NAME.toml, OUT/…) and globs name no one file.
-        let placeholder = w
-            .split('/')
-            .any(|part| part.chars().any(|c| c.is_ascii_uppercase()) && part == part.to_uppercase())
-            || w.contains('*')
+        let placeholder = w.split('/').any(|part| {
+            part.chars().any(|c| c.is_ascii_uppercase()) && part == part.to_uppercase()
+        }) || w.contains('*')
             || w.contains('{')
             || w.contains('<');
         if starts && !placeholder && w.len() > 4 {
@@ -242,25 +262,42 @@ fn named_paths(text: &str) -> BTreeSet<String> {
 fn every_repository_path_the_docs_name_exists() {
     let mut missing = Vec::new();
     let mut texts = pages();
-    for extra in ["CONTRIBUTING.md", "CHANGELOG.md", "ARCHITECTURE.md", "python/README.md"] {
+    for extra in [
+        "CONTRIBUTING.md",
+        "CHANGELOG.md",
+        "ARCHITECTURE.md",
+        "python/README.md",
+    ] {
         texts.push((
             PathBuf::from(extra),
             std::fs::read_to_string(root().join(extra)).unwrap(),
         ));
     }
+    // Paths git ignores (`.ci/venv`, results/) are made by commands, not committed.
+    let ignored: Vec<String> = std::fs::read_to_string(root().join(".gitignore"))
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| l.strip_prefix('/'))
+        .map(|l| l.trim_end_matches("/*").to_string())
+        .collect();
     for (page, text) in texts {
         // Relative links of pages under docs/ and python/ name paths from their folder.
         for p in named_paths(&text) {
             let from_root = root().join(&p);
-            let from_page = root()
-                .join(page.parent().unwrap_or(Path::new("")))
-                .join(&p);
-            if !from_root.exists() && !from_page.exists() {
+            let from_page = root().join(page.parent().unwrap_or(Path::new(""))).join(&p);
+            let made = ignored
+                .iter()
+                .any(|i| p == *i || p.starts_with(&format!("{i}/")));
+            if !from_root.exists() && !from_page.exists() && !made {
                 missing.push(format!("{}: {p}", page.display()));
             }
         }
     }
-    assert!(missing.is_empty(), "named but missing:\n{}", missing.join("\n"));
+    assert!(
+        missing.is_empty(),
+        "named but missing:\n{}",
+        missing.join("\n")
+    );
 }
 
 /// Every `section.key` of the configuration reference, and every section.
@@ -269,7 +306,10 @@ fn known_keys() -> BTreeSet<String> {
     let mut keys = BTreeSet::new();
     let mut section = String::new();
     for line in page.lines() {
-        if let Some(s) = line.strip_prefix("## `[").and_then(|s| s.strip_suffix("]`")) {
+        if let Some(s) = line
+            .strip_prefix("## `[")
+            .and_then(|s| s.strip_suffix("]`"))
+        {
             section = s.to_string();
             keys.insert(section.clone());
         } else if let Some(rest) = line.strip_prefix("| `") {
@@ -320,9 +360,28 @@ fn named_keys(page: &Path, text: &str) -> Vec<(String, String)> {
         }
         for (i, span) in line.split('`').enumerate() {
             let key = span.split(['=', ' ']).next().unwrap_or_default();
+            // File names (`fit.csv`) and the Python API (`dad.fit`) are not keys.
+            let file = [
+                ".csv", ".json", ".toml", ".rs", ".md", ".py", ".svg", ".txt",
+            ]
+            .iter()
+            .any(|e| key.ends_with(e));
+            let python = [
+                "dad.fit",
+                "dad.load",
+                "dad.defaults",
+                "dad.demo_data",
+                "dad.gym",
+            ]
+            .iter()
+            .any(|p| key == *p || key.starts_with(&format!("{p}.")));
             let looks = i % 2 == 1
+                && !file
+                && !python
                 && SECTIONS.iter().any(|s| key.starts_with(s))
-                && key.chars().all(|c| c.is_ascii_lowercase() || c == '_' || c == '.')
+                && key
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c == '_' || c == '.')
                 && !key.ends_with(".md")
                 && !key.ends_with('.');
             if looks {
@@ -346,7 +405,11 @@ fn every_config_key_the_docs_name_is_a_key_of_the_reference() {
             }
         }
     }
-    assert!(unknown.is_empty(), "not keys of docs/configuration.md:\n{}", unknown.join("\n"));
+    assert!(
+        unknown.is_empty(),
+        "not keys of docs/configuration.md:\n{}",
+        unknown.join("\n")
+    );
 }
 
 #[test]
@@ -389,7 +452,11 @@ fn no_file_of_the_repository_names_a_path_outside_it() {
         }
     }
     hits.sort();
-    assert!(hits.is_empty(), "paths outside the repository:\n{}", hits.join("\n"));
+    assert!(
+        hits.is_empty(),
+        "paths outside the repository:\n{}",
+        hits.join("\n")
+    );
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! The two robot platforms end to end (issue 4): a small Erratic and a small Baxter run
+//! The two robot platforms end to end: a small Erratic and a small Baxter run
 //! complete with exit 0 and write every method's and reference's rows, the expert included.
 
 use assert_cmd::Command;

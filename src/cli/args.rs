@@ -208,7 +208,28 @@ pub const PLOT_DIRS: &str = "Result folders (`dad run` outputs, or folders holdi
 /// `dad plot`'s help of `--out`.
 pub const PLOT_OUT: &str = "The folder to write the SVG files into (default: the first DIR)";
 
-plain!(FoldersArgs => dad::report::ReportArgs { dirs, out; statistic });
+/// `dad report` arguments: the folders, and where the figures go.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Result folders, where to write, what the figures show.
+    #[command(flatten)]
+    pub folders: FoldersArgs,
+    /// Write the figures into this folder (linked from the report by their path relative to
+    /// it) instead of beside the report.
+    #[arg(long, value_name = "DIR")]
+    pub figures: Option<PathBuf>,
+}
+
+impl From<ReportArgs> for dad::report::ReportArgs {
+    fn from(a: ReportArgs) -> Self {
+        Self {
+            dirs: a.folders.dirs,
+            out: a.folders.out,
+            statistic: a.folders.statistic.into(),
+            figures: a.figures,
+        }
+    }
+}
 plain!(FoldersArgs => dad::plot::PlotArgs { dirs, out; statistic });
 
 /// `dad sweep` arguments.

@@ -61,7 +61,7 @@ pub enum Command {
     /// Judge the paper's claims from finished result folders: REPORT.md.
     #[command(mut_arg("dirs", |a| a.help(args::REPORT_DIRS)))]
     #[command(mut_arg("out", |a| a.help(args::REPORT_OUT)))]
-    Report(args::FoldersArgs),
+    Report(args::ReportArgs),
     /// Why learned models' LQR do or do not hold the goal: plain vs DaD fits on each
     /// method's data, closed-loop spectral radius on the true system.
     Diagnose(args::DiagnoseArgs),

@@ -89,7 +89,10 @@ pub fn defaults_of<T: Serialize>(value: &T) -> toml::Table {
 fn show(v: &toml::Value) -> String {
     match v {
         toml::Value::Table(t) => {
-            let inner: Vec<String> = t.iter().map(|(k, v)| format!("{k} = {}", show(v))).collect();
+            let inner: Vec<String> = t
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", show(v)))
+                .collect();
             format!("{{ {} }}", inner.join(", "))
         }
         other => other.to_string(),
@@ -175,7 +178,10 @@ pub fn markdown() -> String {
             let _ = writeln!(s, "No keys.");
             continue;
         }
-        let _ = writeln!(s, "| key | default | meaning | valid range |\n|---|---|---|---|");
+        let _ = writeln!(
+            s,
+            "| key | default | meaning | valid range |\n|---|---|---|---|"
+        );
         for r in rows {
             let default = defaults
                 .get(&r.name)
@@ -222,7 +228,11 @@ mod tests {
         for (section, _, defaults) in sections() {
             let table = keys(&section).unwrap_or_else(|| panic!("no src/keys/{section}.md"));
             let rows = rows(table);
-            assert_eq!(rows.len() + 2, table.lines().count(), "{section}: a row without 4 cells");
+            assert_eq!(
+                rows.len() + 2,
+                table.lines().count(),
+                "{section}: a row without 4 cells"
+            );
             let named: Vec<&str> = rows.iter().map(|r| r.name.as_str()).collect();
             // Every key with a fixed default is in the table, and the table's default agrees.
             for (key, value) in &defaults {

@@ -1,6 +1,6 @@
 //! The trim command of a model at a goal state: the control that holds x̄ as well as the
 //! model allows, ū = argmin_u ‖δ(f̂(x̄, u); x̄) − δ(x̄; x̄)‖² (least squares on the model,
-//! issue 4's Baxter controller: "LQR about the target with the trim torque that holds it").
+//! the Baxter controller of `configs/baxter.toml`: "LQR about the target with the trim torque that holds it").
 //! On the true arm it is the gravity torque; on a learned model it is whatever the model
 //! believes holds the arm.
 //!

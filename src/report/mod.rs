@@ -275,8 +275,8 @@ fn against_expert(s: &mut String, e: &Experiment) {
     }
 }
 
-/// The ratio to the expert's cost that counts as "within" it (issue: DAgger within 1.5× of
-/// the expert on `cartpole_rff`).
+/// The ratio to the expert's cost that counts as "within" it (is DAgger within 1.5× of the
+/// expert on `cartpole_rff`?).
 pub const NEAR_EXPERT: f64 = 1.5;
 
 /// Runs `dad report` ([`run`]) and returns the line for stdout.
@@ -300,6 +300,31 @@ pub struct ReportArgs {
     pub out: Option<std::path::PathBuf>,
     /// What the figures' lines show (default: the geometric mean with its interval).
     pub statistic: crate::plot::Statistic,
+    /// The folder the figures go to (default: the report's); the report links them by
+    /// their path relative to its own folder.
+    pub figures: Option<std::path::PathBuf>,
+}
+
+/// The path of the folder `to` relative to the folder `from` (both exist): `figures` for
+/// `docs/figures` from `docs`, `../figures` from `docs/results`.
+///
+/// # Errors
+/// The I/O error of resolving either folder.
+fn relative(from: &std::path::Path, to: &std::path::Path) -> std::io::Result<std::path::PathBuf> {
+    let (from, to) = (from.canonicalize()?, to.canonicalize()?);
+    let common = from
+        .components()
+        .zip(to.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    let mut rel = std::path::PathBuf::new();
+    for _ in from.components().skip(common) {
+        rel.push("..");
+    }
+    for c in to.components().skip(common) {
+        rel.push(c);
+    }
+    Ok(rel)
 }
 
 /// Runs `dad report`: writes the report and its figures (SVG, beside it), returns its path.
@@ -323,17 +348,22 @@ pub fn run(args: &ReportArgs) -> Result<std::path::PathBuf, ReportError> {
     // The figures beside the report (`dad plot`'s charts), then the report that links them,
     // written last: the old report goes first, so a report on disk always comes with every
     // figure it links (a failed or killed write leaves no report, and a re-run redoes it).
+    let fig_dir = args.figures.clone().unwrap_or_else(|| dir.clone());
     std::fs::create_dir_all(&dir)
+        .and_then(|()| std::fs::create_dir_all(&fig_dir))
         .and_then(|()| crate::store::fsio::remove_if_present(&out))
         .map_err(|e| ReportError::Write(format!("{}: {e}", out.display())))?;
+    let link_dir = relative(&dir, &fig_dir)
+        .map_err(|e| ReportError::Write(format!("{}: {e}", fig_dir.display())))?;
     let mut figures = Vec::new();
     for e in &experiments {
         let mut names = Vec::new();
         for (file, svg) in crate::plot::experiment_figures(e, args.statistic) {
-            crate::store::write_atomic(&dir, &file, svg.as_bytes()).map_err(|err| {
-                ReportError::Write(format!("{}: {err}", dir.join(&file).display()))
+            crate::store::write_atomic(&fig_dir, &file, svg.as_bytes()).map_err(|err| {
+                ReportError::Write(format!("{}: {err}", fig_dir.join(&file).display()))
             })?;
-            names.push(file);
+            let link = link_dir.join(&file);
+            names.push(link.to_string_lossy().replace('\\', "/"));
         }
         figures.push(names);
     }

@@ -1,0 +1,264 @@
+#!/usr/bin/env bash
+# docs/results.md and docs/figures/*.svg from result folders: the one command behind the
+# results page. It runs what is missing — scripts/reproduce.sh (every paper config, 30
+# paired trials, both DaD presets), the sensitivity runs, `dad diagnose`, the authors' demo
+# over ten hold-outs, the cartpole's noise-free refits and the second tuning stage of
+# configs/cartpole_rff.toml — keeping every finished folder under RESULTS, then writes the
+# page from those folders alone. Run on finished folders it recomputes nothing, and the page
+# it writes is the committed one byte for byte (the commit and run times it states are the
+# runs', recorded beside them).
+#
+# Usage: scripts/results_page.sh [RESULTS]   (default results; about 45 min on 2 cores from
+# nothing, seconds on finished folders). DAD=path runs another dad binary.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+res=${1:-results}
+if [ -z "${DAD:-}" ]; then
+  cargo build --release --quiet --bin dad --example demo_data
+  DAD=./target/release/dad
+fi
+DEMO_DATA=${DEMO_DATA:-./target/release/examples/demo_data}
+commit=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+[ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ] && commit="$commit+changes"
+side="$res/page"
+mkdir -p "$side"
+# The side runs' wall time and commit, recorded once, when they are computed (a run stopped
+# half-way records the time of the rest when it is resumed).
+side_fresh=1
+[ -f "$side/timing.txt" ] && side_fresh=0
+side_t0=$(date +%s)
+fit_once() { # fit_once OUT ARGS...: `dad fit ARGS --out OUT` unless OUT is finished
+  local out=$1
+  shift
+  [ -f "$out/done" ] || "$DAD" fit "$@" --quiet --out "$out"
+}
+
+# 1. The reproduction.
+DAD=$DAD scripts/reproduce.sh "$res/reproduce" >/dev/null
+
+# 2. Sensitivity to the arbitrary numbers (authors' preset, 30 paired trials).
+sensitivity() {
+  local name=$1 config=$2
+  shift 2
+  local sets=()
+  for kv in "$@"; do sets+=(--set "$kv"); done
+  "$DAD" run "configs/$config.toml" --quiet --set experiment.trials=30 \
+    --set "experiment.name=\"$name\"" "${sets[@]}" --out "$res/sensitivity/$name" >/dev/null
+}
+sensitivity helicopter_cap1e4 helicopter task.cost_cap=1e4
+sensitivity baxter_cap1e4 baxter task.cost_cap=1e4
+sensitivity helicopter_crash30 helicopter system.helicopter.crash_radius=30
+sensitivity helicopter_full helicopter dad.iterations=25 learner.rff.features=1000
+
+# 3. Why DaD's LQR fails, on the same data (5 trials, iteration 9).
+diagnose() {
+  local name=$1 config=$2
+  shift 2
+  [ -s "$side/diagnose_$name.txt" ] && return
+  "$DAD" diagnose "configs/$config.toml" --iteration 9 "$@" >"$side/diagnose_$name.txt.tmp"
+  mv "$side/diagnose_$name.txt.tmp" "$side/diagnose_$name.txt"
+}
+diagnose helicopter helicopter
+diagnose helicopter_aligned helicopter --set 'dad.preset="aligned"'
+diagnose helicopter_random_explore helicopter_random_explore
+diagnose baxter baxter
+
+# 4. The authors' demo: 50 trajectories (half held out for the authors' preset), 50 test ones,
+#    ten hold-outs, three DaDs: the authors', this project's with the same hold-out, and
+#    `dad fit`'s default.
+demo="$side/demo.csv"
+[ -f "$demo" ] || "$DEMO_DATA" "$demo" 0 50 >/dev/null
+for s in 0 1 2 3 4 5 6 7 8 9; do
+  fit_once "$side/demo/authors/$s" --data "$demo" --set "fit.seed=$s" --set 'dad.preset="authors"'
+  fit_once "$side/demo/aligned_holdout/$s" --data "$demo" --set "fit.seed=$s" \
+    --set 'dad.preset="aligned"' --set 'dad.validation="holdout"'
+  fit_once "$side/demo/default/$s" --data "$demo" --set "fit.seed=$s"
+done
+
+# 5. The linear cartpole's DaD refits on noise-free data: trial 0's ten initial roll-outs.
+cart="$res/cartpole_noise_free"
+"$DAD" run configs/cartpole.toml --quiet --save-trajectories --set experiment.trials=1 \
+  --set 'experiment.methods=["dagger"]' --set 'experiment.references=[]' \
+  --set 'system.cartpole.transition_noise_std=[0.0, 0.0, 0.0, 0.0]' --out "$cart/run" >/dev/null
+python3 - "$cart/run/trajectories.csv" "$cart/initial.csv" <<'EOF'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+keep = [r for r in rows if r["method"] == "initial" and r["trial"] == "0"]
+with open(sys.argv[2], "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=[k for k in rows[0] if k not in ("trial", "method", "iteration")], extrasaction="ignore")
+    w.writeheader()
+    w.writerows(keep)
+EOF
+for p in authors aligned; do
+  fit_once "$cart/fit_$p" --data "$cart/initial.csv" --set "dad.preset=\"$p\"" \
+    --set 'dad.validation="train"'
+done
+
+# 6. The second, pre-registered tuning stage of configs/cartpole_rff.toml (DAgger alone).
+[ -s "$side/retune.txt" ] || DAD=$DAD scripts/retune_cartpole_rff.sh "$res/retune_cartpole_rff" >"$side/retune.txt"
+
+if [ "$side_fresh" = 1 ]; then
+  echo "$(($(date +%s) - side_t0)),$commit,$(date -u +%Y-%m-%d)" >"$side/timing.txt"
+fi
+
+# The page.
+"$DAD" report "$res/reproduce" --out "$side/report.md" --figures docs/figures >/dev/null
+"$DAD" report "$res/sensitivity" --out "$side/sensitivity.md" --figures "$side/sensitivity_figures" >/dev/null
+python3 - "$res" "$side" <<'EOF' >docs/results.md.tmp
+import csv, os, sys
+
+res, side = sys.argv[1], sys.argv[2]
+out = []
+p = out.append
+
+def section(path, heading):
+    """The lines of `path` from `heading` to the next heading of its level."""
+    lines = open(path).read().splitlines()
+    level = heading.split(" ")[0]
+    start = next(i for i, l in enumerate(lines) if l.startswith(heading))
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith(level + " ")), len(lines))
+    return lines[start:end]
+
+timing = list(csv.DictReader(open(f"{res}/reproduce/timing.csv")))
+commits = sorted({r["commit"] for r in timing})
+dates = sorted({r["date"] for r in timing})
+total = sum(int(r["seconds"]) for r in timing)
+p("# Results")
+p("")
+p("<!-- Generated by scripts/results_page.sh from the result folders; do not edit. -->")
+p("")
+p("What `dad` measures when it runs the paper's experiments: every claim of the paper judged by a rule")
+p("stated before the runs, the numbers behind each verdict, the figures, and the checks around them.")
+p("")
+p("**How this page was made.** `scripts/results_page.sh` runs `scripts/reproduce.sh` (every paper")
+p("config at 30 paired trials, once with the authors' DaD and once with this project's variant) and")
+p("the smaller runs of the later sections, keeping finished folders, then writes this page and")
+p("`docs/figures/` from those folders alone. The runs were made on commit " + ", ".join(f"`{c}`" for c in commits))
+p(f"({', '.join(dates)}) on a machine with {os.cpu_count()} cores; the reproduction took {total} s")
+side_s, side_commit, side_date = open(f"{side}/timing.txt").read().strip().split(",")
+p(f"({total / 60:.1f} min) of wall time, config by config, and the runs of the later sections")
+p(f"{side_s} s (commit `{side_commit}`, {side_date}):")
+p("")
+p("| preset | config | trials | wall time (s) |")
+p("|---|---|---|---|")
+for r in timing:
+    p(f"| {r['preset']} | `configs/{r['config']}.toml` | {r['trials']} | {r['seconds']} |")
+p("")
+p("The verdict rule (docs/method.md, \"Verdicts\"), stated before any of these runs: the final fresh")
+p("cost of the returned policy, paired by trial; a two-sided Wilcoxon signed-rank test on the per-trial")
+p("log ratios, Holm-adjusted over the claims table, at α = 0.05; a geometric-mean ratio within")
+p("[0.95, 1.05] is no practical difference whatever p says; fewer than 30 trials is underpowered;")
+p("whether a trial found a stable policy is tested apart from cost (McNemar). The figures show the")
+p("geometric mean over trials with its 95 % interval, on a log axis: the scale of the verdicts.")
+p("")
+report = open(f"{side}/report.md").read().splitlines()
+p("\n".join(report[1:]).strip())  # without the report's own title
+p("")
+p("## Sensitivity to the arbitrary numbers")
+p("")
+p("The same comparisons with the cost cap, the crash radius, or the authors' DaD and feature counts")
+p("changed (authors' preset, 30 paired trials; `dad run CONFIG --set experiment.trials=30 --set")
+p("KEY=VALUE`, then `dad report`):")
+p("")
+changes = {
+    "helicopter_cap1e4": "`task.cost_cap=1e4`",
+    "baxter_cap1e4": "`task.cost_cap=1e4`",
+    "helicopter_crash30": "`system.helicopter.crash_radius=30`",
+    "helicopter_full": "`dad.iterations=25`, `learner.rff.features=1000`",
+}
+for l in section(f"{side}/sensitivity.md", "## Overview")[2:]:
+    cells = l.split(" | ")
+    if l.startswith("| experiment"):
+        l = l.replace("| experiment |", "| experiment | change |", 1)
+    elif l.startswith("|---"):
+        l = "|---" + l
+    elif l.startswith("| ") and cells[0][2:] in changes:
+        l = l.replace(f"| {cells[0][2:]} |", f"| {cells[0][2:]} | {changes[cells[0][2:]]} |", 1)
+    p(l)
+p("")
+p("## Why DaD's LQR fails on the helicopter and the arm, on the same data")
+p("")
+p("`dad diagnose CONFIG --iteration 9` fits each method's own iteration-9 data set three ways — plain,")
+p("DaD, and DaD with synthetic pairs from the exploration roll-outs only (`dad.sources = \"exploration\"`)")
+p("— and puts each fit's LQR on the true linearisation at the goal (5 trials, the shipped configs):")
+for name, what in [("helicopter", "`configs/helicopter.toml` (authors' preset)"),
+                   ("helicopter_aligned", "`configs/helicopter.toml` with `--set 'dad.preset=\"aligned\"'`"),
+                   ("helicopter_random_explore", "`configs/helicopter_random_explore.toml` (authors' preset)"),
+                   ("baxter", "`configs/baxter.toml` (authors' preset)")]:
+    p("")
+    p(f"{what}:")
+    p("")
+    p("```text")
+    p(open(f"{side}/diagnose_{name}.txt").read().rstrip())
+    p("```")
+p("")
+p("## The authors' DaD demo, ten hold-outs")
+p("")
+p("The authors' demo job (docs/method.md, \"The authors' demo job\"): 50 cartpole trajectories × 50")
+p("steps and 50 more for testing (`cargo run --release --example demo_data -- demo.csv 0 50`), fitted")
+p("by `dad fit --set fit.seed=S` for S = 0…9 with the authors' DaD (`--set 'dad.preset=\"authors\"'`:")
+p("half held out, their offset error selects), this project's variant on the same hold-out")
+p("(`--set 'dad.preset=\"aligned\"' --set 'dad.validation=\"holdout\"'`), and `dad fit`'s default (the")
+p("aligned preset, selecting on the training trajectories). Each cell is the DaD model's multi-step")
+p("test error over the initial model's; for the authors' preset also the selected iteration and the")
+p("ratio of their own validation error, which selected it:")
+p("")
+p("| fit.seed | authors: selected iteration | authors: own validation error, dad / initial | authors: test error, dad / initial | aligned, same hold-out | aligned (default) |")
+p("|---|---|---|---|---|---|")
+
+def summary(d):
+    return {(r["model"], r["set"]): float(r["error"]) for r in csv.DictReader(open(f"{d}/summary.csv"))}
+
+def fit_rows(d):
+    return list(csv.DictReader(open(f"{d}/fit.csv")))
+
+ratios = {"authors": [], "aligned_holdout": [], "default": []}
+for s in range(10):
+    cells = []
+    for kind in ["authors", "aligned_holdout", "default"]:
+        d = f"{side}/demo/{kind}/{s}"
+        e = summary(d)
+        r = e[("dad", "test")] / e[("initial", "test")]
+        ratios[kind].append(r)
+        if kind == "authors":
+            rows = fit_rows(d)
+            errs = [float(x["validation_error"]) for x in rows]
+            best = min((v, i) for i, v in enumerate(errs) if v == v)[1]
+            cells += [str(best), f"{errs[best] / errs[0]:.3f}"]
+        cells.append(f"{r:.3f}")
+    p(f"| {s} | " + " | ".join(cells) + " |")
+p("| mean | | | " + " | ".join(f"{sum(v) / len(v):.3f}" for v in ratios.values()) + " |")
+p("")
+p("## The linear cartpole: DaD's refits on noise-free data")
+p("")
+p("With the linear learner no policy swings the pole up, and DaD usually returns its initial model.")
+p("This is not the transition noise: with the noise off (trial 0's ten initial roll-outs of")
+p("`configs/cartpole.toml` with `system.cartpole.transition_noise_std` zero, fitted by `dad fit --set")
+p("'dad.validation=\"train\"'` under each preset), the aligned multi-step error on the training")
+p("roll-outs of each refit (`fit.csv`'s `validation_aligned_error`; iteration 0 is the initial model):")
+p("")
+fits = {q: fit_rows(f"{res}/cartpole_noise_free/fit_{q}") for q in ["authors", "aligned"]}
+n = max(len(v) for v in fits.values())
+p("| DaD iteration | authors | aligned |")
+p("|---|---|---|")
+for i in list(range(min(6, n))) + [n - 1]:
+    cell = lambda q: (f"{float(fits[q][i]['validation_aligned_error']):.3f}" if i < len(fits[q]) else "")
+    p(f"| {fits['authors'][i]['iteration'] if i < len(fits['authors']) else i} | {cell('authors')} | {cell('aligned')} |")
+p("")
+p("## How `configs/cartpole_rff.toml`'s learner was chosen")
+p("")
+p("Fig. 2 cannot test the paper's claim with the linear learner (no policy swings up), so")
+p("`configs/cartpole_rff.toml` is the same cartpole with random Fourier features, its settings chosen")
+p("with DAgger alone before any DaD run on them: a first stage over features, bandwidth and α")
+p("(`scripts/tune_cartpole_rff.sh`, 5 trials, seed 0), then a second stage written and committed")
+p("before it ran (`scripts/retune_cartpole_rff.sh`: seed 1000, 10 trials, five cells, a pick rule")
+p("fixed in advance, no DaD number in it). The second stage's output:")
+p("")
+p("```text")
+p(open(f"{side}/retune.txt").read().rstrip())
+p("```")
+print("\n".join(out))
+EOF
+mv docs/results.md.tmp docs/results.md
+echo "docs/results.md"
+python3 scripts/readme_tables.py "$side/report.md"
