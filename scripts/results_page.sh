@@ -97,6 +97,15 @@ done
 # 6. The second, pre-registered tuning stage of configs/cartpole_rff.toml (DAgger alone).
 [ -s "$side/retune.txt" ] || DAD=$DAD scripts/retune_cartpole_rff.sh "$res/retune_cartpole_rff" >"$side/retune.txt"
 
+# 7. `dad fit`'s default on data this project did not make: Gymnasium logs of five
+#    environments, both learners (python/examples/gym_fits.py; needs the Python package with
+#    Gymnasium and MuJoCo: PYTHON=path/to/venv/bin/python).
+py=${PYTHON:-python3}
+if [ ! -s "$side/gym_fits.md" ] && "$py" -c "import dad, gymnasium, mujoco" 2>/dev/null; then
+  "$py" python/examples/gym_fits.py "$res/gym_fits" >"$side/gym_fits.md.tmp" || true
+  mv "$side/gym_fits.md.tmp" "$side/gym_fits.md"
+fi
+
 if [ "$side_fresh" = 1 ]; then
   echo "$(($(date +%s) - side_t0)),$commit,$(date -u +%Y-%m-%d)" >"$side/timing.txt"
 fi
@@ -244,6 +253,21 @@ p("|---|---|---|")
 for i in list(range(min(6, n))) + [n - 1]:
     cell = lambda q: (f"{float(fits[q][i]['validation_aligned_error']):.3f}" if i < len(fits[q]) else "")
     p(f"| {fits['authors'][i]['iteration'] if i < len(fits['authors']) else i} | {cell('authors')} | {cell('aligned')} |")
+p("")
+p("## `dad fit`'s default on other people's data")
+p("")
+p("`dad fit` and `dad.fit` default to the aligned preset, whose selection keeps the initial model")
+p("among the candidates on the selection set (the training trajectories). Whether that carries over")
+p("to held-out data was checked on Gymnasium logs of five environments, with the rule written in")
+p("`python/examples/gym_fits.py` before it ran (60 trajectories × 50 steps, smoothed random")
+p("exploration, seed 0, the last 20 held out; the default passes when no DaD / initial test-error")
+p("ratio exceeds 1.05; the authors' preset shown beside it):")
+p("")
+gym = f"{side}/gym_fits.md"
+if os.path.exists(gym):
+    p(open(gym).read().strip())
+else:
+    p("Not run here: it needs the Python package with Gymnasium and MuJoCo ([python](python.md)).")
 p("")
 p("## How `configs/cartpole_rff.toml`'s learner was chosen")
 p("")

@@ -12,7 +12,7 @@ mod cli;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use clap::Parser;
+use clap::{CommandFactory, Parser};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -457,6 +457,26 @@ fn no_file_of_the_repository_names_a_path_outside_it() {
         "paths outside the repository:\n{}",
         hits.join("\n")
     );
+}
+
+#[test]
+fn every_flag_of_every_command_is_in_the_cli_page() {
+    let page = std::fs::read_to_string(root().join("docs/cli.md")).unwrap();
+    let mut missing = Vec::new();
+    for sub in cli::Cli::command().get_subcommands() {
+        let name = sub.get_name();
+        if !page.contains(&format!("dad {name}")) {
+            missing.push(format!("dad {name}"));
+        }
+        for arg in sub.get_arguments() {
+            if let Some(long) = arg.get_long() {
+                if long != "help" && !page.contains(&format!("--{long}")) {
+                    missing.push(format!("dad {name} --{long}"));
+                }
+            }
+        }
+    }
+    assert!(missing.is_empty(), "not in docs/cli.md: {missing:?}");
 }
 
 #[test]
