@@ -267,3 +267,100 @@ fn several_configs_in_one_run_write_what_each_writes_alone() {
         "nothing is written before every config is valid"
     );
 }
+
+#[test]
+fn every_command_creates_its_outputs_parent_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let deep = |name: &str| dir.path().join("new").join(name).join("deeper");
+    // A run and a sweep into folders whose parents do not exist.
+    let run = deep("run");
+    dad()
+        .args([
+            "run",
+            "configs/cartpole.toml",
+            "--quiet",
+            "--save-trajectories",
+        ])
+        .args(SMALL)
+        .arg("--out")
+        .arg(&run)
+        .assert()
+        .success();
+    dad()
+        .args([
+            "sweep",
+            "configs/cartpole.toml",
+            "--quiet",
+            "--seeds",
+            "0..1",
+        ])
+        .args(SMALL)
+        .arg("--out")
+        .arg(deep("sweep"))
+        .assert()
+        .success();
+    // The report, the plots, a fit and what reads its model.
+    dad()
+        .arg("report")
+        .arg(&run)
+        .arg("--out")
+        .arg(deep("report").join("REPORT.md"))
+        .assert()
+        .success();
+    dad()
+        .arg("report")
+        .arg(&run)
+        .arg("--out")
+        .arg(deep("report2").join("REPORT.md"))
+        .arg("--figures")
+        .arg(deep("figures"))
+        .assert()
+        .success();
+    let report = std::fs::read_to_string(deep("report2").join("REPORT.md")).unwrap();
+    assert!(report.contains("](../../figures/deeper/cartpole_authors_best.svg)"));
+    dad()
+        .arg("plot")
+        .arg(&run)
+        .arg("--out")
+        .arg(deep("plot"))
+        .assert()
+        .success();
+    let data = run.join("trajectories.csv");
+    let fit = deep("fit");
+    dad()
+        .args(["fit", "--quiet", "--set", "dad.iterations=1", "--data"])
+        .arg(&data)
+        .arg("--out")
+        .arg(&fit)
+        .assert()
+        .success();
+    let model = fit.join("dad.model.json");
+    dad()
+        .args(["eval", "--model"])
+        .arg(&model)
+        .arg("--data")
+        .arg(&data)
+        .arg("--out")
+        .arg(deep("eval"))
+        .assert()
+        .success();
+    for (cmd, file) in [("predict", "pred.csv"), ("simulate", "sim.csv")] {
+        let mut c = dad();
+        c.arg(cmd);
+        if cmd == "predict" {
+            c.arg("--model").arg(&model);
+        } else {
+            c.args(["--system", "cartpole"]);
+        }
+        c.arg("--data")
+            .arg(&data)
+            .arg("--out")
+            .arg(deep(cmd).join(file))
+            .assert()
+            .success();
+        assert!(deep(cmd).join(file).exists(), "{cmd}");
+    }
+    for name in ["run", "sweep", "report", "plot", "fit", "eval"] {
+        assert!(deep(name).is_dir(), "{name}");
+    }
+}
