@@ -391,3 +391,42 @@ fn report_pools_the_seeds_of_a_sweep() {
         .unwrap();
     assert_eq!(pairs, 4, "{row}");
 }
+
+#[test]
+fn the_multistep_table_judges_dads_test_error_apart_from_its_cost() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template");
+    small_run(&template);
+    let d = dir.path().join("pred");
+    std::fs::create_dir_all(&d).unwrap();
+    let config = std::fs::read_to_string(template.join("config.toml"))
+        .unwrap()
+        .replace("trials = 2\n", "trials = 30\n");
+    std::fs::write(d.join("config.toml"), config).unwrap();
+    // DaD's policy costs the same as DAgger's, its model's test error is 20 % lower than
+    // both plain fits'.
+    let mut csv = String::from("trial,method,iteration,cost,best_cost,fresh_cost,stable_fraction,validation_error,test_error,dataset_size,status,seconds\n");
+    for t in 0..30 {
+        let e = 1.0 + t as f64 / 10.0;
+        for (m, err) in [("dagger", e), ("dagger_half", e), ("dagger+dad", 0.8 * e)] {
+            csv.push_str(&format!("{t},{m},0,100,100,100,1,0.1,{err},40,ok,0.001\n"));
+        }
+    }
+    std::fs::write(d.join("trials.csv"), csv).unwrap();
+    std::fs::write(d.join("done"), "0\n").unwrap();
+    let text = report(&[&d], &dir.path().join("pred.md"));
+    let row = text
+        .lines()
+        .skip_while(|l| !l.starts_with("## Held-out multi-step error"))
+        .find(|l| l.starts_with("| cartpole | authors | 30 |"))
+        .unwrap_or_else(|| panic!("no row in\n{text}"));
+    assert!(
+        row.contains("| 0.8000 [0.8000, 0.8000], 30/0/0, p <0.001 (Holm <0.001): **better** |"),
+        "{row}"
+    );
+    assert!(row.ends_with("(Holm <0.001): **better** |"), "{row}");
+    // The cost claim of the same data: no practical difference.
+    assert!(
+        claim(&text, "2a", "authors").ends_with("**not reproduced (no practical difference)** |")
+    );
+}

@@ -6,6 +6,7 @@
 
 pub mod claims;
 pub mod load;
+pub mod multistep;
 
 use std::fmt::Write as _;
 
@@ -76,6 +77,7 @@ pub fn render_with(experiments: &[Experiment], figures: &[Vec<String>]) -> Strin
     );
     s.push_str(&claims::render(experiments));
     s.push_str(&overview(experiments));
+    s.push_str(&multistep::render(experiments));
     for (i, e) in experiments.iter().enumerate() {
         section(&mut s, e);
         for f in figures.get(i).into_iter().flatten() {
