@@ -39,6 +39,8 @@
 #
 # Usage: scripts/positive_control.sh [OUT]   (default results/positive_control); DAD=path runs
 # another dad binary (default: target/release/dad, built first). Finished folders are kept.
+# TRIALS=N and SETS="KEY=VALUE ..." (extra overrides for every run) are for smoke tests at
+# tiny sizes only; the study is the defaults.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-results/positive_control}
@@ -49,6 +51,7 @@ if [ -z "${DAD:-}" ]; then
 fi
 common=(--set experiment.iterations=1 --set 'experiment.references=[]'
   --set 'experiment.test_policy="explore"' --set "experiment.trials=$trials")
+for kv in ${SETS:-}; do common+=(--set "$kv"); done
 zero=(--set 'exploration.random.std=[0.0]' --set 'system.cartpole.initial_std=[0.5, 0.5, 1.5, 1.0]')
 cases=(
   "cartpole_zero cartpole zero"

@@ -97,7 +97,10 @@ done
 # 6. The second, pre-registered tuning stage of configs/cartpole_rff.toml (DAgger alone).
 [ -s "$side/retune.txt" ] || DAD=$DAD scripts/retune_cartpole_rff.sh "$res/retune_cartpole_rff" >"$side/retune.txt"
 
-# 7. `dad fit`'s default on data this project did not make: Gymnasium logs of five
+# 7. The positive control: DaD's multi-step prediction on open-loop data (pre-registered).
+DAD=$DAD scripts/positive_control.sh "$res/positive_control" >/dev/null
+
+# 8. `dad fit`'s default on data this project did not make: Gymnasium logs of five
 #    environments, both learners (python/examples/gym_fits.py; needs the Python package with
 #    Gymnasium and MuJoCo: PYTHON=path/to/venv/bin/python).
 py=${PYTHON:-python3}
@@ -253,6 +256,21 @@ p("|---|---|---|")
 for i in list(range(min(6, n))) + [n - 1]:
     cell = lambda q: (f"{float(fits[q][i]['validation_aligned_error']):.3f}" if i < len(fits[q]) else "")
     p(f"| {fits['authors'][i]['iteration'] if i < len(fits['authors']) else i} | {cell('authors')} | {cell('aligned')} |")
+p("")
+p("## A positive control: DaD on open-loop data")
+p("")
+p("Where DaD's theory says it should help: models learned from open-loop data alone (DAgger")
+p("iteration 0, the exploration policy's state-independent commands) and judged on held-out")
+p("open-loop trajectories. `scripts/positive_control.sh`, committed before its runs, fixes the six")
+p("cases (the cartpole with u = 0 from spread states and under random forces, ridge and RFF; the")
+p("helicopter under random controls about the trim, RFF; the Erratic without its hidden lag and")
+p("slip, ridge), 30 trials each, both presets, and the reading: DaD helps in a case when its test")
+p("error is **better** than the plain fit of the same data — `dagger_half` under the authors'")
+p("preset, `dagger` under the aligned one. The table (`dad report`'s held-out multi-step error,")
+p("Holm over it):")
+p("")
+for l in section(f"{res}/positive_control/REPORT.md", "## Held-out multi-step error")[4:]:
+    p(l)
 p("")
 p("## `dad fit`'s default on other people's data")
 p("")
