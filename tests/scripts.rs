@@ -17,7 +17,10 @@ fn the_positive_control_script_runs_every_case_and_reports_the_multistep_table()
         .arg(root().join("scripts/positive_control.sh"))
         .arg(&out)
         .env("TRIALS", "1")
-        .env("SETS", "task.horizon=20 experiment.eval_rollouts=2 dad.iterations=2")
+        .env(
+            "SETS",
+            "task.horizon=20 experiment.eval_rollouts=2 dad.iterations=2",
+        )
         .env("DAD", env!("CARGO_BIN_EXE_dad"))
         .output()
         .unwrap();
@@ -34,6 +37,12 @@ fn the_positive_control_script_runs_every_case_and_reports_the_multistep_table()
         .collect();
     // Six cases under two presets, each underpowered at one trial.
     assert_eq!(table.len(), 12, "{report}");
-    assert!(table.iter().all(|l| l.contains("**underpowered**")), "{table:?}");
-    assert_eq!(table.iter().filter(|l| l.contains("| authors |")).count(), 6);
+    assert!(
+        table.iter().all(|l| l.contains("**underpowered**")),
+        "{table:?}"
+    );
+    assert_eq!(
+        table.iter().filter(|l| l.contains("| authors |")).count(),
+        6
+    );
 }

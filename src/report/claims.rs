@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use super::{compare, fmt, p_value, Comparison, Experiment, ALPHA, MIN_TRIALS};
+use super::{compare, fmt, p_value, tested, Comparison, Experiment, ALPHA, MIN_TRIALS};
 use crate::stats::{holm, mcnemar, PairedOutcomes};
 use crate::verdict::{found_stable, Verdict, RULE};
 
@@ -73,18 +73,7 @@ impl Tested {
     /// `label ratio [lo, hi], W/L/T, p raw (Holm adj)`.
     fn show(&self) -> String {
         match &self.test {
-            Test::Cost(c) => format!(
-                "{} {} [{}, {}], {}/{}/{}, p {} (Holm {})",
-                self.label,
-                fmt(c.geometric_mean_ratio),
-                fmt(c.interval.0),
-                fmt(c.interval.1),
-                c.wins,
-                c.losses,
-                c.ties,
-                p_value(c.wilcoxon_p),
-                p_value(self.adjusted)
-            ),
+            Test::Cost(c) => format!("{} {}", self.label, tested(c, self.adjusted)),
             Test::Stable(s) => format!(
                 "{} {}/{n}, {}/{n} (discordant {}, {}; McNemar p {} (Holm {}))",
                 self.label,
@@ -113,6 +102,20 @@ struct Row {
 
 /// A claim's verdict from its tests (adjusted p filled in).
 type Decide = fn(&[Tested]) -> String;
+
+impl Row {
+    /// A row with no tests yet.
+    fn new(figure: &'static str, says: &'static str, preset: &'static str, decide: Decide) -> Self {
+        Row {
+            figure,
+            says,
+            preset,
+            tests: Vec::new(),
+            context: Vec::new(),
+            decide,
+        }
+    }
+}
 
 /// Per-trial fresh costs.
 fn fresh(e: &Experiment, m: &str) -> Vec<f64> {
@@ -173,14 +176,7 @@ fn comparison_row(
     figure: &'static str,
     says: &'static str,
 ) -> Row {
-    let mut row = Row {
-        figure,
-        says,
-        preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: decide_beats,
-    };
+    let mut row = Row::new(figure, says, preset, decide_beats);
     let Some(e) = get(all, name, preset) else {
         row.context.push(format!("no `{name}` result"));
         return row;
@@ -215,13 +211,11 @@ fn ratios(e: &Experiment) -> Vec<f64> {
 
 /// 2b: DaD's gain is smaller with actuation noise than without (2a).
 fn smaller_gain_with_noise(all: &[Experiment], preset: &'static str) -> Row {
-    let mut row = Row {
-        figure: "2b",
-        says: "… with less gain under actuation noise",
+    let mut row = Row::new(
+        "2b",
+        "… with less gain under actuation noise",
         preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: |t| {
+        |t| {
             if !powered(t) {
                 return "underpowered".into();
             }
@@ -233,7 +227,7 @@ fn smaller_gain_with_noise(all: &[Experiment], preset: &'static str) -> Row {
                 v => not_reproduced(v),
             }
         },
-    };
+    );
     let (Some(a), Some(b)) = (
         get(all, "cartpole", preset),
         get(all, "cartpole_control_noise", preset),
@@ -262,14 +256,12 @@ fn rff_beats_linear(
     method: &'static str,
     figure: &'static str,
 ) -> Row {
-    let mut row = Row {
+    let mut row = Row::new(
         figure,
-        says: "RFF beats the linear learner on the helicopter",
+        "RFF beats the linear learner on the helicopter",
         preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: decide_lower,
-    };
+        decide_lower,
+    );
     let (Some(rff), Some(lin)) = (
         get(all, "helicopter", preset),
         get(all, "helicopter_linear", preset),
@@ -295,13 +287,11 @@ fn stable_outcomes(e: &Experiment) -> PairedOutcomes {
 
 /// 6a: with random exploration DAgger alone often finds no stable policy (and DaD does).
 fn dagger_unstable_random(all: &[Experiment], preset: &'static str) -> Row {
-    let mut row = Row {
-        figure: "6a",
-        says: "with random exploration DAgger-only often finds no stable policy",
+    let mut row = Row::new(
+        "6a",
+        "with random exploration DAgger-only often finds no stable policy",
         preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: |t| {
+        |t| {
             if !powered(t) {
                 return "underpowered".into();
             }
@@ -314,7 +304,7 @@ fn dagger_unstable_random(all: &[Experiment], preset: &'static str) -> Row {
                 "not reproduced".into()
             }
         },
-    };
+    );
     let Some(e) = get(all, "helicopter_random_explore", preset) else {
         row.context
             .push("no `helicopter_random_explore` result".into());
@@ -329,13 +319,11 @@ fn dagger_unstable_random(all: &[Experiment], preset: &'static str) -> Row {
 
 /// 6b: without exploration roll-outs DaD makes no significant difference.
 fn no_difference_without_exploration(all: &[Experiment], preset: &'static str) -> Row {
-    let mut row = Row {
-        figure: "6b",
-        says: "without exploration roll-outs DaD brings no significant gain",
+    let mut row = Row::new(
+        "6b",
+        "without exploration roll-outs DaD brings no significant gain",
         preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: |t| {
+        |t| {
             if !powered(t) {
                 return "underpowered".into();
             }
@@ -347,7 +335,7 @@ fn no_difference_without_exploration(all: &[Experiment], preset: &'static str) -
                 _ => "not reproduced (DaD worse)".into(),
             }
         },
-    };
+    );
     let Some(e) = get(all, "helicopter_no_explore", preset) else {
         row.context.push("no `helicopter_no_explore` result".into());
         return row;
@@ -361,14 +349,12 @@ fn no_difference_without_exploration(all: &[Experiment], preset: &'static str) -
 
 /// 4: on the Erratic DaD gives a better forward model (held-out multi-step test error).
 fn better_forward_model(all: &[Experiment], preset: &'static str) -> Row {
-    let mut row = Row {
-        figure: "4",
-        says: "on the Erratic DaD gives a better forward model",
+    let mut row = Row::new(
+        "4",
+        "on the Erratic DaD gives a better forward model",
         preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: decide_lower,
-    };
+        decide_lower,
+    );
     let Some(e) = get(all, "erratic", preset) else {
         row.context.push("no `erratic` result".into());
         return row;
@@ -391,14 +377,12 @@ fn better_forward_model(all: &[Experiment], preset: &'static str) -> Row {
 
 /// 5: on the Baxter arm both methods reach a stable policy (the gain is small).
 fn both_stable_baxter(all: &[Experiment], preset: &'static str) -> Row {
-    let mut row = Row {
-        figure: "5",
-        says: "on the Baxter arm both reach a stable policy (small gain)",
+    let mut row = Row::new(
+        "5",
+        "on the Baxter arm both reach a stable policy (small gain)",
         preset,
-        tests: Vec::new(),
-        context: Vec::new(),
-        decide: |_| String::new(),
-    };
+        |_| String::new(),
+    );
     let Some(e) = get(all, "baxter", preset) else {
         row.context.push("no `baxter` result".into());
         row.decide = |_| "not testable".into();

@@ -26,6 +26,22 @@ pub fn compare(a: &[f64], b: &[f64]) -> Comparison {
     paired(a, b)
 }
 
+/// `ratio [lo, hi], W/L/T, p raw (Holm adjusted)`: a tested comparison as the report's
+/// tables show it.
+pub fn tested(c: &Comparison, p_adjusted: f64) -> String {
+    format!(
+        "{} [{}, {}], {}/{}/{}, p {} (Holm {})",
+        fmt(c.geometric_mean_ratio),
+        fmt(c.interval.0),
+        fmt(c.interval.1),
+        c.wins,
+        c.losses,
+        c.ties,
+        p_value(c.wilcoxon_p),
+        p_value(p_adjusted)
+    )
+}
+
 /// `ratio of means, geometric mean [95 %], W/L/T, sign p, Wilcoxon p` cells for tables.
 fn cells(c: &Comparison) -> [String; 5] {
     [

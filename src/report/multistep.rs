@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use super::{compare, fmt, p_value, Comparison, Experiment};
+use super::{compare, tested, Comparison, Experiment};
 use crate::stats::holm;
 use crate::verdict::Verdict;
 
@@ -53,15 +53,8 @@ pub fn render(experiments: &[Experiment]) -> String {
     let adjusted = holm(&raw);
     let cell = |c: &Comparison, p_adj: f64| {
         format!(
-            "{} [{}, {}], {}/{}/{}, p {} (Holm {}): **{}**",
-            fmt(c.geometric_mean_ratio),
-            fmt(c.interval.0),
-            fmt(c.interval.1),
-            c.wins,
-            c.losses,
-            c.ties,
-            p_value(c.wilcoxon_p),
-            p_value(p_adj),
+            "{}: **{}**",
+            tested(c, p_adj),
             Verdict::of(c, p_adj).words()
         )
     };
