@@ -163,7 +163,9 @@ p("[0.95, 1.05] is no practical difference whatever p says; fewer than 30 trials
 p("whether a trial found a stable policy is tested apart from cost (McNemar). The figures show the")
 p("geometric mean over trials with its 95 % interval, on a log axis: the scale of the verdicts.")
 p("")
-report = open(f"{side}/report.md").read().splitlines()
+# The report's figure links are relative to its own folder; this page's are relative to docs/.
+link = os.path.relpath("docs/figures", side) + "/"
+report = open(f"{side}/report.md").read().replace(link, "figures/").splitlines()
 p("\n".join(report[1:]).strip())  # without the report's own title
 p("")
 p("## Sensitivity to the arbitrary numbers")
@@ -254,7 +256,11 @@ n = max(len(v) for v in fits.values())
 p("| DaD iteration | authors | aligned |")
 p("|---|---|---|")
 for i in list(range(min(6, n))) + [n - 1]:
-    cell = lambda q: (f"{float(fits[q][i]['validation_aligned_error']):.3f}" if i < len(fits[q]) else "")
+    def cell(q):
+        if i >= len(fits[q]):
+            return ""
+        v = float(fits[q][i]["validation_aligned_error"])
+        return "not evaluated (the authors' last refit)" if v != v else f"{v:.3f}"
     p(f"| {fits['authors'][i]['iteration'] if i < len(fits['authors']) else i} | {cell('authors')} | {cell('aligned')} |")
 p("")
 p("## A positive control: DaD on open-loop data")
@@ -269,8 +275,33 @@ p("error is **better** than the plain fit of the same data — `dagger_half` und
 p("preset, `dagger` under the aligned one. The table (`dad report`'s held-out multi-step error,")
 p("Holm over it):")
 p("")
+helps, cases = [], []
 for l in section(f"{res}/positive_control/REPORT.md", "## Held-out multi-step error")[4:]:
     p(l)
+    cells = [c.strip() for c in l.strip("|").split(" | ")]
+    if l.startswith("| positive_") and len(cells) == 5:
+        matched = cells[4] if cells[1] == "authors" else cells[3]
+        cases.append(f"`{cells[0].removeprefix('positive_')}` ({cells[1]})")
+        if matched.endswith("**better**"):
+            helps.append(f"`{cells[0].removeprefix('positive_')}` ({cells[1]})")
+p("")
+# The loop's DaD-against-DAgger claims (2a, 2a (RFF), 3a): is any reproduced?
+loop_rows = [l for l in report if l.startswith(("| 2a |", "| 2a (RFF) |", "| 3a |"))]
+loop_better = [l for l in loop_rows if l.rstrip().endswith("**reproduced** |")]
+if helps and not loop_better:
+    p("By the reading fixed in the script, DaD helps in " + ", ".join(helps) + ", while none of the")
+    p("loop's DaD-against-DAgger claims above (2a, 2a with RFF, 3a) is reproduced under either")
+    p("preset: where DaD fails in the DAgger loop, the failure is located in the loop — the")
+    p("closed-loop data and the controller's use of the model — not in DaD's multi-step learning")
+    p(f"as such, for the system where it helps here. In the other {len(cases) - len(helps)} of the")
+    p(f"{len(cases)} cases DaD does not predict better than the plain fit even on open-loop data:")
+    p("there the null result is about DaD itself on these systems.")
+elif helps:
+    p("By the reading fixed in the script, DaD helps in " + ", ".join(helps) + ", and some of the")
+    p("loop's DaD-against-DAgger claims above are reproduced too.")
+else:
+    p("By the reading fixed in the script, DaD helps in none of the cases: a finding about DaD itself")
+    p("on these systems, not about the loop around it.")
 p("")
 p("## `dad fit`'s default on other people's data")
 p("")

@@ -134,6 +134,25 @@ macro_rules! registry {
 }
 pub(crate) use registry;
 
+/// A parameter struct's key table (`| name | default | meaning | valid range |`, Markdown),
+/// the file of `src/keys/` that its documentation includes too: `dad list --markdown`
+/// prints it with the code's defaults (docs/configuration.md).
+pub trait Keys {
+    /// The table's text.
+    const KEYS: &'static str;
+}
+
+/// `impl Keys for TYPE` with the table of `src/keys/<FILE>` (a path relative to the calling
+/// file, as `include_str!` takes it).
+macro_rules! keys {
+    ($ty:ty, $file:literal) => {
+        impl $crate::kind::Keys for $ty {
+            const KEYS: &'static str = include_str!($file);
+        }
+    };
+}
+pub(crate) use keys;
+
 /// One `dad list` entry: kind, name, one-line description, and its default parameters as TOML.
 pub struct Entry {
     /// `system`, `learner`, `controller` or `exploration`.
@@ -144,10 +163,12 @@ pub struct Entry {
     pub about: &'static str,
     /// `[kind.name]` with every parameter at its default.
     pub defaults: String,
+    /// Its key table ([`Keys`]).
+    pub keys: &'static str,
 }
 
 /// The entry of the component `name` of `kind` whose default parameters are `value`.
-pub(crate) fn entry<T: Serialize>(
+pub(crate) fn entry<T: Serialize + Keys>(
     kind: &'static str,
     name: &'static str,
     about: &'static str,
@@ -164,5 +185,6 @@ pub(crate) fn entry<T: Serialize>(
         name,
         about,
         defaults: toml::to_string(&outer).unwrap_or_default(),
+        keys: T::KEYS,
     }
 }

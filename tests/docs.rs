@@ -245,10 +245,13 @@ fn named_paths(text: &str) -> BTreeSet<String> {
     for raw in text.split(|c: char| c.is_whitespace() || "`'\"()[]<>,;:*".contains(c)) {
         let w = raw.trim_end_matches(['.', '…']);
         let starts = TOP.iter().any(|t| w.starts_with(t));
-        // Placeholders (configs/NAME.toml, OUT/…) and globs name no one file.
-        let placeholder = w.split('/').any(|part| {
-            part.chars().any(|c| c.is_ascii_uppercase()) && part == part.to_uppercase()
-        }) || w.contains('*')
+        // Placeholders (configs/NAME.toml, src/keys/system.NAME.md, OUT/…) and globs name no
+        // one file: a run of three capitals that is not a file of the repository.
+        let capitals = w
+            .split(|c: char| !c.is_ascii_uppercase())
+            .any(|run| run.len() >= 3);
+        let placeholder = (capitals && !root().join(w).exists())
+            || w.contains('*')
             || w.contains('{')
             || w.contains('<');
         if starts && !placeholder && w.len() > 4 {

@@ -58,11 +58,21 @@ fn the_helicopter_tuning_script_runs_its_first_cells_and_prints_a_pick() {
         .env("DAD", env!("CARGO_BIN_EXE_dad"))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 3, "{text}");
     assert!(lines[0].starts_with("f500_b1.0_a1e-6: DAgger final fresh cost, geometric mean "));
-    assert!(lines[0].ends_with("log ratio to the current cell +0.000 ± 0.000"), "{text}");
-    assert!(lines[2].starts_with("lowest: ") && lines[2].contains("; picked: "), "{text}");
+    assert!(
+        lines[0].ends_with("log ratio to the current cell +0.000 ± 0.000"),
+        "{text}"
+    );
+    assert!(
+        lines[2].starts_with("lowest: ") && lines[2].contains("; picked: "),
+        "{text}"
+    );
 }

@@ -1,6 +1,7 @@
 //! `dad list --markdown`: the configuration reference (docs/configuration.md), generated
 //! from the code. Each section's table of keys — meaning and valid range — is the one its
-//! parameter struct's documentation shows (the files of `src/keys/`, included by both);
+//! parameter struct's documentation shows (the files of `src/keys/`, included by both and
+//! named beside the struct by `kind::keys!`);
 //! each default is the code's own, the struct's `Default` serialised as `dad validate`
 //! prints it, or, for a key with no fixed default (the system's, the preset's), the table's
 //! words. `tests/docs.rs` fails when the committed page differs from what this prints, and
@@ -13,36 +14,8 @@ use serde::Serialize;
 use super::projection::FitSection;
 use crate::config::{Experiment, TaskConfig};
 use crate::dad::Dad;
+use crate::kind::Keys;
 use crate::system::cartpole::Nominal;
-
-/// The key table (`| name | default | meaning | valid range |`) of the TOML section
-/// `section`, as written in `src/keys/<section>.md`.
-pub fn keys(section: &str) -> Option<&'static str> {
-    Some(match section {
-        "experiment" => include_str!("../keys/experiment.md"),
-        "task" => include_str!("../keys/task.md"),
-        "task.nominal" => include_str!("../keys/task.nominal.md"),
-        "dad" => include_str!("../keys/dad.md"),
-        "fit" => include_str!("../keys/fit.md"),
-        "system.cartpole" => include_str!("../keys/system.cartpole.md"),
-        "system.helicopter" => include_str!("../keys/system.helicopter.md"),
-        "system.erratic" => include_str!("../keys/system.erratic.md"),
-        "system.baxter" => include_str!("../keys/system.baxter.md"),
-        #[cfg(test)]
-        "system.toy" => include_str!("../keys/system.toy.md"),
-        "learner.ridge" => include_str!("../keys/learner.ridge.md"),
-        "learner.rff" => include_str!("../keys/learner.rff.md"),
-        "controller.ilqr" => include_str!("../keys/controller.ilqr.md"),
-        "controller.lqr" => include_str!("../keys/controller.lqr.md"),
-        "controller.open_loop" => include_str!("../keys/controller.open_loop.md"),
-        "exploration.random" => include_str!("../keys/exploration.random.md"),
-        "exploration.expert" => include_str!("../keys/exploration.expert.md"),
-        "exploration.none" => include_str!("../keys/exploration.none.md"),
-        "exploration.expert_noisy" => include_str!("../keys/exploration.expert_noisy.md"),
-        "exploration.eps_random" => include_str!("../keys/exploration.eps_random.md"),
-        _ => return None,
-    })
-}
 
 /// One row of a key table.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,44 +77,67 @@ fn plain(text: &str) -> String {
     text.replace("[`", "`").replace("`]", "`")
 }
 
-/// Every section of the page: (section, heading words, the code's defaults).
-fn sections() -> Vec<(String, String, toml::Table)> {
+/// One section of the page.
+struct Section {
+    /// `experiment`, `system.cartpole`, …
+    name: String,
+    /// What it is.
+    about: String,
+    /// The code's defaults.
+    defaults: toml::Table,
+    /// Its key table ([`Keys`]).
+    keys: &'static str,
+}
+
+impl Section {
+    fn of<T: Serialize + Keys + Default>(name: &str, about: &str) -> Self {
+        Section {
+            name: name.to_string(),
+            about: about.to_string(),
+            defaults: defaults_of(&T::default()),
+            keys: T::KEYS,
+        }
+    }
+}
+
+/// Every section of the page, in its order.
+fn sections() -> Vec<Section> {
     let mut out = vec![
-        (
-            "experiment".to_string(),
-            "the experiment: trials, seeds, the DAgger loop's sizes, methods".to_string(),
-            defaults_of(&Experiment::default()),
+        Section::of::<Experiment>(
+            "experiment",
+            "the experiment: trials, seeds, the DAgger loop's sizes, methods",
         ),
-        (
-            "task".to_string(),
-            "the cost (Eq. 6) and its horizon; unset keys take the system's".to_string(),
-            defaults_of(&TaskConfig::default()),
+        Section::of::<TaskConfig>(
+            "task",
+            "the cost (Eq. 6) and its horizon; unset keys take the system's",
         ),
-        (
-            "task.nominal".to_string(),
-            "the cartpole's nominal swing-up, the reference of its iLQR cost".to_string(),
-            defaults_of(&Nominal::default()),
+        Section::of::<Nominal>(
+            "task.nominal",
+            "the cartpole's nominal swing-up, the reference of its iLQR cost",
         ),
     ];
     for e in crate::registry::entries() {
         let table: toml::Table = toml::from_str(&e.defaults).unwrap_or_default();
-        let inner = table
+        let defaults = table
             .get(e.kind)
             .and_then(|k| k.get(e.name))
             .and_then(|v| v.as_table())
             .cloned()
             .unwrap_or_default();
-        out.push((format!("{}.{}", e.kind, e.name), e.about.to_string(), inner));
+        out.push(Section {
+            name: format!("{}.{}", e.kind, e.name),
+            about: e.about.to_string(),
+            defaults,
+            keys: e.keys,
+        });
     }
-    out.push((
-        "dad".to_string(),
-        "Data as Demonstrator (Alg. 1); the preset fills every key left out".to_string(),
-        defaults_of(&Dad::default()),
+    out.push(Section::of::<Dad>(
+        "dad",
+        "Data as Demonstrator (Alg. 1); the preset fills every key left out",
     ));
-    out.push((
-        "fit".to_string(),
-        "`dad fit` and `dad.fit` only".to_string(),
-        defaults_of(&FitSection::default()),
+    out.push(Section::of::<FitSection>(
+        "fit",
+        "`dad fit` and `dad.fit` only",
     ));
     out
 }
@@ -167,13 +163,14 @@ pub fn markdown() -> String {
          configs (the reproduction) and `aligned` in `dad fit` and `dad.fit` (see \
          [method](method.md)).\n",
     );
-    for (section, about, defaults) in sections() {
-        let _ = writeln!(s, "\n## `[{section}]`\n\n{}\n", plain(&about));
-        let Some(table) = keys(&section) else {
-            let _ = writeln!(s, "No key table.");
-            continue;
-        };
-        let rows = rows(table);
+    for section in sections() {
+        let _ = writeln!(
+            s,
+            "\n## `[{}]`\n\n{}\n",
+            section.name,
+            plain(&section.about)
+        );
+        let rows = rows(section.keys);
         if rows.is_empty() {
             let _ = writeln!(s, "No keys.");
             continue;
@@ -183,7 +180,8 @@ pub fn markdown() -> String {
             "| key | default | meaning | valid range |\n|---|---|---|---|"
         );
         for r in rows {
-            let default = defaults
+            let default = section
+                .defaults
                 .get(&r.name)
                 .map_or_else(|| plain(&r.default), |v| format!("`{}`", show(v)));
             let _ = writeln!(
@@ -225,8 +223,13 @@ mod tests {
     #[test]
     fn every_section_has_a_table_naming_exactly_its_keys_with_the_codes_defaults() {
         let mut bad = Vec::new();
-        for (section, _, defaults) in sections() {
-            let table = keys(&section).unwrap_or_else(|| panic!("no src/keys/{section}.md"));
+        for Section {
+            name: section,
+            defaults,
+            keys: table,
+            ..
+        } in sections()
+        {
             let rows = rows(table);
             assert_eq!(
                 rows.len() + 2,

@@ -21,6 +21,8 @@ pub struct FitSection {
     pub projection: Option<String>,
 }
 
+crate::kind::keys!(FitSection, "../keys/fit.md");
+
 /// Why a state projection does not apply (to the data, or to a saved model).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProjectionError {

@@ -133,6 +133,8 @@ pub struct Experiment {
     pub test_policy: TestPolicy,
 }
 
+crate::kind::keys!(Experiment, "../keys/experiment.md");
+
 /// What drives the held-out test trajectories (`experiment.test_policy`).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -191,3 +193,5 @@ pub struct TaskConfig {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost_cap: Option<f64>,
 }
+
+crate::kind::keys!(TaskConfig, "../keys/task.md");

@@ -28,10 +28,14 @@ pub struct RandomExplore {
     pub std: Option<Vec<f64>>,
 }
 
+crate::kind::keys!(RandomExplore, "../keys/exploration.random.md");
+
 /// The expert (no parameters).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct ExpertExplore {}
+
+crate::kind::keys!(ExpertExplore, "../keys/exploration.expert.md");
 
 /// The expert plus Gaussian command noise.
 ///
@@ -43,6 +47,8 @@ pub struct ExpertNoisyExplore {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub std: Option<Vec<f64>>,
 }
+
+crate::kind::keys!(ExpertNoisyExplore, "../keys/exploration.expert_noisy.md");
 
 /// ε-random: with probability ε per step, add a Gaussian perturbation to the command of the
 /// current policy (the paper's Baxter exploration).
@@ -58,6 +64,8 @@ pub struct EpsRandomExplore {
     pub std: Option<Vec<f64>>,
 }
 
+crate::kind::keys!(EpsRandomExplore, "../keys/exploration.eps_random.md");
+
 impl Default for EpsRandomExplore {
     fn default() -> Self {
         Self {
@@ -71,6 +79,8 @@ impl Default for EpsRandomExplore {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct NoExplore {}
+
+crate::kind::keys!(NoExplore, "../keys/exploration.none.md");
 
 registry! {
     /// `[exploration.<name>]`.

@@ -40,6 +40,8 @@ pub struct OpenLoop {
     pub omega_max: f64,
 }
 
+crate::kind::keys!(OpenLoop, "../keys/controller.open_loop.md");
+
 impl Default for OpenLoop {
     fn default() -> Self {
         Self {

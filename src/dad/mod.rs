@@ -173,6 +173,8 @@ pub struct Dad {
     pub max_pairs: usize,
 }
 
+crate::kind::keys!(Dad, "../keys/dad.md");
+
 impl Default for Dad {
     fn default() -> Self {
         Self {

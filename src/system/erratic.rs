@@ -62,6 +62,8 @@ pub struct Erratic {
     pub initial_std: Vec<f64>,
 }
 
+crate::kind::keys!(Erratic, "../keys/system.erratic.md");
+
 impl Default for Erratic {
     fn default() -> Self {
         Self {

@@ -26,6 +26,8 @@ pub struct Toy {
     pub noise_std: f64,
 }
 
+crate::kind::keys!(Toy, "../keys/system.toy.md");
+
 impl Default for Toy {
     fn default() -> Self {
         Toy {

@@ -51,6 +51,8 @@ pub struct Ilqr {
     pub saturation_penalty: f64,
 }
 
+crate::kind::keys!(Ilqr, "../../keys/controller.ilqr.md");
+
 impl Default for Ilqr {
     fn default() -> Self {
         Self {

@@ -45,6 +45,8 @@ pub struct Lqr {
     pub drift: Drift,
 }
 
+crate::kind::keys!(Lqr, "../../keys/controller.lqr.md");
+
 /// What the policy does with the drift c the trim leaves at the goal.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]

@@ -80,6 +80,8 @@ pub struct Rff {
     pub include_linear: bool,
 }
 
+crate::kind::keys!(Rff, "../../keys/learner.rff.md");
+
 impl Default for Rff {
     fn default() -> Self {
         Self {

@@ -46,6 +46,8 @@ pub struct Ridge {
     pub penalty: Option<Penalty>,
 }
 
+crate::kind::keys!(Ridge, "../../keys/learner.ridge.md");
+
 /// What the ridge penalty α‖·‖² applies to (`learner.ridge.penalty`).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]

@@ -77,6 +77,8 @@ pub struct Arm {
     pub failure_speed: f64,
 }
 
+crate::kind::keys!(Arm, "../../keys/system.baxter.md");
+
 impl Default for Arm {
     fn default() -> Self {
         Self {

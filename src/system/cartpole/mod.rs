@@ -55,6 +55,8 @@ pub struct Cartpole {
     pub initial_std: Vec<f64>,
 }
 
+crate::kind::keys!(Cartpole, "../../keys/system.cartpole.md");
+
 impl Default for Cartpole {
     fn default() -> Self {
         Self {
@@ -312,6 +314,8 @@ pub struct Nominal {
     /// Steps from hanging to upright.
     pub swing_steps: usize,
 }
+
+crate::kind::keys!(Nominal, "../../keys/task.nominal.md");
 
 impl Default for Nominal {
     fn default() -> Self {

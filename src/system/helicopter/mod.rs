@@ -76,6 +76,8 @@ pub struct Helicopter {
     pub crash_radius: f64,
 }
 
+crate::kind::keys!(Helicopter, "../../keys/system.helicopter.md");
+
 impl Default for Helicopter {
     fn default() -> Self {
         Self {
