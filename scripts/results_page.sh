@@ -22,15 +22,24 @@ commit=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
 [ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ] && commit="$commit+changes"
 side="$res/page"
 mkdir -p "$side"
-# The side runs' wall time and commit, recorded once, when they are computed (a run stopped
-# half-way records the time of the rest when it is resumed).
-side_fresh=1
-[ -f "$side/timing.txt" ] && side_fresh=0
-side_t0=$(date +%s)
+# $side/timing.csv: one row per step that computed something (`step,seconds,commit,date`),
+# replaced when the step computes again; a kept result keeps its row.
+[ -f "$side/timing.csv" ] || echo "step,seconds,commit,date" >"$side/timing.csv"
+once() { # once STEP MADE COMMAND...: runs COMMAND, timed, unless the file MADE exists
+  local step=$1 made=$2
+  shift 2
+  [ -e "$made" ] && return 0
+  local t0
+  t0=$(date +%s)
+  "$@"
+  local row="$step,$(($(date +%s) - t0)),$commit,$(date -u +%Y-%m-%d)"
+  { grep -v "^$step," "$side/timing.csv" || true; echo "$row"; } >"$side/timing.csv.tmp"
+  mv "$side/timing.csv.tmp" "$side/timing.csv"
+}
 fit_once() { # fit_once OUT ARGS...: `dad fit ARGS --out OUT` unless OUT is finished
   local out=$1
   shift
-  [ -f "$out/done" ] || "$DAD" fit "$@" --quiet --out "$out"
+  once "fit:$out" "$out/done" "$DAD" fit "$@" --quiet --out "$out"
 }
 
 # 1. The reproduction.
@@ -42,8 +51,9 @@ sensitivity() {
   shift 2
   local sets=()
   for kv in "$@"; do sets+=(--set "$kv"); done
-  "$DAD" run "configs/$config.toml" --quiet --set experiment.trials=30 \
-    --set "experiment.name=\"$name\"" "${sets[@]}" --out "$res/sensitivity/$name" >/dev/null
+  once "sensitivity:$name" "$res/sensitivity/$name/done" \
+    "$DAD" run "configs/$config.toml" --quiet --set experiment.trials=30 \
+    --set "experiment.name=\"$name\"" "${sets[@]}" --out "$res/sensitivity/$name"
 }
 sensitivity helicopter_cap1e4 helicopter task.cost_cap=1e4
 sensitivity baxter_cap1e4 baxter task.cost_cap=1e4
@@ -54,9 +64,9 @@ sensitivity helicopter_full helicopter dad.iterations=25 learner.rff.features=10
 diagnose() {
   local name=$1 config=$2
   shift 2
-  [ -s "$side/diagnose_$name.txt" ] && return
-  "$DAD" diagnose "configs/$config.toml" --iteration 9 "$@" >"$side/diagnose_$name.txt.tmp"
-  mv "$side/diagnose_$name.txt.tmp" "$side/diagnose_$name.txt"
+  once "diagnose:$name" "$side/diagnose_$name.txt" bash -c \
+    '"$1" diagnose "configs/$2.toml" --iteration 9 "${@:4}" >"$3.tmp" && mv "$3.tmp" "$3"' \
+    _ "$DAD" "$config" "$side/diagnose_$name.txt" "$@"
 }
 diagnose helicopter helicopter
 diagnose helicopter_aligned helicopter --set 'dad.preset="aligned"'
@@ -77,9 +87,10 @@ done
 
 # 5. The linear cartpole's DaD refits on noise-free data: trial 0's ten initial roll-outs.
 cart="$res/cartpole_noise_free"
-"$DAD" run configs/cartpole.toml --quiet --save-trajectories --set experiment.trials=1 \
+once cartpole_noise_free "$cart/run/done" \
+  "$DAD" run configs/cartpole.toml --quiet --save-trajectories --set experiment.trials=1 \
   --set 'experiment.methods=["dagger"]' --set 'experiment.references=[]' \
-  --set 'system.cartpole.transition_noise_std=[0.0, 0.0, 0.0, 0.0]' --out "$cart/run" >/dev/null
+  --set 'system.cartpole.transition_noise_std=[0.0, 0.0, 0.0, 0.0]' --out "$cart/run"
 python3 - "$cart/run/trajectories.csv" "$cart/initial.csv" <<'EOF'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
@@ -95,22 +106,27 @@ for p in authors aligned; do
 done
 
 # 6. The second, pre-registered tuning stage of configs/cartpole_rff.toml (DAgger alone).
-[ -s "$side/retune.txt" ] || DAD=$DAD scripts/retune_cartpole_rff.sh "$res/retune_cartpole_rff" >"$side/retune.txt"
+once retune_cartpole_rff "$side/retune.txt" bash -c \
+  'DAD="$1" scripts/retune_cartpole_rff.sh "$2" >"$3.tmp" && mv "$3.tmp" "$3"' \
+  _ "$DAD" "$res/retune_cartpole_rff" "$side/retune.txt"
+
+# 6b. The helicopter's RFF learner for DAgger alone (pre-registered; its pick is in the configs).
+once tune_helicopter_rff "$side/tune_helicopter.txt" bash -c \
+  'DAD="$1" scripts/tune_helicopter_rff.sh "$2" >"$3.tmp" && mv "$3.tmp" "$3"' \
+  _ "$DAD" "$res/tune_helicopter_rff" "$side/tune_helicopter.txt"
 
 # 7. The positive control: DaD's multi-step prediction on open-loop data (pre-registered).
-DAD=$DAD scripts/positive_control.sh "$res/positive_control" >/dev/null
+once positive_control "$res/positive_control/REPORT.md" \
+  env DAD="$DAD" scripts/positive_control.sh "$res/positive_control"
 
 # 8. `dad fit`'s default on data this project did not make: Gymnasium logs of five
 #    environments, both learners (python/examples/gym_fits.py; needs the Python package with
 #    Gymnasium and MuJoCo: PYTHON=path/to/venv/bin/python).
 py=${PYTHON:-python3}
-if [ ! -s "$side/gym_fits.md" ] && "$py" -c "import dad, gymnasium, mujoco" 2>/dev/null; then
-  "$py" python/examples/gym_fits.py "$res/gym_fits" >"$side/gym_fits.md.tmp" || true
-  mv "$side/gym_fits.md.tmp" "$side/gym_fits.md"
-fi
-
-if [ "$side_fresh" = 1 ]; then
-  echo "$(($(date +%s) - side_t0)),$commit,$(date -u +%Y-%m-%d)" >"$side/timing.txt"
+if "$py" -c "import dad, gymnasium, mujoco" 2>/dev/null; then
+  once gym_fits "$side/gym_fits.md" bash -c \
+    '{ "$1" python/examples/gym_fits.py "$2" || true; } >"$3.tmp" && mv "$3.tmp" "$3"' \
+    _ "$py" "$res/gym_fits" "$side/gym_fits.md"
 fi
 
 # The page.
@@ -147,9 +163,11 @@ p("config at 30 paired trials, once with the authors' DaD and once with this pro
 p("the smaller runs of the later sections, keeping finished folders, then writes this page and")
 p("`docs/figures/` from those folders alone. The runs were made on commit " + ", ".join(f"`{c}`" for c in commits))
 p(f"({', '.join(dates)}) on a machine with {os.cpu_count()} cores; the reproduction took {total} s")
-side_s, side_commit, side_date = open(f"{side}/timing.txt").read().strip().split(",")
-p(f"({total / 60:.1f} min) of wall time, config by config, and the runs of the later sections")
-p(f"{side_s} s (commit `{side_commit}`, {side_date}):")
+steps = list(csv.DictReader(open(f"{side}/timing.csv")))
+side_s = sum(int(r["seconds"]) for r in steps)
+side_commits = ", ".join(f"`{c}`" for c in sorted({r["commit"] for r in steps}))
+p(f"({total / 60:.1f} min) of wall time, config by config below, and the runs of the later")
+p(f"sections {side_s} s ({side_commits}; step by step in `results/page/timing.csv`):")
 p("")
 p("| preset | config | trials | wall time (s) |")
 p("|---|---|---|---|")
