@@ -5,7 +5,7 @@
 //! each default is the code's own, the struct's `Default` serialised as `dad validate`
 //! prints it, or, for a key with no fixed default (the system's, the preset's), the table's
 //! words. `tests/docs.rs` fails when the committed page differs from what this prints, and
-//! [`tests`] when a table and its struct disagree on a key or a default.
+//! its unit tests when a table and its struct disagree on a key or a default.
 
 use std::fmt::Write as _;
 

@@ -1,5 +1,5 @@
 //! [`Real`]: the scalar operations that generic dynamics are written in, for `f64`, for lanes
-//! of f64 ([`super::lanes`]: several trajectories in lockstep) and for dual numbers
+//! of f64 (`simd::lanes`: several trajectories in lockstep) and for dual numbers
 //! (`system::dual`: exact Jacobians). A simulator writes its equations once over `Real`; each
 //! type performs the `f64` operations of that code in the same order, so the bits agree.
 
