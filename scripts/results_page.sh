@@ -348,6 +348,58 @@ p("")
 p("```text")
 p(open(f"{side}/retune.txt").read().rstrip())
 p("```")
+p("")
+p("## How the helicopter's RFF learner was chosen")
+p("")
+p("The RFF helicopter's learner had never been tuned. `scripts/tune_helicopter_rff.sh`, committed")
+p("before its runs, tunes it for DAgger alone with the cartpole's protocol: seed 1000, 10 trials,")
+p("24 cells (features × bandwidth × α), the final fresh cost on the log scale, and a pick rule")
+p("fixed in advance (the lowest geometric mean replaces the old cell only when it is below 0.95×")
+p("it and lower by more than one standard error of the paired log ratios). The pick went into")
+p("the three RFF helicopter configs, and the claims above are the confirmatory runs on seed 0.")
+p("Its output:")
+p("")
+p("```text")
+p(open(f"{side}/tune_helicopter.txt").read().rstrip())
+p("```")
+p("")
+
+# Threats to validity: each objection, the experiment that answers it, and what it found.
+def claim(figure, preset):
+    row = next((l for l in report if l.startswith(f"| {figure} |") and f"| {preset} |" in l), None)
+    return row.rstrip().rstrip("|").strip().split("| ")[-1].strip() if row else "not run"
+
+def verdicts(figures):
+    return "; ".join(f"{f}: {claim(f, 'authors')} (authors), {claim(f, 'aligned')} (aligned)" for f in figures)
+
+p("## Threats to validity")
+p("")
+p("Each objection a referee could raise against the verdicts, the experiment on this page that")
+p("answers it, the command, and what it found (the verdicts are the tables' own words):")
+p("")
+p("| objection | answered by | command | outcome |")
+p("|---|---|---|---|")
+p("| The statistics count crashes as raw cost differences, test ~20 verdicts uncorrected, and call"
+  " tiny differences effects | the verdict rule: Wilcoxon on log ratios, Holm over the table, the"
+  " ±5 % band, stability by McNemar | `dad report` | "
+  + verdicts(["2a", "3a"]) + " |")
+p("| The helicopter's RFF learner was never tuned | its tuning for DAgger alone, then the 30-trial"
+  " runs on seed 0 | `scripts/tune_helicopter_rff.sh`, `scripts/reproduce.sh` | "
+  + verdicts(["3a", "6a", "6b"]) + " |")
+p("| DaD may fail in the loop, not as a multi-step learner | the positive control on open-loop data |"
+  " `scripts/positive_control.sh` | DaD predicts better than the plain fit of the same data in "
+  + (", ".join(helps) if helps else "no case") + f" of {len(cases)} cases |")
+p("| DaD's selection may pick models worse than the plain fit on other data | `dad fit`'s default on"
+  " the demo and on five Gymnasium environments | `python python/examples/gym_fits.py` | "
+  + (open(gym).read().strip().splitlines()[-1] if os.path.exists(gym) else "not run here") + " |")
+p("| The controller's view: DaD's models may fail only at the linearisation point LQR uses |"
+  " `dad diagnose` (A[p,p], the true and the claimed spectral radius) | `dad diagnose CONFIG"
+  " --iteration 9` | the tables of the diagnosis section above; the variants (position-free"
+  " inputs, other linearisations) are not run yet |")
+p("| The loop's regime differs from the paper's (DAgger-only is always stable here) | a map of the"
+  " regimes over roll-out counts, noise and start radius | not run yet | — |")
+p("| DaD's own knobs come from the authors' 4-D demo | a sweep over segment length, power filter"
+  " and iterations | not run yet | — |")
 print("\n".join(out))
 EOF
 mv docs/results.md.tmp docs/results.md
