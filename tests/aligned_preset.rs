@@ -182,7 +182,13 @@ fn aligned_preset_with_holdout_reproduces_the_split_to_round_off() {
 
 #[test]
 fn aligned_preset_reproduces_the_rff_helicopter_to_round_off() {
-    let args = small(&["task.horizon=30", "learner.rff.features=50"]);
+    // The fixture's learner: 50 features at the bandwidth configs/helicopter.toml had then
+    // (1.0; the config's is now the tuned 4.0).
+    let args = small(&[
+        "task.horizon=30",
+        "learner.rff.features=50",
+        "learner.rff.bandwidth=1.0",
+    ]);
     run_close("helicopter", "configs/helicopter.toml", &args, &[], RFF_TOL);
 }
 
